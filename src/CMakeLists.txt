@@ -1,0 +1,47 @@
+# um_core: geometry types, errors, progress, transforms, the document model. No third-party
+# dependency: everything above links it.
+add_library(um_core STATIC
+  core/color.cpp
+  core/progress.cpp
+  core/transform.cpp
+  model/series.cpp
+  model/object.cpp
+  model/surface_mesh.cpp
+  model/document.cpp
+)
+target_include_directories(um_core PUBLIC ${CMAKE_CURRENT_SOURCE_DIR})
+target_link_libraries(um_core PUBLIC Threads::Threads)
+
+# um_io: readers and writers. XML, JSON, HDF5, TIFF and zlib stay PRIVATE.
+add_library(um_io STATIC
+  io/text_scan.cpp
+  io/reconstruct_reader.cpp
+  io/reconstruct_writer.cpp
+  io/jser_reader.cpp
+  io/trakem2_reader.cpp
+  io/label_volume_reader.cpp
+  io/label_polygons.cpp
+  io/read_any.cpp
+)
+target_link_libraries(um_io PUBLIC um_core
+  PRIVATE pugixml::pugixml nlohmann_json::nlohmann_json ZLIB::ZLIB TIFF::TIFF
+          ${HDF5_C_LIBRARIES})
+target_include_directories(um_io PRIVATE ${HDF5_C_INCLUDE_DIRS})
+
+# um_algo: algorithms. CGAL goes only into the .cpp files of this library.
+add_library(um_algo STATIC
+  algo/phantom.cpp
+)
+target_link_libraries(um_algo PUBLIC um_core)
+
+# um_ops: operations described once for the CLI and the GUI.
+add_library(um_ops STATIC
+  ops/info.cpp
+)
+target_link_libraries(um_ops PUBLIC um_core PRIVATE nlohmann_json::nlohmann_json)
+
+add_executable(ultramesh-cli
+  cli/main.cpp
+  cli/console_progress.cpp
+)
+target_link_libraries(ultramesh-cli PRIVATE um_ops um_io um_algo CLI11::CLI11)

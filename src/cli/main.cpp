@@ -1,0 +1,143 @@
+// ultramesh-cli: the headless front end of the engine.
+#include <CLI/CLI.hpp>
+
+#include <chrono>
+#include <fstream>
+#include <iostream>
+
+#include "algo/phantom.h"
+#include "cli/console_progress.h"
+#include "core/errors.h"
+#include "io/readers.h"
+#include "ops/info.h"
+
+namespace fs = std::filesystem;
+using namespace um;
+
+namespace {
+
+struct Common {
+  bool quiet = false;
+  std::string hdf5_dataset;
+  std::vector<double> voxel_size;
+  LabelVolumeOptions label_options() const {
+    LabelVolumeOptions o;
+    o.hdf5_dataset = hdf5_dataset;
+    if (voxel_size.size() == 3) o.default_voxel_size = {voxel_size[0], voxel_size[1], voxel_size[2]};
+    return o;
+  }
+};
+
+void add_input_options(CLI::App* cmd, Common& c) {
+  cmd->add_option("--hdf5-dataset", c.hdf5_dataset, "Dataset of a label volume in an HDF5 file");
+  cmd->add_option("--voxel-size", c.voxel_size,
+                  "Voxel size x y z in microns, for label volumes whose file states none")
+      ->expected(3);
+}
+
+void write_file(const fs::path& p, const std::string& text) {
+  std::ofstream f(p, std::ios::binary);
+  if (!f) throw IoError(p.string() + ": cannot create the file");
+  f << text;
+  if (!f) throw IoError(p.string() + ": write failed");
+}
+
+}  // namespace
+
+int main(int argc, char** argv) {
+  CLI::App app{
+      "ultramesh-cli: analysis-ready models from serial-section tracings.\n"
+      "Reads RECONSTRUCT (.ser), PyReconstruct (.jser), TrakEM2 (.xml) and label volumes\n"
+      "(.nrrd/.nhdr, .h5, .tif)."};
+  app.require_subcommand(1);
+  app.set_version_flag("--version", "ultramesh 0.1.0");
+  Common common;
+  app.add_flag("-q,--quiet", common.quiet, "No progress line on stderr");
+
+  // info
+  std::string info_path;
+  bool info_json_flag = false;
+  std::size_t info_max = 20;
+  auto* info = app.add_subcommand("info", "Sections, objects, contours, points, units, z range, bounding box and skipped items of a series");
+  info->add_option("PATH", info_path, "Series to read")->required();
+  info->add_flag("--json", info_json_flag, "Print one JSON object (keys sections, objects, contours, points, units, z_min, z_max, skipped, ...)");
+  info->add_option("--max-items", info_max, "Skipped items to list (0 = all)")->capture_default_str();
+  add_input_options(info, common);
+
+  // phantom
+  std::string phantom_out;
+  PhantomOptions po;
+  auto* phantom = app.add_subcommand("phantom", "Write a synthetic series of tightly packed, branching neurites (RECONSTRUCT format)");
+  phantom->add_option("-o,--output", phantom_out, "Output folder")->required();
+  phantom->add_option("--seed", po.seed, "Random seed")->capture_default_str();
+  phantom->add_option("--sections", po.sections, "Number of sections")->capture_default_str();
+  phantom->add_option("--thickness", po.section_thickness, "Section thickness, microns")->capture_default_str();
+  phantom->add_option("--field", po.field_size, "Side of the field of view, microns")->capture_default_str();
+  phantom->add_option("--axons", po.axons, "Number of axons")->capture_default_str();
+  phantom->add_option("--spines", po.dendrite_spines, "Spines on the dendrite")->capture_default_str();
+  phantom->add_option("--gap", po.min_gap, "Smallest gap between objects, microns")->capture_default_str();
+  phantom->add_option("--overlap-pairs", po.overlap_pairs, "Pairs of objects made to overlap on one section, as in real tracings")->capture_default_str();
+  phantom->add_option("--noise", po.xy_noise, "Amplitude of xy detail, microns")->capture_default_str();
+
+  // convert
+  std::string conv_in, conv_out, conv_name;
+  auto* convert = app.add_subcommand("convert", "Read any supported series and write it as a RECONSTRUCT series");
+  convert->add_option("PATH", conv_in, "Series to read")->required();
+  convert->add_option("-o,--output", conv_out, "Output folder")->required();
+  convert->add_option("--name", conv_name, "Series name (default: the input's)");
+  add_input_options(convert, common);
+
+  // pipeline
+  std::string pipe_in, pipe_out;
+  auto* pipeline = app.add_subcommand("pipeline", "The main headless pipeline: read, check, write results and a summary to a folder");
+  pipeline->add_option("PATH", pipe_in, "Series to read")->required();
+  pipeline->add_option("-o,--output", pipe_out, "Output folder")->required();
+  add_input_options(pipeline, common);
+
+  CLI11_PARSE(app, argc, argv);
+
+  cli::ConsoleProgress progress(common.quiet);
+  progress.cancel_on_interrupt();
+  try {
+    if (*info) {
+      Series s = read_any(info_path, progress, common.label_options());
+      std::cout << (info_json_flag ? ops::info_json(s, info_max) + "\n" : ops::info_text(s, info_max));
+    } else if (*phantom) {
+      Series s = generate_phantom(po);
+      auto warnings = write_reconstruct(s, phantom_out, "phantom", progress);
+      for (const auto& w : warnings) std::cerr << "warning: " << w << "\n";
+      std::cerr << "wrote " << (fs::path(phantom_out) / "phantom.ser").string() << "\n";
+    } else if (*convert) {
+      Series s = read_any(conv_in, progress, common.label_options());
+      const std::string name = conv_name.empty() ? s.name : conv_name;
+      auto warnings = write_reconstruct(s, conv_out, name, progress);
+      for (const auto& w : warnings) std::cerr << "warning: " << w << "\n";
+      std::cerr << "wrote " << (fs::path(conv_out) / (name + ".ser")).string() << " ("
+                << s.sections.size() << " sections, " << s.skipped.size() << " skipped items listed by 'info')\n";
+    } else if (*pipeline) {
+      const auto t0 = std::chrono::steady_clock::now();
+      Series s = read_any(pipe_in, progress, common.label_options());
+      const double read_s = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
+      fs::create_directories(pipe_out);
+      write_file(fs::path(pipe_out) / "info.json", ops::info_json(s));
+      write_reconstruct(s, fs::path(pipe_out) / "series", s.name, progress);
+      std::string summary = "Ultramesh pipeline summary\n==========================\n";
+      summary += ops::info_text(s, 50);
+      summary += "\nread in " + std::to_string(read_s) + " s\n";
+      summary += "wrote: info.json, series/" + s.name + ".ser (RECONSTRUCT copy)\n";
+      summary += "not yet in this release: surface reconstruction (issue 3), forests with gap (issue 4)\n";
+      write_file(fs::path(pipe_out) / "summary.txt", summary);
+      std::cout << summary;
+    }
+  } catch (const Cancelled&) {
+    std::cerr << "cancelled\n";
+    return 130;
+  } catch (const Error& e) {
+    std::cerr << "error: " << e.what() << "\n";
+    return 1;
+  } catch (const std::exception& e) {
+    std::cerr << "internal error: " << e.what() << "\n";
+    return 3;
+  }
+  return 0;
+}

@@ -1,0 +1,62 @@
+#pragma once
+// Readers and writers of traced series. Every reader returns a Series in section coordinates
+// (transforms applied), sorted by section index, with z set and Series::z_rule stating how,
+// and lists in Series::skipped every item it left out and why. Malformed input throws
+// um::InvalidInput naming the file and line; a reader never crashes on bad bytes.
+//
+// Units: RECONSTRUCT and PyReconstruct series keep their own unit (usually microns).
+// TrakEM2 projects and label volumes are converted to microns when their header states a known
+// length unit (nm, um/micron, mm); otherwise the stated unit is kept.
+#include <array>
+#include <filesystem>
+#include <string>
+
+#include "core/progress.h"
+#include "model/series.h"
+
+namespace um {
+
+/// RECONSTRUCT series: `ser` is the `.ser` file; the section files `<stem>.<N>` beside it are
+/// read in parallel. Open traces are kept (closed = false); image domains, `domain*` contours
+/// and traces with fewer than 3 points are skipped and listed.
+Series read_reconstruct(const std::filesystem::path& ser, Progress& progress);
+
+/// PyReconstruct `.jser`, both layouts (`{"series","sections"}` and one key per file).
+Series read_jser(const std::filesystem::path& jser, Progress& progress);
+
+/// TrakEM2 project XML (optionally gzipped). `t2_area_list` areas become contours (outer
+/// rings counter-clockwise, holes clockwise, even-odd), `t2_profile` Bezier outlines are
+/// sampled into closed or open contours. Treelines, area-tree skeletons, polylines and pipes are
+/// 3-D skeletons, listed in Series::skipped until the cable export reads them.
+/// y is flipped so that the result is y up like RECONSTRUCT. z = calibrated layer z.
+Series read_trakem2(const std::filesystem::path& xml, Progress& progress);
+
+struct LabelVolumeOptions {
+  std::string hdf5_dataset;  ///< dataset path inside an HDF5 file; empty = the only/first 3-D integer dataset
+  /// Voxel size (x, y, z) used when the file states none; series units (microns).
+  std::array<double, 3> default_voxel_size{1.0, 1.0, 1.0};
+  bool ignore_zero = true;   ///< label 0 is background
+};
+
+/// A label volume (NRRD `.nrrd`/`.nhdr` raw or gzip, attached or detached; HDF5; multi-page
+/// TIFF), streamed slice by slice. Every label on every z slice becomes exact pixel-boundary
+/// polygons: outer rings counter-clockwise, holes clockwise, each label an object named
+/// `label_<id>`. Voxel (i, j, k) covers x in [i, i+1)·sx, y in [j, j+1)·sy; slice k is the
+/// section with index k at z = (k + 0.5)·sz, thickness sz.
+Series read_label_volume(const std::filesystem::path& path, const LabelVolumeOptions& options,
+                         Progress& progress);
+
+/// Chooses the reader from the path: a `.ser` file or a folder holding one, `.jser`, `.xml` or
+/// `.xml.gz` (TrakEM2), `.nrrd`/`.nhdr`/`.h5`/`.hdf5`/`.tif`/`.tiff` (label volume).
+Series read_any(const std::filesystem::path& path, Progress& progress,
+                const LabelVolumeOptions& label_options = {});
+
+/// Writes a RECONSTRUCT series `<dir>/<name>.ser` and `<dir>/<name>.<index>`. Contours are
+/// written through their own transform (stored = transform.forward(points)) with 17
+/// significant digits, so that reading back gives the same section coordinates within 1e-12
+/// relative; image transforms and domains are kept. Creates `dir` if needed. Returns warnings
+/// (e.g. names with characters RECONSTRUCT cannot read, which are replaced by '_').
+std::vector<std::string> write_reconstruct(const Series& series, const std::filesystem::path& dir,
+                       const std::string& name, Progress& progress);
+
+}  // namespace um

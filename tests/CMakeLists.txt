@@ -1,0 +1,26 @@
+find_package(GTest REQUIRED)
+
+# One test runner; each file is a suite. Labels follow architecture.md.
+add_executable(um_tests
+  unit/test_main.cpp
+  unit/test_core.cpp
+  unit/test_document.cpp
+  unit/test_reconstruct.cpp
+  unit/test_jser.cpp
+  unit/test_trakem2.cpp
+  unit/test_label_volume.cpp
+  unit/test_phantom.cpp
+  unit/test_fuzz.cpp
+)
+target_link_libraries(um_tests PRIVATE um_io um_algo GTest::gtest)
+target_include_directories(um_tests PRIVATE ${CMAKE_CURRENT_SOURCE_DIR}/unit)
+target_compile_definitions(um_tests PRIVATE
+  ULTRAMESH_SHARED_DATA="${ULTRAMESH_SHARED_DATA}"
+  ULTRAMESH_SHARED_DOCS="${ULTRAMESH_SHARED_DOCS}"
+  ULTRAMESH_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
+
+include(GoogleTest)
+gtest_discover_tests(um_tests DISCOVERY_TIMEOUT 60 PROPERTIES LABELS unit)
+
+add_subdirectory(cli)
+add_subdirectory(bench)

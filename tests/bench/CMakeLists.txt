@@ -1,0 +1,5 @@
+# Benchmarks are programs, not tests: run them by hand and copy their output to
+# docs/performance.md (see that file for the commands).
+add_executable(bench_open bench_open.cpp)
+target_link_libraries(bench_open PRIVATE um_io)
+target_compile_definitions(bench_open PRIVATE ULTRAMESH_SHARED_DATA="${ULTRAMESH_SHARED_DATA}")

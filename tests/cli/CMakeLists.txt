@@ -1,0 +1,47 @@
+# End-to-end tests of ultramesh-cli (label cli). Counts come from ../shared/tools/count_series.py
+# where Python is there; the check script compares the JSON of `info --json` with it.
+set(CLI $<TARGET_FILE:ultramesh-cli>)
+set(DATA ${ULTRAMESH_SHARED_DATA})
+
+add_test(NAME cli.help COMMAND ${CLI} --help)
+set_tests_properties(cli.help PROPERTIES LABELS cli PASS_REGULAR_EXPRESSION "info.*phantom.*convert.*pipeline")
+
+add_test(NAME cli.info_json_demo COMMAND ${CLI} info --json ${ULTRAMESH_SHARED_DOCS}/format-examples/reconstruct/demo.ser)
+set_tests_properties(cli.info_json_demo PROPERTIES LABELS cli
+  PASS_REGULAR_EXPRESSION "\"sections\": 2,.*\"objects\": 1,.*\"contours\": 2,.*\"points\": 8,.*\"units\": \"microns\".*\"z_min\": 0.05.*\"z_max\": 0.1.*\"skipped\": 2")
+
+add_test(NAME cli.bad_input_message COMMAND ${CLI} info ${CMAKE_CURRENT_SOURCE_DIR}/../data/fuzz_corpus/huge_sizes.nrrd)
+set_tests_properties(cli.bad_input_message PROPERTIES LABELS cli WILL_FAIL FALSE
+  PASS_REGULAR_EXPRESSION "error: .*huge_sizes.nrrd")
+
+add_test(NAME cli.missing_file COMMAND ${CLI} info /nonexistent/series.ser)
+set_tests_properties(cli.missing_file PROPERTIES LABELS cli PASS_REGULAR_EXPRESSION "error: /nonexistent/series.ser: no such file")
+
+find_program(SYSTEM_PYTHON NAMES python3 PATHS /usr/bin NO_DEFAULT_PATH)
+if(SYSTEM_PYTHON AND EXISTS ${DATA}/reconstruct)
+  add_test(NAME cli.info_counts_all_shared_series
+           COMMAND ${SYSTEM_PYTHON} ${CMAKE_CURRENT_SOURCE_DIR}/check_info_counts.py ${CLI} ${DATA}
+                   ${ULTRAMESH_SHARED_DATA}/../tools/count_series.py)
+  set_tests_properties(cli.info_counts_all_shared_series PROPERTIES LABELS cli TIMEOUT 300)
+endif()
+
+add_test(NAME cli.pipeline_sample
+         COMMAND ${CMAKE_COMMAND} -DCLI=${CLI} -DIN=${PROJECT_SOURCE_DIR}/sample_data/phantom/phantom.ser
+                 -DOUT=${CMAKE_CURRENT_BINARY_DIR}/pipeline_out -P ${CMAKE_CURRENT_SOURCE_DIR}/run_pipeline.cmake)
+set_tests_properties(cli.pipeline_sample PROPERTIES LABELS cli)
+
+add_test(NAME cli.phantom_deterministic
+         COMMAND ${CMAKE_COMMAND} -DCLI=${CLI} -DOUT=${CMAKE_CURRENT_BINARY_DIR}/phantom_det
+                 -P ${CMAKE_CURRENT_SOURCE_DIR}/phantom_deterministic.cmake)
+set_tests_properties(cli.phantom_deterministic PROPERTIES LABELS cli)
+
+# The application opens the sample and writes a screenshot (label gui; needs xvfb-run).
+find_program(XVFB_RUN xvfb-run)
+if(TARGET ultramesh AND XVFB_RUN)
+  add_test(NAME gui.open_sample_screenshot
+           COMMAND ${XVFB_RUN} -a -s "-screen 0 1600x1000x24" $<TARGET_FILE:ultramesh>
+                   ${PROJECT_SOURCE_DIR}/sample_data/phantom/phantom.ser --section 20
+                   --screenshot ${CMAKE_CURRENT_BINARY_DIR}/gui_sample.png)
+  set_tests_properties(gui.open_sample_screenshot PROPERTIES LABELS gui TIMEOUT 120
+                       PASS_REGULAR_EXPRESSION "saved .*gui_sample.png")
+endif()

@@ -1,0 +1,62 @@
+#pragma once
+// The application window: object list, section viewer and 3-D viewer side by side, a section
+// slider, the series summary, File > Open with recent files and drag and drop, undo/redo.
+#include <QMainWindow>
+#include <functional>
+#include <memory>
+#include <set>
+#include <string>
+
+#include "model/document.h"
+
+class QLineEdit;
+class QPlainTextEdit;
+class QSlider;
+class QSpinBox;
+class QTreeWidget;
+class QMenu;
+class QLabel;
+
+namespace um::ui {
+
+class SectionView;
+class View3D;
+class TaskRunner;
+
+class MainWindow : public QMainWindow {
+  Q_OBJECT
+ public:
+  MainWindow();
+  /// Opens a series in the background; `then` runs on the GUI thread after success.
+  void open_path(const QString& path, std::function<void()> then = {});
+  void go_to_section(int position);
+  const Document& document() const { return doc_; }
+
+ protected:
+  void dragEnterEvent(QDragEnterEvent* e) override;
+  void dropEvent(QDropEvent* e) override;
+
+ private:
+  void build_menus();
+  void on_document_changed(std::uint32_t mask);
+  void refresh_object_list();
+  void refresh_recent_menu();
+  void set_visibility_of_selected(bool visible);
+  std::set<std::string> hidden_names() const;
+
+  Document doc_;
+  TaskRunner* tasks_;
+  SectionView* section_view_;
+  View3D* view3d_;
+  QTreeWidget* objects_;
+  QLineEdit* filter_;
+  QPlainTextEdit* info_;
+  QSlider* slider_;
+  QSpinBox* section_box_;
+  QMenu* recent_menu_;
+  QAction* undo_;
+  QAction* redo_;
+  QLabel* status_;
+};
+
+}  // namespace um::ui

@@ -1,0 +1,46 @@
+#pragma once
+// The 2-D view of one section: contours in object colours (filled translucent when closed),
+// zoom with the wheel, pan by dragging, click to select an object, and a scale bar in series
+// units. Coordinates are section coordinates, y up.
+#include <QGraphicsView>
+#include <memory>
+#include <set>
+#include <string>
+
+#include "model/series.h"
+
+class QGraphicsScene;
+
+namespace um::ui {
+
+class SectionView : public QGraphicsView {
+  Q_OBJECT
+ public:
+  explicit SectionView(QWidget* parent = nullptr);
+  void set_series(std::shared_ptr<const Series> series);
+  /// Shows the section at position `section` of Series::sections.
+  void show_section(int section);
+  int current_section() const { return current_; }
+  void set_hidden_objects(std::set<std::string> hidden);
+  void set_selected_object(const std::string& name);
+  void fit_all();
+
+ signals:
+  void object_clicked(QString name);
+
+ protected:
+  void wheelEvent(QWheelEvent* e) override;
+  void mousePressEvent(QMouseEvent* e) override;
+  void drawForeground(QPainter* painter, const QRectF& rect) override;
+
+ private:
+  void rebuild();
+  std::shared_ptr<const Series> series_;
+  QGraphicsScene* scene_;
+  int current_ = -1;
+  std::set<std::string> hidden_;
+  std::string selected_;
+  bool fitted_ = false;
+};
+
+}  // namespace um::ui

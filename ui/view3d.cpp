@@ -1,0 +1,152 @@
+#include "view3d.h"
+
+#include <QMouseEvent>
+#include <vtkActor.h>
+#include <vtkCamera.h>
+#include <vtkCellArray.h>
+#include <vtkCellData.h>
+#include <vtkCellPicker.h>
+#include <vtkGenericOpenGLRenderWindow.h>
+#include <vtkPlaneSource.h>
+#include <vtkPoints.h>
+#include <vtkPolyData.h>
+#include <vtkPolyDataMapper.h>
+#include <vtkProperty.h>
+#include <vtkRenderer.h>
+#include <vtkUnsignedCharArray.h>
+
+namespace um::ui {
+
+View3D::View3D(QWidget* parent) : QVTKOpenGLNativeWidget(parent) {
+  auto window = vtkSmartPointer<vtkGenericOpenGLRenderWindow>::New();
+  setRenderWindow(window);
+  renderer_ = vtkSmartPointer<vtkRenderer>::New();
+  renderer_->SetBackground(0.09, 0.09, 0.11);
+  renderer_->SetBackground2(0.18, 0.18, 0.22);
+  renderer_->GradientBackgroundOn();
+  window->AddRenderer(renderer_);
+  stack_actor_ = vtkSmartPointer<vtkActor>::New();
+  current_actor_ = vtkSmartPointer<vtkActor>::New();
+  plane_actor_ = vtkSmartPointer<vtkActor>::New();
+  for (auto& a : {stack_actor_, current_actor_, plane_actor_}) renderer_->AddActor(a);
+  current_actor_->SetPickable(false);
+  plane_actor_->SetPickable(false);
+}
+
+void View3D::set_series(std::shared_ptr<const Series> series) {
+  series_ = std::move(series);
+  current_ = series_ && !series_->sections.empty() ? 0 : -1;
+  rebuild_stack();
+  rebuild_current();
+  reset_camera();
+}
+
+void View3D::set_current_section(int section) {
+  current_ = section;
+  rebuild_current();
+  renderWindow()->Render();
+}
+
+void View3D::set_hidden_objects(std::set<std::string> hidden) {
+  hidden_ = std::move(hidden);
+  rebuild_stack();
+  rebuild_current();
+  renderWindow()->Render();
+}
+
+void View3D::reset_camera() {
+  renderer_->ResetCamera();
+  vtkCamera* cam = renderer_->GetActiveCamera();
+  cam->Elevation(-60);
+  cam->OrthogonalizeViewUp();
+  renderer_->ResetCamera();
+  renderWindow()->Render();
+}
+
+namespace {
+vtkSmartPointer<vtkPolyData> contour_lines(const Series& s, const std::set<std::string>& hidden,
+                                           int only_section,
+                                           std::vector<std::pair<int, std::string>>* owner) {
+  auto points = vtkSmartPointer<vtkPoints>::New();
+  auto lines = vtkSmartPointer<vtkCellArray>::New();
+  auto colors = vtkSmartPointer<vtkUnsignedCharArray>::New();
+  colors->SetNumberOfComponents(3);
+  colors->SetName("colors");
+  for (std::size_t si = 0; si < s.sections.size(); ++si) {
+    if (only_section >= 0 && static_cast<int>(si) != only_section) continue;
+    const Section& sec = s.sections[si];
+    for (const Contour& c : sec.contours) {
+      if (hidden.count(c.name) || c.points.size() < 2) continue;
+      const vtkIdType first = points->GetNumberOfPoints();
+      for (const Vec2& p : c.points) points->InsertNextPoint(p.x, p.y, sec.z);
+      const vtkIdType n = static_cast<vtkIdType>(c.points.size());
+      lines->InsertNextCell(c.closed ? n + 1 : n);
+      for (vtkIdType i = 0; i < n; ++i) lines->InsertCellPoint(first + i);
+      if (c.closed) lines->InsertCellPoint(first);
+      const unsigned char rgb[3] = {static_cast<unsigned char>(255 * std::clamp(c.border.r, 0.f, 1.f)),
+                                    static_cast<unsigned char>(255 * std::clamp(c.border.g, 0.f, 1.f)),
+                                    static_cast<unsigned char>(255 * std::clamp(c.border.b, 0.f, 1.f))};
+      colors->InsertNextTypedTuple(rgb);
+      if (owner) owner->emplace_back(static_cast<int>(si), c.name);
+    }
+  }
+  auto poly = vtkSmartPointer<vtkPolyData>::New();
+  poly->SetPoints(points);
+  poly->SetLines(lines);
+  poly->GetCellData()->SetScalars(colors);
+  return poly;
+}
+}  // namespace
+
+void View3D::rebuild_stack() {
+  cell_owner_.clear();
+  if (!series_) return;
+  auto mapper = vtkSmartPointer<vtkPolyDataMapper>::New();
+  mapper->SetInputData(contour_lines(*series_, hidden_, -1, &cell_owner_));
+  stack_actor_->SetMapper(mapper);
+  stack_actor_->GetProperty()->SetOpacity(0.55);
+  stack_actor_->GetProperty()->SetLineWidth(1.0);
+}
+
+void View3D::rebuild_current() {
+  if (!series_ || current_ < 0 || current_ >= static_cast<int>(series_->sections.size())) return;
+  auto mapper = vtkSmartPointer<vtkPolyDataMapper>::New();
+  mapper->SetInputData(contour_lines(*series_, hidden_, current_, nullptr));
+  current_actor_->SetMapper(mapper);
+  current_actor_->GetProperty()->SetLineWidth(3.0);
+  const SeriesStats st = compute_stats(*series_);
+  if (st.bbox.empty()) return;
+  const double z = series_->sections[static_cast<std::size_t>(current_)].z;
+  auto plane = vtkSmartPointer<vtkPlaneSource>::New();
+  plane->SetOrigin(st.bbox.lo.x, st.bbox.lo.y, z);
+  plane->SetPoint1(st.bbox.hi.x, st.bbox.lo.y, z);
+  plane->SetPoint2(st.bbox.lo.x, st.bbox.hi.y, z);
+  auto pm = vtkSmartPointer<vtkPolyDataMapper>::New();
+  pm->SetInputConnection(plane->GetOutputPort());
+  plane_actor_->SetMapper(pm);
+  plane_actor_->GetProperty()->SetColor(0.4, 0.6, 1.0);
+  plane_actor_->GetProperty()->SetOpacity(0.15);
+}
+
+void View3D::mousePressEvent(QMouseEvent* e) {
+  press_pos_ = e->pos();
+  QVTKOpenGLNativeWidget::mousePressEvent(e);
+}
+
+void View3D::mouseReleaseEvent(QMouseEvent* e) {
+  QVTKOpenGLNativeWidget::mouseReleaseEvent(e);
+  if (e->button() != Qt::LeftButton || (e->pos() - press_pos_).manhattanLength() > 3) return;
+  const double ratio = devicePixelRatioF();
+  const int x = static_cast<int>(e->pos().x() * ratio);
+  const int y = static_cast<int>((height() - e->pos().y() - 1) * ratio);
+  auto picker = vtkSmartPointer<vtkCellPicker>::New();
+  picker->SetTolerance(0.005);
+  if (picker->Pick(x, y, 0, renderer_) && picker->GetActor() == stack_actor_) {
+    const vtkIdType cell = picker->GetCellId();
+    if (cell >= 0 && static_cast<std::size_t>(cell) < cell_owner_.size())
+      emit contour_clicked(cell_owner_[static_cast<std::size_t>(cell)].first,
+                           QString::fromStdString(cell_owner_[static_cast<std::size_t>(cell)].second));
+  }
+}
+
+}  // namespace um::ui
