@@ -5,6 +5,8 @@
 #include <QMouseEvent>
 #include <QWheelEvent>
 #include <cmath>
+#include <map>
+#include <vector>
 
 namespace um::ui {
 
@@ -63,20 +65,40 @@ void SectionView::rebuild() {
   scene_->clear();
   if (!series_ || current_ < 0) return;
   const Section& sec = series_->sections[static_cast<std::size_t>(current_)];
+  // One even-odd path per object, so that nested contours (holes) show as holes.
+  std::map<std::string, std::pair<QPainterPath, const Contour*>> regions;
+  std::vector<std::string> order;
   for (const Contour& c : sec.contours) {
     if (hidden_.count(c.name) || c.points.size() < 2) continue;
     QPainterPath path;
     path.moveTo(c.points[0].x, c.points[0].y);
     for (std::size_t i = 1; i < c.points.size(); ++i) path.lineTo(c.points[i].x, c.points[i].y);
-    if (c.closed) path.closeSubpath();
-    auto* item = scene_->addPath(path);
     const bool selected = !selected_.empty() && c.name == selected_;
+    if (c.closed) {
+      path.closeSubpath();
+      auto [it, inserted] = regions.try_emplace(c.name, QPainterPath(), &c);
+      if (inserted) order.push_back(c.name);
+      it->second.first.addPath(path);
+      continue;
+    }
+    auto* item = scene_->addPath(path);
     QPen pen(selected ? QColor(Qt::white) : to_qcolor(c.border), selected ? 2.5 : 1.2);
     pen.setCosmetic(true);
     item->setPen(pen);
-    if (c.closed) item->setBrush(to_qcolor(c.fill, selected ? 110 : 60));
     item->setData(kNameRole, QString::fromStdString(c.name));
-    item->setToolTip(QString::fromStdString(c.name));
+    item->setToolTip(QString::fromStdString(c.name) + " (open trace)");
+  }
+  for (const std::string& name : order) {
+    auto& [path, first] = regions[name];
+    path.setFillRule(Qt::OddEvenFill);
+    auto* item = scene_->addPath(path);
+    const bool selected = !selected_.empty() && name == selected_;
+    QPen pen(selected ? QColor(Qt::white) : to_qcolor(first->border), selected ? 2.5 : 1.2);
+    pen.setCosmetic(true);
+    item->setPen(pen);
+    item->setBrush(to_qcolor(first->fill, selected ? 110 : 60));
+    item->setData(kNameRole, QString::fromStdString(name));
+    item->setToolTip(QString::fromStdString(name));
   }
   if (!fitted_) {
     fit_all();

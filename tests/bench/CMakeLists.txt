@@ -3,3 +3,8 @@
 add_executable(bench_open bench_open.cpp)
 target_link_libraries(bench_open PRIVATE um_io)
 target_compile_definitions(bench_open PRIVATE ULTRAMESH_SHARED_DATA="${ULTRAMESH_SHARED_DATA}")
+
+add_executable(bench_labels bench_labels.cpp)
+target_link_libraries(bench_labels PRIVATE um_io ZLIB::ZLIB)
+target_compile_definitions(bench_labels PRIVATE ULTRAMESH_SHARED_DATA="${ULTRAMESH_SHARED_DATA}"
+                                               ULTRAMESH_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
