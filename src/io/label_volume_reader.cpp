@@ -1024,6 +1024,15 @@ Series read_label_volume(const std::filesystem::path& path, const LabelVolumeOpt
   progress.begin_stage("Reading label volume");
   const int nx = info.nx, ny = info.ny, nz = info.nz;
   const std::size_t npix = static_cast<std::size_t>(nx) * ny;
+  // One slice is held as 64-bit labels while it is traced; refuse slices that cannot fit rather
+  // than failing in an allocation (a corrupt header often states absurd sizes).
+  constexpr std::size_t kMaxSlicePixels = std::size_t{1} << 28;  // 16384 x 16384, 2 GiB as uint64
+  if (npix > kMaxSlicePixels)
+    throw InvalidInput(file, 0,
+                       "a z slice of " + std::to_string(nx) + " x " + std::to_string(ny) +
+                           " pixels is larger than the reader handles (" +
+                           std::to_string(kMaxSlicePixels) + " pixels)",
+                       "check the sizes in the header, or crop the volume into tiles");
   const unsigned hw = std::thread::hardware_concurrency();
   const int threads = (hw >= 2 && nz >= 2 && npix >= 4096) ? 2 : 1;
   // Batches of a few slices (bounded memory: at most ~64 MB of uint64 pixels per batch).

@@ -1,6 +1,7 @@
 #include <cmath>
 #include <fstream>
 
+#include "algo/phantom.h"
 #include "core/errors.h"
 #include "io/readers.h"
 #include "model/object.h"
@@ -267,4 +268,22 @@ TEST(Reconstruct, CancelStopsReading) {
   Progress p;
   p.cancel();
   EXPECT_THROW(read_reconstruct(ser, p), Cancelled);
+}
+
+TEST(Reconstruct, RoundTripPhantomWithAffineAndNonLinearSections) {
+  for (std::uint64_t seed : {1u, 2u, 3u}) {
+    PhantomOptions o;
+    o.seed = seed;
+    o.sections = 40;
+    const Series a = generate_phantom(o);
+    Progress p;
+    const fs::path dir = test::temp_dir("phantom" + std::to_string(seed));
+    write_reconstruct(a, dir, "phantom", p);
+    const Series b = read_reconstruct(dir / "phantom.ser", p);
+    expect_same_contours(a, b, 1e-12);
+    std::size_t non_affine = 0;
+    for (const Section& s : b.sections)
+      for (const Contour& c : s.contours) non_affine += !c.transform.is_affine();
+    EXPECT_GT(non_affine, 0u);
+  }
 }
