@@ -22,6 +22,7 @@ add_library(um_io STATIC
   io/label_volume_reader.cpp
   io/label_polygons.cpp
   io/read_any.cpp
+  io/mesh_io.cpp
 )
 target_link_libraries(um_io PUBLIC um_core
   PRIVATE pugixml::pugixml nlohmann_json::nlohmann_json ZLIB::ZLIB TIFF::TIFF
@@ -29,19 +30,22 @@ target_link_libraries(um_io PUBLIC um_core
 target_include_directories(um_io PRIVATE ${HDF5_C_INCLUDE_DIRS})
 
 # um_algo: algorithms. CGAL goes only into the .cpp files of this library.
+find_package(CGAL REQUIRED)
 add_library(um_algo STATIC
   algo/phantom.cpp
+  algo/verify.cpp
+  algo/contour_validity.cpp
 )
-target_link_libraries(um_algo PUBLIC um_core)
+target_link_libraries(um_algo PUBLIC um_core PRIVATE CGAL::CGAL)
 
 # um_ops: operations described once for the CLI and the GUI.
 add_library(um_ops STATIC
   ops/info.cpp
 )
-target_link_libraries(um_ops PUBLIC um_core PRIVATE nlohmann_json::nlohmann_json)
+target_link_libraries(um_ops PUBLIC um_core um_algo PRIVATE nlohmann_json::nlohmann_json)
 
 add_executable(ultramesh-cli
   cli/main.cpp
   cli/console_progress.cpp
 )
-target_link_libraries(ultramesh-cli PRIVATE um_ops um_io um_algo CLI11::CLI11)
+target_link_libraries(ultramesh-cli PRIVATE um_ops um_io um_algo CLI11::CLI11 nlohmann_json::nlohmann_json)

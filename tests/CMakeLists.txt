@@ -11,6 +11,9 @@ add_executable(um_tests
   unit/test_label_volume.cpp
   unit/test_phantom.cpp
   unit/test_fuzz.cpp
+  unit/test_mesh_io.cpp
+  unit/test_verify.cpp
+  unit/test_contour_validity.cpp
 )
 target_link_libraries(um_tests PRIVATE um_io um_algo GTest::gtest)
 target_include_directories(um_tests PRIVATE ${CMAKE_CURRENT_SOURCE_DIR}/unit)

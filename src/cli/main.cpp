@@ -1,13 +1,19 @@
 // ultramesh-cli: the headless front end of the engine.
 #include <CLI/CLI.hpp>
+#include <nlohmann/json.hpp>
 
 #include <chrono>
 #include <fstream>
+#include <iomanip>
 #include <iostream>
+#include <new>
+#include <sstream>
 
 #include "algo/phantom.h"
+#include "algo/verify.h"
 #include "cli/console_progress.h"
 #include "core/errors.h"
+#include "io/mesh_io.h"
 #include "io/readers.h"
 #include "ops/info.h"
 
@@ -61,7 +67,9 @@ int main(int argc, char** argv) {
   auto* info = app.add_subcommand("info", "Sections, objects, contours, points, units, z range, bounding box and skipped items of a series");
   info->add_option("PATH", info_path, "Series to read")->required();
   info->add_flag("--json", info_json_flag, "Print one JSON object (keys sections, objects, contours, points, units, z_min, z_max, skipped, ...)");
-  info->add_option("--max-items", info_max, "Skipped items to list (0 = all)")->capture_default_str();
+  info->add_option("--max-items", info_max, "Skipped items and problems to list (0 = all)")->capture_default_str();
+  bool info_check = false;
+  info->add_flag("--check", info_check, "Also check every closed contour (exact predicates): self-intersecting, zero-area, repeated points");
   add_input_options(info, common);
 
   // phantom
@@ -94,14 +102,82 @@ int main(int argc, char** argv) {
   pipeline->add_option("-o,--output", pipe_out, "Output folder")->required();
   add_input_options(pipeline, common);
 
+  // verify
+  std::vector<std::string> verify_paths;
+  bool verify_json = false;
+  auto* verify = app.add_subcommand("verify", "Certify surface meshes (.obj .off .ply .stl .mesh): closed, manifold, outward, no self-intersections; exit 0 all pass, 1 some fail, 2 unreadable");
+  verify->add_option("MESH", verify_paths, "Mesh files")->required();
+  verify->add_flag("--json", verify_json, "Print a JSON array, one object per mesh object");
+
   CLI11_PARSE(app, argc, argv);
 
   cli::ConsoleProgress progress(common.quiet);
   progress.cancel_on_interrupt();
+  if (*verify) {
+    bool all_ok = true, unreadable = false;
+    nlohmann::json arr = nlohmann::json::array();
+    for (const auto& path : verify_paths) {
+      std::vector<NamedMesh> meshes;
+      try {
+        meshes = read_meshes(path);
+      } catch (const Error& e) {
+        std::cerr << "error: " << e.what() << "\n";
+        unreadable = true;
+        if (verify_json) arr.push_back({{"file", path}, {"error", e.what()}});
+        continue;
+      }
+      for (const auto& nm : meshes) {
+        MeshCertificate c;
+        try {
+          c = certify_mesh(nm.mesh, progress);
+        } catch (const Cancelled&) {
+          std::cerr << "cancelled\n";
+          return 130;
+        }
+        all_ok = all_ok && c.ok();
+        if (verify_json) {
+          arr.push_back({{"file", path}, {"object", nm.name}, {"ok", c.ok()},
+                         {"vertices", c.vertices}, {"triangles", c.triangles},
+                         {"closed", c.closed}, {"manifold", c.manifold},
+                         {"oriented_outward", c.oriented_outward},
+                         {"self_intersection_free", c.self_intersection_free},
+                         {"boundary_edges", c.boundary_edges},
+                         {"non_manifold_edges", c.non_manifold_edges},
+                         {"non_manifold_vertices", c.non_manifold_vertices},
+                         {"inconsistent_edges", c.inconsistent_edges},
+                         {"degenerate_triangles", c.degenerate_triangles},
+                         {"self_intersecting_pairs", c.self_intersecting_pairs},
+                         {"components", c.components}, {"genus", c.genus},
+                         {"area", c.area}, {"volume", c.volume},
+                         {"min_angle_deg", c.min_angle_deg}, {"max_angle_deg", c.max_angle_deg},
+                         {"problems", c.problems}});
+        } else {
+          std::ostringstream line;
+          line << std::setprecision(6) << (c.ok() ? "PASS " : "FAIL ") << path << " [" << nm.name
+               << "] triangles=" << c.triangles << " closed=" << (c.closed ? "yes" : "no")
+               << " manifold=" << (c.manifold ? "yes" : "no")
+               << " oriented=" << (c.oriented_outward ? "yes" : "no")
+               << " self-intersections=" << c.self_intersecting_pairs
+               << " genus=" << (c.closed && c.manifold ? std::to_string(c.genus) : std::string("n/a"))
+               << " components=" << c.components << " area=" << c.area << " volume=" << c.volume
+               << " min-angle=" << c.min_angle_deg;
+          std::cout << line.str() << "\n";
+          for (const auto& p : c.problems) std::cout << "  problem: " << p << "\n";
+        }
+      }
+    }
+    const int rc = unreadable ? 2 : all_ok ? 0 : 1;
+    if (verify_json) std::cout << arr.dump(2) << "\n";
+    else std::cout << "verdict: " << (rc == 0 ? "PASS" : rc == 1 ? "FAIL" : "FAIL (unreadable input)") << "\n";
+    return rc;
+  }
   try {
     if (*info) {
       Series s = read_any(info_path, progress, common.label_options());
-      std::cout << (info_json_flag ? ops::info_json(s, info_max) + "\n" : ops::info_text(s, info_max));
+      ContourValidityReport validity;
+      if (info_check) validity = check_contours(s, progress);
+      const ContourValidityReport* v = info_check ? &validity : nullptr;
+      std::cout << (info_json_flag ? ops::info_json(s, info_max, v) + "\n" : ops::info_text(s, info_max, v));
     } else if (*phantom) {
       Series s = generate_phantom(po);
       auto warnings = write_reconstruct(s, phantom_out, "phantom", progress);
@@ -125,7 +201,7 @@ int main(int argc, char** argv) {
       summary += ops::info_text(s, 50);
       summary += "\nread in " + std::to_string(read_s) + " s\n";
       summary += "wrote: info.json, series/" + s.name + ".ser (RECONSTRUCT copy)\n";
-      summary += "not yet in this release: surface reconstruction (issue 3), forests with gap (issue 4)\n";
+      summary += "not yet in this release: surface reconstruction, intersection-free forests with a gap, exports\n";
       write_file(fs::path(pipe_out) / "summary.txt", summary);
       std::cout << summary;
     }
@@ -134,6 +210,9 @@ int main(int argc, char** argv) {
     return 130;
   } catch (const Error& e) {
     std::cerr << "error: " << e.what() << "\n";
+    return 1;
+  } catch (const std::bad_alloc&) {
+    std::cerr << "error: out of memory (the input may state sizes larger than it holds)\n";
     return 1;
   } catch (const std::exception& e) {
     std::cerr << "internal error: " << e.what() << "\n";

@@ -7,17 +7,14 @@
 
 #include "core/errors.h"
 #include "io/readers.h"
+#include "io/text_scan.h"
 
 namespace um {
 namespace {
 
 namespace fs = std::filesystem;
 
-void put_number(std::string& out, double v) {
-  char buf[64];
-  auto r = std::to_chars(buf, buf + sizeof buf, v);
-  out.append(buf, r.ptr);
-}
+void put_number(std::string& out, double v) { io::append_number(out, v); }
 
 // RECONSTRUCT reads attributes by substring search and does not decode entities, so the
 // characters that would break its parser (and XML) are replaced.
@@ -109,9 +106,7 @@ std::vector<std::string> write_reconstruct(const Series& series, const fs::path&
     put_number(t, series.default_thickness);
     attr("defaultThickness", t);
     std::string o;
-    put_number(o, series.offset3d.x); o += ' ';
-    put_number(o, series.offset3d.y); o += ' ';
-    put_number(o, series.offset3d.z);
+    io::append_xyz(o, series.offset3d.x, series.offset3d.y, series.offset3d.z);
     attr("offset3D", o);
   }
   ser += ">\n";

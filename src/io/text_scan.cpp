@@ -106,6 +106,20 @@ bool parse_int(std::string_view text, long long& value) {
   return res.ec == std::errc() && res.ptr == text.data() + text.size();
 }
 
+void append_number(std::string& out, double v) {
+  char buf[64];
+  const auto r = std::to_chars(buf, buf + sizeof buf, v);
+  out.append(buf, r.ptr);
+}
+
+void append_xyz(std::string& out, double x, double y, double z) {
+  append_number(out, x);
+  out += ' ';
+  append_number(out, y);
+  out += ' ';
+  append_number(out, z);
+}
+
 std::size_t sanitize_xml(std::string& text) {
   std::size_t changes = 0;
   std::string out;

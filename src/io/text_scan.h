@@ -39,6 +39,11 @@ bool scan_points(std::string_view text, std::vector<Vec2>& out, std::size_t* bad
 bool parse_double(std::string_view text, double& value);
 bool parse_int(std::string_view text, long long& value);
 
+/// Appends the shortest decimal that reads back to exactly `v`.
+void append_number(std::string& out, double v);
+/// Appends "x y z" (shortest decimals, one space between).
+void append_xyz(std::string& out, double x, double y, double z);
+
 /// Replaces control characters other than tab, CR and LF by spaces, and '&' that does not
 /// start an XML entity by "&amp;", so that real files with such bytes parse. Returns the
 /// number of replacements.

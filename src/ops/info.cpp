@@ -36,7 +36,8 @@ std::map<std::string, std::size_t> by_reason(const Series& s) {
 }
 }  // namespace
 
-std::string info_json(const Series& series, std::size_t max_items) {
+std::string info_json(const Series& series, std::size_t max_items,
+                      const ContourValidityReport* validity) {
   const SeriesStats st = compute_stats(series);
   json j;
   j["sections"] = st.sections;
@@ -69,10 +70,26 @@ std::string info_json(const Series& series, std::size_t max_items) {
     items.push_back({{"file", k.file}, {"line", k.line}, {"item", k.item}, {"reason", k.reason}});
   }
   j["skipped_items"] = items;
+  if (validity) {
+    json v;
+    v["checked"] = validity->checked;
+    v["repeated_points"] = validity->repeated_points;
+    v["zero_area"] = validity->zero_area;
+    v["self_intersecting"] = validity->self_intersecting;
+    json list = json::array();
+    for (const ContourProblem& p : validity->problems) {
+      if (max_items && list.size() >= max_items) break;
+      list.push_back({{"section", p.section_index}, {"object", p.object}, {"file", p.file},
+                      {"line", p.line}, {"kind", p.kind}, {"detail", p.detail}});
+    }
+    v["problems"] = list;
+    j["contour_problems"] = v;
+  }
   return j.dump(2, ' ', false, json::error_handler_t::replace);
 }
 
-std::string info_text(const Series& series, std::size_t max_items) {
+std::string info_text(const Series& series, std::size_t max_items,
+                      const ContourValidityReport* validity) {
   const SeriesStats st = compute_stats(series);
   std::ostringstream o;
   o << series.name << " (" << series.format << ", " << series.source_path << ")\n";
@@ -99,6 +116,21 @@ std::string info_text(const Series& series, std::size_t max_items) {
     o << "    " << k.file;
     if (k.line > 0) o << ":" << k.line;
     o << ": " << k.item << ": " << k.reason << "\n";
+  }
+  if (validity) {
+    o << "  contour check " << validity->checked << " closed contours: " << validity->self_intersecting
+      << " self-intersecting, " << validity->zero_area << " zero-area, " << validity->repeated_points
+      << " with repeated points\n";
+    std::size_t n = 0;
+    for (const ContourProblem& p : validity->problems) {
+      if (max_items && n++ >= max_items) {
+        o << "    ... (" << validity->problems.size() - max_items << " more; use --json for all)\n";
+        break;
+      }
+      o << "    " << p.file;
+      if (p.line > 0) o << ":" << p.line;
+      o << ": section " << p.section_index << ", '" << p.object << "': " << p.kind << " (" << p.detail << ")\n";
+    }
   }
   for (const std::string& w : series.warnings) o << "  warning: " << w << "\n";
   return o.str();

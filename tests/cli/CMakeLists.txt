@@ -35,6 +35,29 @@ add_test(NAME cli.phantom_deterministic
                  -P ${CMAKE_CURRENT_SOURCE_DIR}/phantom_deterministic.cmake)
 set_tests_properties(cli.phantom_deterministic PROPERTIES LABELS cli)
 
+# verify: a watertight shared mesh passes (exit 0); a broken neuropil mesh fails (exit 1) with
+# its problem named. The shell prints the exit status so that the regex can check it.
+if(EXISTS ${DATA}/meshes/watertight/elk.off)
+  add_test(NAME cli.verify_watertight COMMAND ${CLI} -q verify ${DATA}/meshes/watertight/elk.off)
+  set_tests_properties(cli.verify_watertight PROPERTIES LABELS cli
+    PASS_REGULAR_EXPRESSION "PASS .*elk.off.*closed=yes manifold=yes oriented=yes self-intersections=0 genus=1.*verdict: PASS")
+endif()
+find_program(SYSTEM_SH NAMES sh)
+if(SYSTEM_SH AND EXISTS ${DATA}/meshes/neuropil_kinney/meshheal/a001.mesh)
+  add_test(NAME cli.verify_broken_neuropil
+           COMMAND ${SYSTEM_SH} -c "\"$0\" -q verify \"$1\"; echo \"exit status $?\""
+                   ${CLI} ${DATA}/meshes/neuropil_kinney/meshheal/a001.mesh)
+  set_tests_properties(cli.verify_broken_neuropil PROPERTIES LABELS cli
+    PASS_REGULAR_EXPRESSION "FAIL .*a001.mesh.*problem: [0-9]+ boundary edges.*verdict: FAIL.*exit status 1")
+endif()
+if(SYSTEM_SH)
+  add_test(NAME cli.verify_unreadable
+           COMMAND ${SYSTEM_SH} -c "\"$0\" -q verify \"$1\"; echo \"exit status $?\""
+                   ${CLI} /nonexistent/mesh.obj)
+  set_tests_properties(cli.verify_unreadable PROPERTIES LABELS cli
+    PASS_REGULAR_EXPRESSION "exit status 2")
+endif()
+
 # The application opens the sample and writes a screenshot (label gui; needs xvfb-run).
 find_program(XVFB_RUN xvfb-run)
 if(TARGET ultramesh AND XVFB_RUN)
