@@ -35,12 +35,14 @@ add_library(um_algo STATIC
   algo/phantom.cpp
   algo/verify.cpp
   algo/contour_validity.cpp
+  algo/tiler.cpp
 )
 target_link_libraries(um_algo PUBLIC um_core PRIVATE CGAL::CGAL)
 
 # um_ops: operations described once for the CLI and the GUI.
 add_library(um_ops STATIC
   ops/info.cpp
+  ops/reconstruct.cpp
 )
 target_link_libraries(um_ops PUBLIC um_core um_algo PRIVATE nlohmann_json::nlohmann_json)
 

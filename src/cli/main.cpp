@@ -4,11 +4,13 @@
 
 #include <chrono>
 #include <fstream>
+#include <functional>
 #include <iomanip>
 #include <iostream>
 #include <new>
 #include <sstream>
 
+#include "algo/contour_validity.h"
 #include "algo/phantom.h"
 #include "algo/verify.h"
 #include "cli/console_progress.h"
@@ -16,6 +18,7 @@
 #include "io/mesh_io.h"
 #include "io/readers.h"
 #include "ops/info.h"
+#include "ops/reconstruct.h"
 
 namespace fs = std::filesystem;
 using namespace um;
@@ -46,6 +49,26 @@ void write_file(const fs::path& p, const std::string& text) {
   if (!f) throw IoError(p.string() + ": cannot create the file");
   f << text;
   if (!f) throw IoError(p.string() + ": write failed");
+}
+
+/// Runs a command, turning errors into messages and exit codes: 0 ok, 1 bad input or a failed
+/// check, 3 internal error, 130 cancelled.
+int guarded(const std::function<int()>& command) {
+  try {
+    return command();
+  } catch (const Cancelled&) {
+    std::cerr << "cancelled\n";
+    return 130;
+  } catch (const Error& e) {
+    std::cerr << "error: " << e.what() << "\n";
+    return 1;
+  } catch (const std::bad_alloc&) {
+    std::cerr << "error: out of memory (the input may state sizes larger than it holds)\n";
+    return 1;
+  } catch (const std::exception& e) {
+    std::cerr << "internal error: " << e.what() << "\n";
+    return 3;
+  }
 }
 
 }  // namespace
@@ -102,6 +125,21 @@ int main(int argc, char** argv) {
   pipeline->add_option("-o,--output", pipe_out, "Output folder")->required();
   add_input_options(pipeline, common);
 
+  // reconstruct
+  std::string rec_in, rec_out, rec_format = "obj", rec_sections, rec_window;
+  bool rec_single = false, rec_no_certify = false;
+  ops::ReconstructOptions ro;
+  auto* reconstruct = app.add_subcommand("reconstruct", "Tile each object's contours into a closed, manifold surface and certify it; writes meshes and report.json/report.csv");
+  reconstruct->add_option("SERIES", rec_in, "Series to read")->required();
+  reconstruct->add_option("-o,--output", rec_out, "Output folder")->required();
+  reconstruct->add_option("--objects", ro.objects_regex, "Only objects whose name matches this regular expression");
+  reconstruct->add_option("--sections", rec_sections, "Section numbers FIRST:LAST (inclusive)");
+  reconstruct->add_option("--window", rec_window, "Only objects with a contour meeting X0,Y0,X1,Y1 (series units)");
+  reconstruct->add_option("--format", rec_format, "Mesh format: obj, off, ply or stl")->check(CLI::IsMember({"obj", "off", "ply", "stl"}))->capture_default_str();
+  reconstruct->add_flag("--single-file", rec_single, "All objects in one OBJ file (one 'o' group each)");
+  reconstruct->add_flag("--no-certify", rec_no_certify, "Skip the certificate (faster; report has no verdicts)");
+  add_input_options(reconstruct, common);
+
   // verify
   std::vector<std::string> verify_paths;
   bool verify_json = false;
@@ -113,6 +151,71 @@ int main(int argc, char** argv) {
 
   cli::ConsoleProgress progress(common.quiet);
   progress.cancel_on_interrupt();
+  if (*reconstruct) {
+    return guarded([&]() -> int {
+      if (!rec_sections.empty()) {
+        const auto colon = rec_sections.find(':');
+        if (colon == std::string::npos) throw InvalidInput("", 0, "--sections must be FIRST:LAST", "e.g. --sections 10:40");
+        ro.first_section = std::stoi(rec_sections.substr(0, colon));
+        ro.last_section = std::stoi(rec_sections.substr(colon + 1));
+      }
+      if (!rec_window.empty()) {
+        std::vector<double> v;
+        std::stringstream ss(rec_window);
+        std::string tok;
+        while (std::getline(ss, tok, ',')) v.push_back(std::stod(tok));
+        if (v.size() != 4) throw InvalidInput("", 0, "--window must be X0,Y0,X1,Y1", "four numbers separated by commas");
+        Box2 w;
+        w.extend(Vec2{v[0], v[1]});
+        w.extend(Vec2{v[2], v[3]});
+        ro.window = w;
+      }
+      ro.certify = !rec_no_certify;
+      if (rec_single && rec_format != "obj") throw InvalidInput("", 0, "--single-file needs --format obj");
+      const Series s = read_any(rec_in, progress, common.label_options());
+      const ops::ReconstructResult r = ops::reconstruct(s, ro, progress);
+      fs::create_directories(rec_out);
+      std::vector<NamedMesh> meshes;
+      for (const auto& o : r.objects)
+        if (!o.tiled.failed) meshes.push_back({o.name, o.tiled.mesh});
+      auto safe = [](std::string n) {
+        for (char& c : n)
+          if (!(std::isalnum(static_cast<unsigned char>(c)) || c == '-' || c == '_' || c == '.')) c = '_';
+        return n;
+      };
+      if (rec_single) {
+        std::vector<const NamedMesh*> all;
+        for (const auto& m : meshes) all.push_back(&m);
+        write_obj(all, fs::path(rec_out) / (safe(s.name) + ".obj"));
+      } else {
+        for (const auto& m : meshes) {
+          const fs::path p = fs::path(rec_out) / (safe(m.name) + "." + rec_format);
+          if (rec_format == "obj") write_obj({&m}, p);
+          else if (rec_format == "off") write_off(m, p);
+          else if (rec_format == "ply") write_ply(m, p);
+          else write_stl(m, p);
+        }
+      }
+      write_file(fs::path(rec_out) / "report.json", ops::report_json(s, r));
+      write_file(fs::path(rec_out) / "report.csv", ops::report_csv(r));
+      std::size_t ok = 0, failed = 0, tris = 0;
+      for (const auto& o : r.objects) {
+        const bool good = !o.tiled.failed && (!ro.certify || o.certificate.ok());
+        (good ? ok : failed)++;
+        tris += o.tiled.mesh.num_triangles();
+        if (!good) {
+          std::cerr << "object '" << o.name << "': " << (o.tiled.failed ? "not reconstructed" : "certificate failed");
+          if (o.tiled.failed) std::cerr << ": " << o.tiled.failure;
+          else if (!o.certificate.problems.empty()) std::cerr << ": " << o.certificate.problems.front();
+          std::cerr << "\n";
+        }
+      }
+      std::cout << r.objects.size() << " objects: " << ok << " ok, " << failed << " failed; " << tris
+                << " triangles; tiling " << r.tile_seconds << " s, certificate " << r.certify_seconds
+                << " s; report in " << (fs::path(rec_out) / "report.json").string() << "\n";
+      return failed ? 1 : 0;
+    });
+  }
   if (*verify) {
     bool all_ok = true, unreadable = false;
     nlohmann::json arr = nlohmann::json::array();
@@ -171,7 +274,7 @@ int main(int argc, char** argv) {
     else std::cout << "verdict: " << (rc == 0 ? "PASS" : rc == 1 ? "FAIL" : "FAIL (unreadable input)") << "\n";
     return rc;
   }
-  try {
+  return guarded([&]() -> int {
     if (*info) {
       Series s = read_any(info_path, progress, common.label_options());
       ContourValidityReport validity;
@@ -195,28 +298,41 @@ int main(int argc, char** argv) {
       Series s = read_any(pipe_in, progress, common.label_options());
       const double read_s = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
       fs::create_directories(pipe_out);
-      write_file(fs::path(pipe_out) / "info.json", ops::info_json(s));
+      ContourValidityReport validity = check_contours(s, progress);
+      write_file(fs::path(pipe_out) / "info.json", ops::info_json(s, 0, &validity));
       write_reconstruct(s, fs::path(pipe_out) / "series", s.name, progress);
+      const auto t1 = std::chrono::steady_clock::now();
+      const ops::ReconstructResult rec = ops::reconstruct(s, ops::ReconstructOptions{}, progress);
+      const double rec_s = std::chrono::duration<double>(std::chrono::steady_clock::now() - t1).count();
+      std::vector<NamedMesh> meshes;
+      std::size_t ok = 0, tris = 0;
+      for (const auto& o : rec.objects)
+        if (!o.tiled.failed) {
+          meshes.push_back({o.name, o.tiled.mesh});
+          ok += o.certificate.ok();
+          tris += o.tiled.mesh.num_triangles();
+        }
+      std::vector<const NamedMesh*> all;
+      for (const auto& m : meshes) all.push_back(&m);
+      write_obj(all, fs::path(pipe_out) / "surfaces.obj");
+      write_file(fs::path(pipe_out) / "report.json", ops::report_json(s, rec));
+      write_file(fs::path(pipe_out) / "report.csv", ops::report_csv(rec));
       std::string summary = "Ultramesh pipeline summary\n==========================\n";
-      summary += ops::info_text(s, 50);
+      summary += ops::info_text(s, 50, &validity);
       summary += "\nread in " + std::to_string(read_s) + " s\n";
-      summary += "wrote: info.json, series/" + s.name + ".ser (RECONSTRUCT copy)\n";
-      summary += "not yet in this release: surface reconstruction, intersection-free forests with a gap, exports\n";
+      summary += "surfaces: " + std::to_string(rec.objects.size()) + " objects, " + std::to_string(ok) +
+                 " certified (closed, manifold, outward, no self-intersections), " + std::to_string(tris) +
+                 " triangles, in " + std::to_string(rec_s) + " s\n";
+      for (const auto& o : rec.objects)
+        if (o.tiled.failed || !o.certificate.ok())
+          summary += "  not certified: " + o.name + ": " +
+                     (o.tiled.failed ? o.tiled.failure
+                                     : (o.certificate.problems.empty() ? std::string("?") : o.certificate.problems.front())) + "\n";
+      summary += "wrote: info.json, series/" + s.name + ".ser (RECONSTRUCT copy), surfaces.obj, report.json, report.csv\n";
+      summary += "not yet in this release: intersection-free forests with a gap between objects, cable models, MCell export\n";
       write_file(fs::path(pipe_out) / "summary.txt", summary);
       std::cout << summary;
     }
-  } catch (const Cancelled&) {
-    std::cerr << "cancelled\n";
-    return 130;
-  } catch (const Error& e) {
-    std::cerr << "error: " << e.what() << "\n";
-    return 1;
-  } catch (const std::bad_alloc&) {
-    std::cerr << "error: out of memory (the input may state sizes larger than it holds)\n";
-    return 1;
-  } catch (const std::exception& e) {
-    std::cerr << "internal error: " << e.what() << "\n";
-    return 3;
-  }
-  return 0;
+    return 0;
+  });
 }

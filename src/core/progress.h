@@ -27,7 +27,12 @@ class Progress {
   void set_total_weight(double total);
 
   void cancel() { cancelled_.store(true); }
-  bool cancelled() const { return cancelled_.load(std::memory_order_relaxed); }
+  bool cancelled() const {
+    return cancelled_.load(std::memory_order_relaxed) || (parent_ && parent_->cancelled());
+  }
+  /// Makes this progress report cancelled whenever `parent` is: for the inner steps of an
+  /// operation whose stages are reported by the parent. `parent` must outlive this object.
+  void follow_cancellation_of(const Progress* parent) { parent_ = parent; }
   void throw_if_cancelled() const {
     if (cancelled()) throw Cancelled();
   }
@@ -40,6 +45,7 @@ class Progress {
 
  private:
   std::atomic<bool> cancelled_{false};
+  const Progress* parent_ = nullptr;
   mutable std::mutex mutex_;
   std::string stage_;
   double total_weight_ = 1.0;

@@ -1,0 +1,569 @@
+// The slab tiler: see tiler.h for the construction and its guarantees.
+#include "algo/tiler.h"
+
+#include <CGAL/Box_intersection_d/Box_with_info_d.h>
+#include <CGAL/Constrained_Delaunay_triangulation_2.h>
+#include <CGAL/Exact_predicates_inexact_constructions_kernel.h>
+#include <CGAL/Polygon_2.h>
+#include <CGAL/Triangulation_face_base_with_info_2.h>
+#include <CGAL/Triangulation_vertex_base_with_info_2.h>
+#include <CGAL/box_intersection_d.h>
+
+#include <algorithm>
+#include <cstdio>
+#include <cmath>
+#include <deque>
+#include <limits>
+#include <map>
+#include <unordered_map>
+
+#include "core/errors.h"
+
+namespace um {
+namespace {
+
+using K = CGAL::Exact_predicates_inexact_constructions_kernel;
+using P2 = K::Point_2;
+using Ring = std::vector<Vec2>;
+
+struct VInfo {
+  int a = -1, b = -1;  // present in the lower (a) / upper (b) section's outline
+};
+struct FInfo {
+  bool visited = false;
+  bool in_a = false, in_b = false;
+  int component = -1;
+  int centroid = -1;  // 3-D vertex of the face's interior point
+};
+using Vb = CGAL::Triangulation_vertex_base_with_info_2<VInfo, K>;
+using Fbi = CGAL::Triangulation_face_base_with_info_2<FInfo, K>;
+using Fb = CGAL::Constrained_triangulation_face_base_2<K, Fbi>;
+using Tds = CGAL::Triangulation_data_structure_2<Vb, Fb>;
+using CDT = CGAL::Constrained_Delaunay_triangulation_2<K, Tds, CGAL::Exact_predicates_tag>;
+using VH = CDT::Vertex_handle;
+using FH = CDT::Face_handle;
+
+P2 p2(Vec2 v) { return {v.x, v.y}; }
+
+bool same_ring(const Ring& r, const Ring& s) {
+  if (r.size() != s.size()) return false;
+  const std::size_t n = r.size();
+  for (std::size_t off = 0; off < n; ++off) {
+    if (!(s[off] == r[0])) continue;
+    bool fwd = true, bwd = true;
+    for (std::size_t i = 0; i < n && (fwd || bwd); ++i) {
+      fwd = fwd && s[(off + i) % n] == r[i];
+      bwd = bwd && s[(off + n - i) % n] == r[i];
+    }
+    if (fwd || bwd) return true;
+  }
+  return false;
+}
+
+bool segments_cross(const P2& a, const P2& b, const P2& c, const P2& d) {
+  return CGAL::do_intersect(K::Segment_2(a, b), K::Segment_2(c, d));
+}
+
+// Points where the edges of `lo` and `hi` meet other than at shared endpoints, added to the
+// split lists of the edges concerned. Returns the number of split points added.
+using Splits = std::vector<std::vector<std::vector<Vec2>>>;  // [ring][edge] -> points
+
+/// Relative snap tolerance of constructed crossing points (1e-11 of the coordinate scale:
+/// 1e-11 um for coordinates in microns, far below any traced detail).
+constexpr double kSnap = 1e-11;
+
+std::size_t find_splits(const std::vector<Ring>& lo, const std::vector<Ring>& hi, Splits& slo, Splits& shi) {
+  using Box = CGAL::Box_intersection_d::Box_with_info_d<double, 2, std::pair<int, int>>;
+  auto boxes = [](const std::vector<Ring>& rings) {
+    std::vector<Box> out;
+    for (std::size_t r = 0; r < rings.size(); ++r)
+      for (std::size_t i = 0; i < rings[r].size(); ++i) {
+        const Vec2 a = rings[r][i], b = rings[r][(i + 1) % rings[r].size()];
+        double lo_[2] = {std::min(a.x, b.x), std::min(a.y, b.y)};
+        double hi_[2] = {std::max(a.x, b.x), std::max(a.y, b.y)};
+        out.emplace_back(lo_, hi_, std::make_pair(static_cast<int>(r), static_cast<int>(i)));
+      }
+    return out;
+  };
+  std::vector<Box> bl = boxes(lo), bh = boxes(hi);
+  std::size_t added = 0;
+  auto edge = [](const std::vector<Ring>& rings, std::pair<int, int> id) {
+    const Ring& r = rings[static_cast<std::size_t>(id.first)];
+    return std::make_pair(r[static_cast<std::size_t>(id.second)], r[(static_cast<std::size_t>(id.second) + 1) % r.size()]);
+  };
+  auto on_segment = [](Vec2 p, Vec2 a, Vec2 b) {
+    return !(p == a) && !(p == b) && CGAL::collinear(p2(a), p2(b), p2(p)) &&
+           CGAL::collinear_are_strictly_ordered_along_line(p2(a), p2(p), p2(b));
+  };
+  auto add = [&](Splits& s, std::pair<int, int> id, Vec2 p) {
+    s[static_cast<std::size_t>(id.first)][static_cast<std::size_t>(id.second)].push_back(p);
+    ++added;
+  };
+  CGAL::box_intersection_d(bl.begin(), bl.end(), bh.begin(), bh.end(), [&](const Box& x, const Box& y) {
+    const auto [a, b] = edge(lo, x.info());
+    const auto [c, d] = edge(hi, y.info());
+    if (!segments_cross(p2(a), p2(b), p2(c), p2(d))) return;
+    bool endpoint_case = false;
+    for (Vec2 q : {c, d})
+      if (on_segment(q, a, b)) { add(slo, x.info(), q); endpoint_case = true; }
+    for (Vec2 q : {a, b})
+      if (on_segment(q, c, d)) { add(shi, y.info(), q); endpoint_case = true; }
+    if (endpoint_case) return;
+    if (a == c || a == d || b == c || b == d) return;  // meet at a shared vertex
+    // A proper crossing: the rounded crossing point goes into both edges.
+    const long double dx1 = b.x - a.x, dy1 = b.y - a.y, dx2 = d.x - c.x, dy2 = d.y - c.y;
+    const long double den = dx1 * dy2 - dy1 * dx2;
+    if (den == 0) return;  // collinear overlaps are handled by the endpoint case
+    const long double t = ((c.x - a.x) * dy2 - (c.y - a.y) * dx2) / den;
+    Vec2 p{static_cast<double>(a.x + t * dx1), static_cast<double>(a.y + t * dy1)};
+    // A crossing within the snap tolerance of an endpoint is that endpoint: rounded crossing
+    // points of nearly parallel edges would otherwise cross again, without end.
+    const double eps = kSnap * (1 + std::max({std::abs(p.x), std::abs(p.y)}));
+    for (Vec2 q : {a, b, c, d})
+      if (std::abs(q.x - p.x) <= eps && std::abs(q.y - p.y) <= eps) p = q;
+    if (!(p == a) && !(p == b)) add(slo, x.info(), p);
+    if (!(p == c) && !(p == d)) add(shi, y.info(), p);
+  });
+  return added;
+}
+
+void apply_splits(std::vector<Ring>& rings, Splits& splits) {
+  for (std::size_t r = 0; r < rings.size(); ++r) {
+    Ring out;
+    const Ring& ring = rings[r];
+    for (std::size_t i = 0; i < ring.size(); ++i) {
+      const Vec2 a = ring[i], b = ring[(i + 1) % ring.size()];
+      out.push_back(a);
+      auto& pts = splits[r][i];
+      std::sort(pts.begin(), pts.end(), [&](Vec2 p, Vec2 q) {
+        return (p.x - a.x) * (b.x - a.x) + (p.y - a.y) * (b.y - a.y) <
+               (q.x - a.x) * (b.x - a.x) + (q.y - a.y) * (b.y - a.y);
+      });
+      for (const Vec2& p : pts)
+        if (!(p == out.back()) && !(p == b)) out.push_back(p);
+    }
+    rings[r] = std::move(out);
+  }
+}
+
+double seg_dist2(Vec2 p, Vec2 a, Vec2 b) {
+  const double dx = b.x - a.x, dy = b.y - a.y;
+  const double len2 = dx * dx + dy * dy;
+  double t = len2 > 0 ? ((p.x - a.x) * dx + (p.y - a.y) * dy) / len2 : 0;
+  t = std::clamp(t, 0.0, 1.0);
+  const double ex = a.x + t * dx - p.x, ey = a.y + t * dy - p.y;
+  return ex * ex + ey * ey;
+}
+
+class Builder {
+ public:
+  Builder(SurfaceMesh& mesh) : mesh_(mesh) {}
+
+  int section_vertex(int section, Vec2 p, double z) {
+    const Key k{section, p.x, p.y};
+    auto it = section_vertices_.find(k);
+    if (it != section_vertices_.end()) return it->second;
+    const int id = static_cast<int>(mesh_.add_vertex({p.x, p.y, z}));
+    section_vertices_.emplace(k, id);
+    return id;
+  }
+  int free_vertex(Vec3 p) { return static_cast<int>(mesh_.add_vertex(p)); }
+  void triangle(int a, int b, int c, bool reverse) {
+    if (reverse) std::swap(b, c);
+    mesh_.add_triangle(static_cast<std::uint32_t>(a), static_cast<std::uint32_t>(b), static_cast<std::uint32_t>(c));
+  }
+
+ private:
+  struct Key {
+    int section;
+    double x, y;
+    bool operator==(const Key& o) const { return section == o.section && x == o.x && y == o.y; }
+  };
+  struct Hash {
+    std::size_t operator()(const Key& k) const {
+      const std::size_t h1 = std::hash<double>()(k.x), h2 = std::hash<double>()(k.y);
+      return h1 ^ (h2 * 0x9e3779b97f4a7c15ull) ^ (static_cast<std::size_t>(k.section) * 0xc2b2ae3d27d4eb4full);
+    }
+  };
+  SurfaceMesh& mesh_;
+  std::unordered_map<Key, int, Hash> section_vertices_;
+};
+
+struct SlabLevels {
+  int section_lo = -1, section_hi = -1;  // -1: virtual (cap)
+  double z_lo = 0, z_hi = 0;
+};
+
+// Tiles one slab; returns false (with a reason) when the outlines still cross after augmentation.
+bool tile_slab(const std::vector<Ring>& lo, const std::vector<Ring>& hi, const SlabLevels& L,
+               Builder& out, std::size_t& walls, std::string& why) {
+  CDT cdt;
+  std::map<std::pair<const void*, const void*>, unsigned> flags;  // 1 = lower, 2 = upper
+  std::size_t distinct = 0;
+  auto insert_rings = [&](const std::vector<Ring>& rings, bool upper) {
+    for (const Ring& r : rings) {
+      std::vector<VH> vh;
+      vh.reserve(r.size());
+      for (std::size_t i = 0; i < r.size(); ++i) {
+        const std::size_t before = cdt.number_of_vertices();
+        VH v = cdt.insert(p2(r[i]));
+        if (cdt.number_of_vertices() > before) ++distinct;
+        (upper ? v->info().b : v->info().a) = 1;
+        vh.push_back(v);
+      }
+      for (std::size_t i = 0; i < vh.size(); ++i) {
+        VH a = vh[i], b = vh[(i + 1) % vh.size()];
+        cdt.insert_constraint(a, b);
+        const void* pa = &*a;
+        const void* pb = &*b;
+        flags[{std::min(pa, pb), std::max(pa, pb)}] ^= upper ? 2u : 1u;
+      }
+    }
+  };
+  insert_rings(lo, false);
+  insert_rings(hi, true);
+  if (cdt.number_of_vertices() != distinct) {
+    why = "outlines cross after inserting crossing points (" +
+          std::to_string(cdt.number_of_vertices() - distinct) + " new vertices";
+    for (auto v = cdt.finite_vertices_begin(); v != cdt.finite_vertices_end(); ++v)
+      if (v->info().a < 0 && v->info().b < 0) {
+        char buf[96];
+        std::snprintf(buf, sizeof buf, ", first at (%.17g, %.17g)", v->point().x(), v->point().y());
+        why += buf;
+        break;
+      }
+    why += ")";
+    return false;
+  }
+  auto edge_flags = [&](FH f, int i) -> unsigned {
+    const void* pa = &*f->vertex(CDT::ccw(i));
+    const void* pb = &*f->vertex(CDT::cw(i));
+    auto it = flags.find({std::min(pa, pb), std::max(pa, pb)});
+    return it == flags.end() ? 0u : it->second;
+  };
+  for (auto e = cdt.finite_edges_begin(); e != cdt.finite_edges_end(); ++e)
+    if (cdt.is_constrained(*e) && edge_flags(e->first, e->second) == 0 &&
+        flags.count({std::min<const void*>(&*e->first->vertex(CDT::ccw(e->second)), &*e->first->vertex(CDT::cw(e->second))),
+                     std::max<const void*>(&*e->first->vertex(CDT::ccw(e->second)), &*e->first->vertex(CDT::cw(e->second)))}) == 0) {
+      why = "a constraint was split during triangulation";
+      return false;
+    }
+
+  // Labels by flood fill from the outside: crossing an outline edge toggles that section.
+  std::deque<FH> queue;
+  for (auto f = cdt.all_faces_begin(); f != cdt.all_faces_end(); ++f) f->info() = FInfo{};
+  FH start = cdt.infinite_face();
+  start->info().visited = true;
+  queue.push_back(start);
+  while (!queue.empty()) {
+    FH f = queue.front();
+    queue.pop_front();
+    for (int i = 0; i < 3; ++i) {
+      FH g = f->neighbor(i);
+      if (g->info().visited) continue;
+      const unsigned fl = cdt.is_constrained({f, i}) ? edge_flags(f, i) : 0u;
+      g->info().visited = true;
+      g->info().in_a = f->info().in_a ^ ((fl & 1u) != 0);
+      g->info().in_b = f->info().in_b ^ ((fl & 2u) != 0);
+      queue.push_back(g);
+    }
+  }
+  auto is_domain = [&](FH f) { return !cdt.is_infinite(f) && f->info().in_a != f->info().in_b; };
+
+  // Components of the domain (they never cross a constrained edge).
+  struct Component {
+    std::vector<FH> faces;
+    std::vector<std::pair<Vec2, Vec2>> edges[2];  // boundary edges by level
+  };
+  std::vector<Component> comps;
+  for (auto f = cdt.finite_faces_begin(); f != cdt.finite_faces_end(); ++f) {
+    FH fh = f;
+    if (!is_domain(fh) || fh->info().component >= 0) continue;
+    Component c;
+    const int id = static_cast<int>(comps.size());
+    std::vector<FH> stack{fh};
+    fh->info().component = id;
+    while (!stack.empty()) {
+      FH g = stack.back();
+      stack.pop_back();
+      c.faces.push_back(g);
+      for (int i = 0; i < 3; ++i) {
+        FH n = g->neighbor(i);
+        if (!cdt.is_constrained({g, i}) && is_domain(n) && n->info().component < 0) {
+          n->info().component = id;
+          stack.push_back(n);
+        }
+      }
+    }
+    comps.push_back(std::move(c));
+  }
+  // The level (0 = lower section, 1 = upper) of a boundary edge seen from domain face f.
+  auto level = [&](FH f, int i) -> int {
+    FH g = f->neighbor(i);
+    const bool across_a = !cdt.is_infinite(g) && g->info().in_a;
+    const bool across_b = !cdt.is_infinite(g) && g->info().in_b;
+    if (f->info().in_a) return across_b ? 1 : 0;  // lower-only region
+    return across_a ? 0 : 1;                      // upper-only region
+  };
+  auto vpos = [](VH v) { return Vec2{v->point().x(), v->point().y()}; };
+  for (Component& c : comps)
+    for (FH f : c.faces)
+      for (int i = 0; i < 3; ++i)
+        if (cdt.is_constrained({f, i}))
+          c.edges[level(f, i)].push_back({vpos(f->vertex(CDT::ccw(i))), vpos(f->vertex(CDT::cw(i)))});
+
+  const bool cap = lo.empty() || hi.empty();
+  auto copy = [&](VH v, int lev) {
+    if (lev == 0) return out.section_vertex(L.section_lo, vpos(v), L.z_lo);
+    return out.section_vertex(L.section_hi, vpos(v), L.z_hi);
+  };
+
+  for (Component& c : comps) {
+    const bool has0 = !c.edges[0].empty(), has1 = !c.edges[1].empty();
+    const bool lower_material = c.faces.front()->info().in_a;  // material below the graph
+    // Interior points: face centroids and midpoints of unconstrained edges.
+    std::vector<Vec2> pts;
+    std::map<std::pair<const void*, int>, int> edge_point;  // (face, edge) -> index in pts
+    for (FH f : c.faces) {
+      const Vec2 a = vpos(f->vertex(0)), b = vpos(f->vertex(1)), d = vpos(f->vertex(2));
+      pts.push_back({(a.x + b.x + d.x) / 3, (a.y + b.y + d.y) / 3});
+    }
+    for (std::size_t k = 0; k < c.faces.size(); ++k) {
+      FH f = c.faces[k];
+      for (int i = 0; i < 3; ++i) {
+        if (cdt.is_constrained({f, i})) continue;
+        if (edge_point.count({&*f, i})) continue;
+        FH g = f->neighbor(i);
+        const int j = g->index(f);
+        const Vec2 a = vpos(f->vertex(CDT::ccw(i))), b = vpos(f->vertex(CDT::cw(i)));
+        const int idx = static_cast<int>(pts.size());
+        pts.push_back({(a.x + b.x) / 2, (a.y + b.y) / 2});
+        edge_point[{&*f, i}] = idx;
+        edge_point[{&*g, j}] = idx;
+      }
+    }
+    // Heights strictly between the sections.
+    std::vector<double> d0(pts.size(), 0), d1(pts.size(), 0);
+    double max0 = 0, max1 = 0;
+    for (std::size_t k = 0; k < pts.size(); ++k) {
+      double m0 = std::numeric_limits<double>::infinity(), m1 = m0;
+      for (const auto& e : c.edges[0]) m0 = std::min(m0, seg_dist2(pts[k], e.first, e.second));
+      for (const auto& e : c.edges[1]) m1 = std::min(m1, seg_dist2(pts[k], e.first, e.second));
+      d0[k] = std::sqrt(m0);
+      d1[k] = std::sqrt(m1);
+      if (has0) max0 = std::max(max0, d0[k]);
+      if (has1) max1 = std::max(max1, d1[k]);
+    }
+    const double dz = L.z_hi - L.z_lo;
+    const double dome = cap ? dz : 0.5 * dz;
+    auto profile = [](double u) {
+      u = std::clamp(u, 1e-9, 1.0);
+      return std::sqrt(1 - (1 - u) * (1 - u));
+    };
+    std::vector<int> ids(pts.size());
+    for (std::size_t k = 0; k < pts.size(); ++k) {
+      double z;
+      if (has0 && has1) z = L.z_lo + dz * (d0[k] + d1[k] > 0 ? d0[k] / (d0[k] + d1[k]) : 0.5);
+      else if (has0) z = L.z_lo + dome * profile(max0 > 0 ? d0[k] / max0 : 1);
+      else z = L.z_hi - dome * profile(max1 > 0 ? d1[k] / max1 : 1);
+      if (!std::isfinite(z)) z = 0.5 * (L.z_lo + L.z_hi);
+      // Never on a section plane, whatever the rounding.
+      const double lo_z = std::nextafter(L.z_lo, L.z_hi), hi_z = std::nextafter(L.z_hi, L.z_lo);
+      ids[k] = out.free_vertex({pts[k].x, pts[k].y, std::clamp(z, lo_z, hi_z)});
+    }
+    // Default level of each vertex: the one its boundary edges in this component agree on.
+    std::map<const void*, int> mask;  // bit 0: level-0 edge, bit 1: level-1 edge
+    for (FH f : c.faces)
+      for (int i = 0; i < 3; ++i)
+        if (cdt.is_constrained({f, i})) {
+          const int lev = level(f, i);
+          mask[&*f->vertex(CDT::ccw(i))] |= 1 << lev;
+          mask[&*f->vertex(CDT::cw(i))] |= 1 << lev;
+        }
+    auto default_level = [&](VH v) {
+      const bool has_a = v->info().a >= 0, has_b = v->info().b >= 0;
+      if (!has_b) return 0;
+      if (!has_a) return 1;
+      const int m = mask[&*v];
+      return m == 2 ? 1 : 0;
+    };
+    const bool reverse = !lower_material;
+    for (std::size_t k = 0; k < c.faces.size(); ++k) {
+      FH f = c.faces[k];
+      const int cen = ids[k];
+      // Edge from vertex j to vertex j+1 is opposite vertex j+2 (index cw(j)).
+      int lev_edge[3];  // level of the edge leaving vertex j, or -1 when interior
+      for (int j = 0; j < 3; ++j) {
+        const int opp = CDT::cw(j);
+        lev_edge[j] = cdt.is_constrained({f, opp}) ? level(f, opp) : -1;
+      }
+      for (int j = 0; j < 3; ++j) {
+        VH v = f->vertex(j), w = f->vertex(CDT::ccw(j));
+        const int opp = CDT::cw(j);
+        if (lev_edge[j] >= 0) {
+          const int lev = lev_edge[j];
+          out.triangle(copy(v, lev), copy(w, lev), cen, reverse);
+        } else {
+          const int m = ids[static_cast<std::size_t>(edge_point.at({&*f, opp}))];
+          out.triangle(copy(v, default_level(v)), m, cen, reverse);
+          out.triangle(m, copy(w, default_level(w)), cen, reverse);
+        }
+      }
+      // Where the two sub-triangles at a corner use different copies of the vertex, a vertical
+      // triangle closes the gap.
+      for (int j = 0; j < 3; ++j) {
+        VH v = f->vertex(j);
+        const int prev = CDT::cw(j);  // the edge arriving at v leaves vertex prev
+        const int before = lev_edge[prev] >= 0 ? lev_edge[prev] : default_level(v);
+        const int after = lev_edge[j] >= 0 ? lev_edge[j] : default_level(v);
+        if (before != after) out.triangle(cen, copy(v, before), copy(v, after), reverse);
+      }
+    }
+  }
+  // Vertical walls where both outlines coincide with material on one side only.
+  for (auto e = cdt.finite_edges_begin(); e != cdt.finite_edges_end(); ++e) {
+    FH f = e->first;
+    const int i = e->second;
+    if (!cdt.is_constrained(*e) || edge_flags(f, i) != 3u) continue;
+    FH g = f->neighbor(i);
+    const bool f_full = !cdt.is_infinite(f) && f->info().in_a && f->info().in_b;
+    const bool g_full = !cdt.is_infinite(g) && g->info().in_a && g->info().in_b;
+    const bool f_empty = cdt.is_infinite(f) || (!f->info().in_a && !f->info().in_b);
+    const bool g_empty = cdt.is_infinite(g) || (!g->info().in_a && !g->info().in_b);
+    FH mat;
+    int mi;
+    if (f_full && g_empty) { mat = f; mi = i; }
+    else if (g_full && f_empty) { mat = g; mi = g->index(f); }
+    else continue;
+    VH s = mat->vertex(CDT::ccw(mi)), t = mat->vertex(CDT::cw(mi));  // material on the left
+    const int s0 = copy(s, 0), t0 = copy(t, 0), s1 = copy(s, 1), t1 = copy(t, 1);
+    out.triangle(s0, t0, t1, false);
+    out.triangle(s0, t1, s1, false);
+    ++walls;
+  }
+  return true;
+}
+
+}  // namespace
+
+TiledObject tile_object(const Series& series, const std::string& name, const TilerOptions& options,
+                        Progress& progress) {
+  TiledObject result;
+  result.name = name;
+  const std::size_t n = series.sections.size();
+  std::vector<std::vector<Ring>> rings(n);
+
+  // 1. Clean and check each section's contours of the object.
+  for (std::size_t s = 0; s < n; ++s) {
+    const Section& sec = series.sections[s];
+    const std::string where = "section " + std::to_string(sec.index);
+    for (const Contour& c : sec.contours) {
+      if (!c.closed || c.name != name) continue;
+      Ring r;
+      for (const Vec2& p : c.points)
+        if (r.empty() || !(r.back() == p)) r.push_back(p);
+      while (r.size() > 1 && r.front() == r.back()) r.pop_back();
+      if (r.size() < c.points.size())
+        result.warnings.push_back(where + ": removed " + std::to_string(c.points.size() - r.size()) +
+                                  " repeated point(s) of a contour (line " + std::to_string(c.source_line) + ")");
+      bool collinear = true;
+      for (std::size_t i = 2; i < r.size() && collinear; ++i)
+        collinear = CGAL::collinear(p2(r[0]), p2(r[1]), p2(r[i]));
+      if (collinear) {
+        result.warnings.push_back(where + ": skipped a contour of zero area (line " +
+                                  std::to_string(c.source_line) + ")");
+        continue;
+      }
+      bool duplicate = false;
+      for (const Ring& o : rings[s]) duplicate = duplicate || same_ring(o, r);
+      if (duplicate) {
+        result.warnings.push_back(where + ": skipped an exact duplicate contour (line " +
+                                  std::to_string(c.source_line) + ")");
+        continue;
+      }
+      std::vector<P2> pts;
+      for (const Vec2& p : r) pts.push_back(p2(p));
+      if (!CGAL::Polygon_2<K>(pts.begin(), pts.end()).is_simple()) {
+        result.failed = true;
+        result.warnings.push_back(where + ": a contour (line " + std::to_string(c.source_line) +
+                                  ") crosses itself; repair it (curation) and run again");
+        result.failure = result.warnings.back();
+        continue;
+      }
+      rings[s].push_back(std::move(r));
+    }
+    // Contours of one object on one section must not cross or touch each other.
+    auto& rs = rings[s];
+    for (std::size_t i = 0; i < rs.size() && !result.failed; ++i)
+      for (std::size_t j = i + 1; j < rs.size() && !result.failed; ++j) {
+        const Box2 bi = bounding_box(rs[i]), bj = bounding_box(rs[j]);
+        if (!bi.overlaps(bj)) continue;
+        std::vector<Ring> a{rs[i]}, b{rs[j]};
+        Splits sa(1, std::vector<std::vector<Vec2>>(rs[i].size())), sb(1, std::vector<std::vector<Vec2>>(rs[j].size()));
+        bool touch = find_splits(a, b, sa, sb) > 0;
+        for (const Vec2& p : rs[i])
+          for (const Vec2& q : rs[j]) touch = touch || p == q;
+        if (touch) {
+          result.failed = true;
+          result.warnings.push_back(where + ": two contours of the object cross or touch; merge or "
+                                    "separate them (curation) and run again");
+          result.failure = result.warnings.back();
+        }
+      }
+  }
+  if (result.failed) return result;
+
+  // 2. Insert the crossing points of the outlines of adjacent sections into both.
+  for (int round = 0; round < 6; ++round) {
+    std::size_t added = 0;
+    for (std::size_t s = 0; s + 1 < n; ++s) {
+      if (rings[s].empty() || rings[s + 1].empty()) continue;
+      Splits lo(rings[s].size()), hi(rings[s + 1].size());
+      for (std::size_t r = 0; r < rings[s].size(); ++r) lo[r].resize(rings[s][r].size());
+      for (std::size_t r = 0; r < rings[s + 1].size(); ++r) hi[r].resize(rings[s + 1][r].size());
+      const std::size_t k = find_splits(rings[s], rings[s + 1], lo, hi);
+      if (k) {
+        apply_splits(rings[s], lo);
+        apply_splits(rings[s + 1], hi);
+        added += k;
+      }
+    }
+    if (!added) break;
+  }
+
+  // 3. Slabs and caps.
+  Builder out(result.mesh);
+  auto z = [&](std::size_t s) { return series.sections[s].z; };
+  progress.begin_stage("Tiling " + name);
+  for (std::size_t s = 0; s < n; ++s) {
+    progress.throw_if_cancelled();
+    if (rings[s].empty()) continue;
+    const double gap_up = s + 1 < n ? z(s + 1) - z(s) : series.sections[s].thickness;
+    const double gap_down = s > 0 ? z(s) - z(s - 1) : series.sections[s].thickness;
+    std::string why;
+    if (s + 1 < n && !rings[s + 1].empty()) {
+      SlabLevels L{static_cast<int>(s), static_cast<int>(s + 1), z(s), z(s + 1)};
+      if (!tile_slab(rings[s], rings[s + 1], L, out, result.walls, why)) {
+        result.failed = true;
+        result.warnings.push_back("sections " + std::to_string(series.sections[s].index) + "-" +
+                                  std::to_string(series.sections[s + 1].index) + ": " + why);
+        result.failure = result.warnings.back();
+      }
+      ++result.slabs;
+    } else {
+      SlabLevels L{static_cast<int>(s), -1, z(s), z(s) + options.cap_height * gap_up};
+      tile_slab(rings[s], {}, L, out, result.walls, why);
+      ++result.caps;
+    }
+    if (s == 0 || rings[s - 1].empty()) {
+      SlabLevels L{-1, static_cast<int>(s), z(s) - options.cap_height * gap_down, z(s)};
+      tile_slab({}, rings[s], L, out, result.walls, why);
+      ++result.caps;
+    }
+    progress.advance(static_cast<double>(s + 1) / static_cast<double>(n));
+  }
+  if (result.failed) result.mesh = SurfaceMesh();
+  return result;
+}
+
+}  // namespace um

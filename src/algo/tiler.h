@@ -1,0 +1,48 @@
+#pragma once
+// Surface reconstruction of one object from its contours (dissertation §2.3-2.4.2).
+//
+// Between two adjacent sections z0 < z1 the surface is the graph of a height function over the
+// symmetric difference of the two sections' regions (every vertical segment between the
+// sections meets it at most once), with vertical walls only where the two sections' outlines
+// coincide. The overlay of both sections' outlines is triangulated exactly (constrained
+// Delaunay, exact predicates); regions inside one section only are subdivided with interior
+// vertices whose heights lie strictly between the sections, so contour vertices are mesh
+// vertices and no other vertex lies on a section plane. Branching, holes, caps and gaps follow
+// from the overlay, with no correspondence heuristics. Crossing points of the outlines of
+// adjacent sections are inserted into both contours first, so that the slabs above and below a
+// section share its vertices and the mesh is closed and manifold.
+//
+// Preconditions reported, not assumed: the contours of one object on one section must be simple
+// and must not cross each other (repeated points and exact duplicates are removed; crossing or
+// self-intersecting contours make the object fail with the section and contour named — the 2-D
+// curation of issue 4 repairs them).
+#include <string>
+#include <vector>
+
+#include "core/progress.h"
+#include "model/series.h"
+#include "model/surface_mesh.h"
+
+namespace um {
+
+struct TilerOptions {
+  /// Height of an end cap above (below) the last (first) section of an object, as a fraction of
+  /// the distance to the next section (of the section thickness where there is none).
+  double cap_height = 0.5;
+};
+
+struct TiledObject {
+  std::string name;
+  SurfaceMesh mesh;   ///< empty when failed
+  bool failed = false;
+  std::string failure;  ///< why, when failed (the first reason; all are in warnings)
+  std::vector<std::string> warnings;  ///< every repair and every skipped contour, with its section
+  std::size_t slabs = 0, caps = 0, walls = 0;
+};
+
+/// Tiles the object `name` over the sections of `series` (all of them, in order). Throws
+/// Cancelled when cancelled.
+TiledObject tile_object(const Series& series, const std::string& name, const TilerOptions& options,
+                        Progress& progress);
+
+}  // namespace um

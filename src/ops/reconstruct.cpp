@@ -1,0 +1,166 @@
+#include "ops/reconstruct.h"
+
+#include <nlohmann/json.hpp>
+
+#include <chrono>
+#include <regex>
+#include <set>
+#include <sstream>
+
+#include "core/errors.h"
+
+namespace um::ops {
+
+namespace {
+double seconds_since(std::chrono::steady_clock::time_point t0) {
+  return std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
+}
+bool meets(const std::vector<Vec2>& pts, const Box2& w) {
+  const Box2 b = bounding_box(pts);
+  if (!b.overlaps(w)) return false;
+  for (const Vec2& p : pts)
+    if (p.x >= w.lo.x && p.x <= w.hi.x && p.y >= w.lo.y && p.y <= w.hi.y) return true;
+  // An edge may cross the window with both ends outside: test edges against the box sides.
+  for (std::size_t i = 0; i < pts.size(); ++i) {
+    const Vec2 a = pts[i], c = pts[(i + 1) % pts.size()];
+    const Box2 eb = bounding_box(std::vector<Vec2>{a, c});
+    if (eb.overlaps(w)) return true;  // conservative: near the window counts
+  }
+  return false;
+}
+}  // namespace
+
+Series select(const Series& series, const ReconstructOptions& options) {
+  std::optional<std::regex> re;
+  if (!options.objects_regex.empty()) {
+    try {
+      re.emplace(options.objects_regex, std::regex::ECMAScript);
+    } catch (const std::regex_error& e) {
+      throw InvalidInput("", 0, "--objects '" + options.objects_regex + "' is not a valid regular expression",
+                         e.what());
+    }
+  }
+  Series out = series;
+  out.sections.clear();
+  for (const Section& s : series.sections) {
+    if (options.first_section && s.index < *options.first_section) continue;
+    if (options.last_section && s.index > *options.last_section) continue;
+    out.sections.push_back(s);
+  }
+  std::set<std::string> keep;
+  for (const Section& s : out.sections)
+    for (const Contour& c : s.contours) {
+      if (!c.closed || keep.count(c.name)) continue;
+      if (re && !std::regex_search(c.name, *re)) continue;
+      if (options.window && !meets(c.points, *options.window)) continue;
+      keep.insert(c.name);
+    }
+  for (Section& s : out.sections) {
+    std::vector<Contour> kept;
+    for (Contour& c : s.contours)
+      if (c.closed && keep.count(c.name)) kept.push_back(std::move(c));
+    s.contours = std::move(kept);
+  }
+  return out;
+}
+
+ReconstructResult reconstruct(const Series& series, const ReconstructOptions& options, Progress& progress) {
+  ReconstructResult result;
+  auto t0 = std::chrono::steady_clock::now();
+  const Series chosen = select(series, options);
+  result.sections_used = chosen.sections.size();
+  std::vector<std::string> names;
+  {
+    std::set<std::string> seen;
+    for (const Section& s : chosen.sections)
+      for (const Contour& c : s.contours)
+        if (seen.insert(c.name).second) names.push_back(c.name);
+  }
+  result.select_seconds = seconds_since(t0);
+  progress.set_total_weight(static_cast<double>(std::max<std::size_t>(1, names.size())));
+  for (const std::string& name : names) {
+    progress.throw_if_cancelled();
+    progress.begin_stage("Reconstructing " + name, 1.0);
+    ObjectReport r;
+    r.name = name;
+    Progress inner;  // per-object stages are not shown; cancelling the run cancels them
+    inner.follow_cancellation_of(&progress);
+    auto t1 = std::chrono::steady_clock::now();
+    r.tiled = tile_object(chosen, name, options.tiler, inner);
+    r.tile_seconds = seconds_since(t1);
+    result.tile_seconds += r.tile_seconds;
+    if (options.certify && !r.tiled.failed) {
+      auto t2 = std::chrono::steady_clock::now();
+      r.certificate = certify_mesh(r.tiled.mesh, inner);
+      r.certify_seconds = seconds_since(t2);
+      result.certify_seconds += r.certify_seconds;
+    }
+    result.objects.push_back(std::move(r));
+    progress.advance(1.0);
+  }
+  return result;
+}
+
+std::string report_json(const Series& series, const ReconstructResult& result) {
+  using json = nlohmann::ordered_json;
+  json j;
+  j["series"] = series.source_path;
+  j["units"] = series.units;
+  j["z_rule"] = series.z_rule;
+  j["sections"] = result.sections_used;
+  json objs = json::array();
+  std::size_t ok = 0, failed = 0, triangles = 0;
+  for (const ObjectReport& r : result.objects) {
+    const MeshCertificate& c = r.certificate;
+    json o;
+    o["name"] = r.name;
+    o["failed"] = r.tiled.failed;
+    if (r.tiled.failed) o["failure"] = r.tiled.failure;
+    o["triangles"] = r.tiled.mesh.num_triangles();
+    o["vertices"] = r.tiled.mesh.num_vertices();
+    o["area"] = r.tiled.mesh.area();
+    o["volume"] = r.tiled.mesh.signed_volume();
+    o["genus"] = c.genus;
+    o["components"] = c.components;
+    o["closed"] = c.closed;
+    o["manifold"] = c.manifold;
+    o["oriented"] = c.oriented_outward;
+    o["self_intersection_free"] = c.self_intersection_free;
+    o["min_angle_deg"] = c.min_angle_deg;
+    o["ok"] = !r.tiled.failed && c.ok();
+    o["slabs"] = r.tiled.slabs;
+    o["caps"] = r.tiled.caps;
+    o["warnings"] = r.tiled.warnings;
+    o["problems"] = c.problems;
+    o["seconds"] = {{"tile", r.tile_seconds}, {"certify", r.certify_seconds}};
+    (o["ok"].get<bool>() ? ok : failed)++;
+    triangles += r.tiled.mesh.num_triangles();
+    objs.push_back(o);
+  }
+  j["summary"] = {{"objects", result.objects.size()}, {"ok", ok}, {"failed", failed}, {"triangles", triangles}};
+  j["seconds"] = {{"select", result.select_seconds}, {"tile", result.tile_seconds}, {"certify", result.certify_seconds}};
+  j["objects"] = objs;
+  return j.dump(2, ' ', false, json::error_handler_t::replace);
+}
+
+std::string report_csv(const ReconstructResult& result) {
+  std::ostringstream o;
+  o.precision(12);
+  o << "name,ok,failed,triangles,area,volume,genus,components,closed,manifold,oriented,self_intersection_free,warnings\n";
+  for (const ObjectReport& r : result.objects) {
+    const MeshCertificate& c = r.certificate;
+    std::string name = r.name;
+    if (name.find_first_of(",\"") != std::string::npos) {
+      std::string q = "\"";
+      for (char ch : name) q += ch == '"' ? std::string("\"\"") : std::string(1, ch);
+      name = q + "\"";
+    }
+    o << name << ',' << (!r.tiled.failed && c.ok()) << ',' << r.tiled.failed << ',' << r.tiled.mesh.num_triangles()
+      << ',' << r.tiled.mesh.area() << ',' << r.tiled.mesh.signed_volume() << ',' << c.genus << ','
+      << c.components << ',' << c.closed << ',' << c.manifold << ',' << c.oriented_outward << ','
+      << c.self_intersection_free << ',' << r.tiled.warnings.size() << '\n';
+  }
+  return o.str();
+}
+
+}  // namespace um::ops

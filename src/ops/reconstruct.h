@@ -1,0 +1,47 @@
+#pragma once
+// The reconstruction operation shared by `ultramesh-cli reconstruct` and the app: selects the
+// objects and sections, tiles each object, certifies each mesh, and reports.
+#include <optional>
+#include <string>
+#include <vector>
+
+#include "algo/tiler.h"
+#include "algo/verify.h"
+#include "core/progress.h"
+#include "model/series.h"
+
+namespace um::ops {
+
+struct ReconstructOptions {
+  std::string objects_regex;            ///< ECMAScript regex on object names; empty = all
+  std::optional<int> first_section, last_section;  ///< section numbers (inclusive)
+  std::optional<Box2> window;           ///< keep objects with a contour meeting this xy box
+  bool certify = true;
+  TilerOptions tiler;
+};
+
+struct ObjectReport {
+  std::string name;
+  TiledObject tiled;
+  MeshCertificate certificate;  ///< valid when certified and not failed
+  double tile_seconds = 0, certify_seconds = 0;
+};
+
+struct ReconstructResult {
+  std::vector<ObjectReport> objects;
+  std::size_t sections_used = 0;
+  double select_seconds = 0, tile_seconds = 0, certify_seconds = 0;
+};
+
+/// Restricts the series to the selected sections (their contours only) and objects.
+Series select(const Series& series, const ReconstructOptions& options);
+
+ReconstructResult reconstruct(const Series& series, const ReconstructOptions& options, Progress& progress);
+
+/// report.json: per object name, triangles, vertices, area, volume, genus, components, closed,
+/// manifold, oriented, self_intersection_free, ok, warnings; and the time per stage.
+std::string report_json(const Series& series, const ReconstructResult& result);
+/// report.csv: one row per object with the same figures.
+std::string report_csv(const ReconstructResult& result);
+
+}  // namespace um::ops
