@@ -24,7 +24,7 @@ target_compile_definitions(um_tests PRIVATE
   ULTRAMESH_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
 
 include(GoogleTest)
-gtest_discover_tests(um_tests DISCOVERY_TIMEOUT 60 PROPERTIES LABELS unit)
+gtest_discover_tests(um_tests DISCOVERY_TIMEOUT 60 PROPERTIES LABELS unit TIMEOUT 300)
 
 add_subdirectory(cli)
 add_subdirectory(bench)

@@ -321,23 +321,76 @@ bool tile_slab(const std::vector<Ring>& lo, const std::vector<Ring>& hi, const S
   for (Component& c : comps) {
     const bool has0 = !c.edges[0].empty(), has1 = !c.edges[1].empty();
     const bool lower_material = c.faces.front()->info().in_a;  // material below the graph
-    // Interior points: face centroids and midpoints of unconstrained edges.
+    // Default level of each vertex: the one its boundary edges in this component agree on.
+    std::map<const void*, int> mask;  // bit 0: level-0 edge, bit 1: level-1 edge
+    for (FH f : c.faces)
+      for (int i = 0; i < 3; ++i)
+        if (cdt.is_constrained({f, i})) {
+          const int lev = level(f, i);
+          mask[&*f->vertex(CDT::ccw(i))] |= 1 << lev;
+          mask[&*f->vertex(CDT::cw(i))] |= 1 << lev;
+        }
+    auto default_level = [&](VH v) {
+      const bool has_a = v->info().a >= 0, has_b = v->info().b >= 0;
+      if (!has_b) return 0;
+      if (!has_a) return 1;
+      const int m = mask[&*v];
+      return m == 2 ? 1 : 0;
+    };
+    // Per face: the level of the edge leaving each corner (-1 when interior), the copy of each
+    // corner before and after its centroid, and whether interior points are needed at all.
+    // Interior points go only where a face or edge would otherwise lie in a section plane, or
+    // where a corner changes level: a face between the two sections is used as it is, which
+    // keeps slivers of nearly collinear points free of rounded interior vertices.
+    struct FacePlan {
+      int lev_edge[3];
+      int before[3], after[3];
+      bool centroid = false;
+    };
+    std::vector<FacePlan> plan(c.faces.size());
+    auto edge_needs_mid = [&](FH f, int i) {
+      return !cdt.is_constrained({f, i}) &&
+             default_level(f->vertex(CDT::ccw(i))) == default_level(f->vertex(CDT::cw(i)));
+    };
+    for (std::size_t k = 0; k < c.faces.size(); ++k) {
+      FH f = c.faces[k];
+      FacePlan& fp = plan[k];
+      for (int j = 0; j < 3; ++j) {
+        const int opp = CDT::cw(j);  // the edge from vertex j to vertex j+1
+        fp.lev_edge[j] = cdt.is_constrained({f, opp}) ? level(f, opp) : -1;
+      }
+      bool any_switch = false, any_mid = false;
+      for (int j = 0; j < 3; ++j) {
+        VH v = f->vertex(j);
+        const int prev = CDT::cw(j);
+        fp.before[j] = fp.lev_edge[prev] >= 0 ? fp.lev_edge[prev] : default_level(v);
+        fp.after[j] = fp.lev_edge[j] >= 0 ? fp.lev_edge[j] : default_level(v);
+        any_switch = any_switch || fp.before[j] != fp.after[j];
+        any_mid = any_mid || edge_needs_mid(f, CDT::cw(j));
+      }
+      const bool flat = fp.after[0] == fp.after[1] && fp.after[1] == fp.after[2];
+      fp.centroid = any_switch || any_mid || flat;
+    }
+    // Interior points: centroids of the faces that need one, midpoints of the edges that do.
     std::vector<Vec2> pts;
+    std::vector<int> face_point(c.faces.size(), -1);
     std::map<std::pair<const void*, int>, int> edge_point;  // (face, edge) -> index in pts
-    for (FH f : c.faces) {
+    for (std::size_t k = 0; k < c.faces.size(); ++k) {
+      if (!plan[k].centroid) continue;
+      FH f = c.faces[k];
       const Vec2 a = vpos(f->vertex(0)), b = vpos(f->vertex(1)), d = vpos(f->vertex(2));
-      pts.push_back({(a.x + b.x + d.x) / 3, (a.y + b.y + d.y) / 3});
+      face_point[k] = static_cast<int>(pts.size());
+      pts.push_back({a.x + ((b.x - a.x) + (d.x - a.x)) / 3, a.y + ((b.y - a.y) + (d.y - a.y)) / 3});
     }
     for (std::size_t k = 0; k < c.faces.size(); ++k) {
       FH f = c.faces[k];
       for (int i = 0; i < 3; ++i) {
-        if (cdt.is_constrained({f, i})) continue;
-        if (edge_point.count({&*f, i})) continue;
+        if (!edge_needs_mid(f, i) || edge_point.count({&*f, i})) continue;
         FH g = f->neighbor(i);
         const int j = g->index(f);
         const Vec2 a = vpos(f->vertex(CDT::ccw(i))), b = vpos(f->vertex(CDT::cw(i)));
         const int idx = static_cast<int>(pts.size());
-        pts.push_back({(a.x + b.x) / 2, (a.y + b.y) / 2});
+        pts.push_back({a.x + (b.x - a.x) / 2, a.y + (b.y - a.y) / 2});
         edge_point[{&*f, i}] = idx;
         edge_point[{&*g, j}] = idx;
       }
@@ -371,53 +424,36 @@ bool tile_slab(const std::vector<Ring>& lo, const std::vector<Ring>& hi, const S
       const double lo_z = std::nextafter(L.z_lo, L.z_hi), hi_z = std::nextafter(L.z_hi, L.z_lo);
       ids[k] = out.free_vertex({pts[k].x, pts[k].y, std::clamp(z, lo_z, hi_z)});
     }
-    // Default level of each vertex: the one its boundary edges in this component agree on.
-    std::map<const void*, int> mask;  // bit 0: level-0 edge, bit 1: level-1 edge
-    for (FH f : c.faces)
-      for (int i = 0; i < 3; ++i)
-        if (cdt.is_constrained({f, i})) {
-          const int lev = level(f, i);
-          mask[&*f->vertex(CDT::ccw(i))] |= 1 << lev;
-          mask[&*f->vertex(CDT::cw(i))] |= 1 << lev;
-        }
-    auto default_level = [&](VH v) {
-      const bool has_a = v->info().a >= 0, has_b = v->info().b >= 0;
-      if (!has_b) return 0;
-      if (!has_a) return 1;
-      const int m = mask[&*v];
-      return m == 2 ? 1 : 0;
-    };
     const bool reverse = !lower_material;
     for (std::size_t k = 0; k < c.faces.size(); ++k) {
       FH f = c.faces[k];
-      const int cen = ids[k];
-      // Edge from vertex j to vertex j+1 is opposite vertex j+2 (index cw(j)).
-      int lev_edge[3];  // level of the edge leaving vertex j, or -1 when interior
-      for (int j = 0; j < 3; ++j) {
-        const int opp = CDT::cw(j);
-        lev_edge[j] = cdt.is_constrained({f, opp}) ? level(f, opp) : -1;
+      const FacePlan& fp = plan[k];
+      if (!fp.centroid) {  // a face between the two sections, used as it is
+        out.triangle(copy(f->vertex(0), fp.after[0]), copy(f->vertex(1), fp.after[1]),
+                     copy(f->vertex(2), fp.after[2]), reverse);
+        continue;
       }
+      const int cen = ids[static_cast<std::size_t>(face_point[k])];
       for (int j = 0; j < 3; ++j) {
         VH v = f->vertex(j), w = f->vertex(CDT::ccw(j));
         const int opp = CDT::cw(j);
-        if (lev_edge[j] >= 0) {
-          const int lev = lev_edge[j];
+        const int wj = CDT::ccw(j);
+        if (fp.lev_edge[j] >= 0) {
+          const int lev = fp.lev_edge[j];
           out.triangle(copy(v, lev), copy(w, lev), cen, reverse);
-        } else {
+        } else if (edge_point.count({&*f, opp})) {
           const int m = ids[static_cast<std::size_t>(edge_point.at({&*f, opp}))];
-          out.triangle(copy(v, default_level(v)), m, cen, reverse);
-          out.triangle(m, copy(w, default_level(w)), cen, reverse);
+          out.triangle(copy(v, fp.after[j]), m, cen, reverse);
+          out.triangle(m, copy(w, fp.before[wj]), cen, reverse);
+        } else {
+          out.triangle(copy(v, fp.after[j]), copy(w, fp.before[wj]), cen, reverse);
         }
       }
       // Where the two sub-triangles at a corner use different copies of the vertex, a vertical
       // triangle closes the gap.
-      for (int j = 0; j < 3; ++j) {
-        VH v = f->vertex(j);
-        const int prev = CDT::cw(j);  // the edge arriving at v leaves vertex prev
-        const int before = lev_edge[prev] >= 0 ? lev_edge[prev] : default_level(v);
-        const int after = lev_edge[j] >= 0 ? lev_edge[j] : default_level(v);
-        if (before != after) out.triangle(cen, copy(v, before), copy(v, after), reverse);
-      }
+      for (int j = 0; j < 3; ++j)
+        if (fp.before[j] != fp.after[j])
+          out.triangle(cen, copy(f->vertex(j), fp.before[j]), copy(f->vertex(j), fp.after[j]), reverse);
     }
   }
   // Vertical walls where both outlines coincide with material on one side only.
@@ -500,13 +536,12 @@ TiledObject tile_object(const Series& series, const std::string& name, const Til
         if (!bi.overlaps(bj)) continue;
         std::vector<Ring> a{rs[i]}, b{rs[j]};
         Splits sa(1, std::vector<std::vector<Vec2>>(rs[i].size())), sb(1, std::vector<std::vector<Vec2>>(rs[j].size()));
-        bool touch = find_splits(a, b, sa, sb) > 0;
-        for (const Vec2& p : rs[i])
-          for (const Vec2& q : rs[j]) touch = touch || p == q;
-        if (touch) {
+        // Sharing a vertex is allowed (pixel outlines touch at corners); the certificate then
+        // tells whether the surface stays manifold there. Crossing is not.
+        if (find_splits(a, b, sa, sb) > 0) {
           result.failed = true;
-          result.warnings.push_back(where + ": two contours of the object cross or touch; merge or "
-                                    "separate them (curation) and run again");
+          result.warnings.push_back(where + ": two contours of the object cross, or one touches an "
+                                    "edge of the other; merge or separate them (curation) and run again");
           result.failure = result.warnings.back();
         }
       }

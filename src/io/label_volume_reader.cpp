@@ -30,6 +30,18 @@
 namespace um {
 namespace {
 
+// One slice is held as 64-bit labels while it is traced; refuse slices that cannot fit before
+// any buffer is allocated (a corrupt header often states absurd sizes).
+constexpr std::size_t kMaxSlicePixels = std::size_t{1} << 28;  // 16384 x 16384, 2 GiB as uint64
+void check_slice_size(long long nx, long long ny, const std::string& file, int line) {
+  if (static_cast<unsigned long long>(nx) * static_cast<unsigned long long>(ny) > kMaxSlicePixels)
+    throw InvalidInput(file, line,
+                       "a z slice of " + std::to_string(nx) + " x " + std::to_string(ny) +
+                           " pixels is larger than the reader handles (" +
+                           std::to_string(kMaxSlicePixels) + " pixels)",
+                       "check the sizes in the header, or crop the volume into tiles");
+}
+
 namespace fs = std::filesystem;
 
 // ------------------------------------------------------------------------------------------
@@ -387,6 +399,7 @@ class NrrdSource : public SliceSource {
           v[0] > (1 << 30) || v[1] > (1 << 30) || v[2] > (1 << 30))
         throw InvalidInput(header_, sizes_line, "bad sizes '" + sizes_s + "'",
                            "expected three positive integers 'nx ny nz'");
+      check_slice_size(v[0], v[1], header_, sizes_line);
       info.nx = static_cast<int>(v[0]);
       info.ny = static_cast<int>(v[1]);
       info.nz = static_cast<int>(v[2]);
@@ -652,6 +665,7 @@ class Hdf5Source : public SliceSource {
     if (dims[0] == 0 || dims[1] == 0 || dims[2] == 0 || dims[0] > (1u << 30) ||
         dims[1] > (1u << 30) || dims[2] > (1u << 30))
       throw InvalidInput(file_name_, 0, "dataset '" + name + "' has an unusable shape");
+    check_slice_size(static_cast<long long>(dims[2]), static_cast<long long>(dims[1]), file_name_, 0);
     info.nz = static_cast<int>(dims[0]);
     info.ny = static_cast<int>(dims[1]);
     info.nx = static_cast<int>(dims[2]);
@@ -792,6 +806,7 @@ class TiffSource : public SliceSource {
     TIFFGetField(tif_, TIFFTAG_IMAGELENGTH, &h);
     if (w == 0 || h == 0 || w > (1u << 30) || h > (1u << 30))
       throw InvalidInput(file_, 0, "TIFF image has an unusable size");
+    check_slice_size(w, h, file_, 0);
     info.nx = static_cast<int>(w);
     info.ny = static_cast<int>(h);
     info.nz = static_cast<int>(n);
@@ -1024,15 +1039,6 @@ Series read_label_volume(const std::filesystem::path& path, const LabelVolumeOpt
   progress.begin_stage("Reading label volume");
   const int nx = info.nx, ny = info.ny, nz = info.nz;
   const std::size_t npix = static_cast<std::size_t>(nx) * ny;
-  // One slice is held as 64-bit labels while it is traced; refuse slices that cannot fit rather
-  // than failing in an allocation (a corrupt header often states absurd sizes).
-  constexpr std::size_t kMaxSlicePixels = std::size_t{1} << 28;  // 16384 x 16384, 2 GiB as uint64
-  if (npix > kMaxSlicePixels)
-    throw InvalidInput(file, 0,
-                       "a z slice of " + std::to_string(nx) + " x " + std::to_string(ny) +
-                           " pixels is larger than the reader handles (" +
-                           std::to_string(kMaxSlicePixels) + " pixels)",
-                       "check the sizes in the header, or crop the volume into tiles");
   const unsigned hw = std::thread::hardware_concurrency();
   const int threads = (hw >= 2 && nz >= 2 && npix >= 4096) ? 2 : 1;
   // Batches of a few slices (bounded memory: at most ~64 MB of uint64 pixels per batch).

@@ -68,3 +68,9 @@ if(TARGET ultramesh AND XVFB_RUN)
   set_tests_properties(gui.open_sample_screenshot PROPERTIES LABELS gui TIMEOUT 120
                        PASS_REGULAR_EXPRESSION "saved .*gui_sample.png")
 endif()
+
+# A header stating an absurd slice is refused before any buffer is allocated (it once zero-filled
+# 20 GB first).
+add_test(NAME cli.huge_slice_refused COMMAND ${CLI} info ${CMAKE_CURRENT_SOURCE_DIR}/../data/fuzz_corpus/huge_slice_gzip.nrrd)
+set_tests_properties(cli.huge_slice_refused PROPERTIES LABELS cli TIMEOUT 20
+  PASS_REGULAR_EXPRESSION "huge_slice_gzip.nrrd:4: a z slice of 100000 x 100000 pixels is larger")
