@@ -146,6 +146,74 @@ void apply_splits(std::vector<Ring>& rings, Splits& splits) {
   }
 }
 
+// Splits a self-intersecting ring into simple loops at its crossing points: the points where
+// two of its edges meet are inserted into both, and the walk is cut wherever it returns to a
+// point it has visited. Loops of zero area are dropped. Returns false if a loop is still not
+// simple (the caller then reports the contour).
+bool split_self_intersections(const Ring& ring, std::vector<Ring>& loops, std::size_t& crossings) {
+  using Box = CGAL::Box_intersection_d::Box_with_info_d<double, 2, std::size_t>;
+  const std::size_t n = ring.size();
+  std::vector<Box> boxes;
+  for (std::size_t i = 0; i < n; ++i) {
+    const Vec2 a = ring[i], b = ring[(i + 1) % n];
+    double lo[2] = {std::min(a.x, b.x), std::min(a.y, b.y)};
+    double hi[2] = {std::max(a.x, b.x), std::max(a.y, b.y)};
+    boxes.emplace_back(lo, hi, i);
+  }
+  std::vector<std::vector<Vec2>> splits(n);
+  crossings = 0;
+  CGAL::box_self_intersection_d(boxes.begin(), boxes.end(), [&](const Box& x, const Box& y) {
+    std::size_t i = x.info(), j = y.info();
+    if (i > j) std::swap(i, j);
+    if (j == i + 1 || (i == 0 && j == n - 1)) return;  // neighbours share a vertex
+    std::vector<Ring> a{{ring[i], ring[(i + 1) % n]}}, b{{ring[j], ring[(j + 1) % n]}};
+    Splits sa(1, std::vector<std::vector<Vec2>>(2)), sb(1, std::vector<std::vector<Vec2>>(2));
+    find_splits(a, b, sa, sb);
+    for (const Vec2& p : sa[0][0]) splits[i].push_back(p);
+    for (const Vec2& p : sb[0][0]) splits[j].push_back(p);
+    // Non-neighbouring edges sharing a vertex: the walk revisits it, no split point needed.
+    ++crossings;
+  });
+  std::vector<Ring> one{ring};
+  Splits sp(1, std::move(splits));
+  apply_splits(one, sp);
+  const Ring& walk = one[0];
+  // Cut loops wherever the walk revisits a point.
+  std::vector<Vec2> stack;
+  std::map<std::pair<double, double>, std::size_t> at;  // point -> position in stack
+  auto close_loop = [&](std::vector<Vec2> loop) {
+    Ring r;
+    for (const Vec2& p : loop)
+      if (r.empty() || !(r.back() == p)) r.push_back(p);
+    while (r.size() > 1 && r.front() == r.back()) r.pop_back();
+    if (r.size() < 3) return;
+    bool collinear = true;
+    for (std::size_t i = 2; i < r.size() && collinear; ++i)
+      collinear = CGAL::collinear(p2(r[0]), p2(r[1]), p2(r[i]));
+    if (!collinear) loops.push_back(std::move(r));
+  };
+  for (const Vec2& p : walk) {
+    auto it = at.find({p.x, p.y});
+    if (it != at.end()) {
+      const std::size_t k = it->second;
+      std::vector<Vec2> loop(stack.begin() + static_cast<std::ptrdiff_t>(k), stack.end());
+      for (std::size_t q = k + 1; q < stack.size(); ++q) at.erase({stack[q].x, stack[q].y});
+      stack.resize(k + 1);
+      close_loop(std::move(loop));
+      continue;
+    }
+    at[{p.x, p.y}] = stack.size();
+    stack.push_back(p);
+  }
+  close_loop(stack);
+  for (const Ring& r : loops) {
+    std::vector<P2> pts;
+    for (const Vec2& q : r) pts.push_back(p2(q));
+    if (!CGAL::Polygon_2<K>(pts.begin(), pts.end()).is_simple()) return false;
+  }
+  return true;
+}
+
 double seg_dist2(Vec2 p, Vec2 a, Vec2 b) {
   const double dx = b.x - a.x, dy = b.y - a.y;
   const double len2 = dx * dx + dy * dy;
@@ -520,10 +588,21 @@ TiledObject tile_object(const Series& series, const std::string& name, const Til
       std::vector<P2> pts;
       for (const Vec2& p : r) pts.push_back(p2(p));
       if (!CGAL::Polygon_2<K>(pts.begin(), pts.end()).is_simple()) {
-        result.failed = true;
+        std::vector<Ring> loops;
+        std::size_t crossings = 0;
+        if (!split_self_intersections(r, loops, crossings) || loops.empty()) {
+          result.failed = true;
+          result.warnings.push_back(where + ": a contour (line " + std::to_string(c.source_line) +
+                                    ") crosses itself and could not be split into simple loops; "
+                                    "repair it and run again");
+          result.failure = result.warnings.back();
+          continue;
+        }
         result.warnings.push_back(where + ": a contour (line " + std::to_string(c.source_line) +
-                                  ") crosses itself; repair it (curation) and run again");
-        result.failure = result.warnings.back();
+                                  ") crosses itself (" + std::to_string(crossings) +
+                                  " crossing(s)); repaired into " + std::to_string(loops.size()) +
+                                  " simple loop(s)");
+        for (Ring& l : loops) rings[s].push_back(std::move(l));
         continue;
       }
       rings[s].push_back(std::move(r));

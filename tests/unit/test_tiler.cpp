@@ -170,15 +170,26 @@ TEST(Tiler, DuplicateAndRepeatedPoints) {
   expect_valid(s, "obj", "duplicates");
 }
 
-TEST(Tiler, SelfIntersectingContourIsReportedNotDropped) {
+TEST(Tiler, SelfIntersectingContourIsRepairedAndReported) {
+  // A figure of eight traced as one contour: split into its two lobes, reported with its section.
   Stack st;
   st.section({{{0, 0}, {2, 2}, {2, 0}, {0, 2}}});
-  st.section({circle(1, 1, 1, 12)});
+  st.section({circle(1, 1, 1.6, 24)});
+  st.section({circle(1, 1, 1.6, 24)});
+  const Series s = st.done();
   Progress p;
-  const TiledObject t = tile_object(st.done(), "obj", {}, p);
-  EXPECT_TRUE(t.failed);
-  ASSERT_FALSE(t.warnings.empty());
-  EXPECT_NE(t.warnings.front().find("section 1"), std::string::npos);
+  const TiledObject t = tile_object(s, "obj", {}, p);
+  EXPECT_FALSE(t.failed) << t.failure;
+  bool reported = false;
+  for (const std::string& w : t.warnings)
+    reported = reported || (w.find("section 1") != std::string::npos && w.find("repaired into 2") != std::string::npos);
+  EXPECT_TRUE(reported);
+  // A spike that folds back over itself: the small reversed loop is cut off.
+  Stack spike;
+  spike.section({{{0, 0}, {4, 0}, {4, 4}, {2, 4}, {2, 5}, {2.5, 3}, {0, 4}}});
+  spike.section({circle(2, 2, 2.5, 24)});
+  const TiledObject u = tile_object(spike.done(), "obj", {}, p);
+  EXPECT_FALSE(u.failed) << u.failure;
 }
 
 TEST(Tiler, PhantomObjectsOverSeeds) {
