@@ -26,6 +26,7 @@
 
 #include "io/readers.h"
 #include "ops/info.h"
+#include "ops/reconstruct.h"
 #include "section_view.h"
 #include "task_runner.h"
 #include "view3d.h"
@@ -168,6 +169,10 @@ void MainWindow::build_menus() {
   QAction* show = objects->addAction(tr("&Show selected"), this, [this] { set_visibility_of_selected(true); });
   show->setShortcut(QKeySequence(Qt::CTRL | Qt::SHIFT | Qt::Key_H));
 
+  QMenu* surfaces = menuBar()->addMenu(tr("&Surfaces"));
+  surfaces->addAction(tr("&Reconstruct all objects"), this, [this] { reconstruct_surfaces(); },
+                      QKeySequence(Qt::CTRL | Qt::Key_R));
+
   QMenu* view = menuBar()->addMenu(tr("&View"));
   view->addAction(tr("&Fit section"), this, [this] { section_view_->fit_all(); }, QKeySequence(Qt::Key_F));
   view->addAction(tr("&Reset 3-D camera"), this, [this] { view3d_->reset_camera(); }, QKeySequence(Qt::Key_R));
@@ -206,6 +211,42 @@ void MainWindow::open_path(const QString& path, std::function<void()> then) {
                 const Series& s = doc_.series();
                 status_->setText(tr("Opened %1: %2 sections, %3 skipped items (see Series panel)")
                                      .arg(path).arg(s.sections.size()).arg(s.skipped.size()));
+                if (then) then();
+              });
+}
+
+void MainWindow::reconstruct_surfaces(std::function<void()> then) {
+  auto snapshot = doc_.snapshot();
+  auto result = std::make_shared<ops::ReconstructResult>();
+  tasks_->run(tr("Reconstructing surfaces"),
+              [snapshot, result](Progress& progress) {
+                *result = ops::reconstruct(*snapshot->series, ops::ReconstructOptions{}, progress);
+              },
+              [this, result, then](const QString& error) {
+                if (error == "cancelled") {
+                  status_->setText(tr("Reconstruction cancelled; nothing changed"));
+                  return;
+                }
+                if (!error.isEmpty()) {
+                  QMessageBox::warning(this, tr("Reconstruction failed"), error);
+                  return;
+                }
+                DocumentState next = doc_.state();
+                std::map<std::string, const ops::ObjectReport*> by_name;
+                for (const auto& r : result->objects) by_name[r.name] = &r;
+                int certified = 0, failed = 0;
+                for (auto& [id, obj] : next.objects) {
+                  auto it = by_name.find(obj->name);
+                  if (it == by_name.end()) continue;
+                  auto copy = std::make_shared<Object>(*obj);
+                  const ops::ObjectReport& r = *it->second;
+                  copy->mesh = r.tiled.failed ? nullptr : std::make_shared<const SurfaceMesh>(r.tiled.mesh);
+                  (r.tiled.failed || !r.certificate.ok() ? failed : certified)++;
+                  obj = copy;
+                }
+                doc_.commit(std::move(next), kChangeMeshes, "reconstruct surfaces");
+                status_->setText(tr("Reconstructed %1 objects: %2 certified, %3 not certified (Edit > Undo removes them)")
+                                     .arg(result->objects.size()).arg(certified).arg(failed));
                 if (then) then();
               });
 }
@@ -257,6 +298,12 @@ void MainWindow::on_document_changed(std::uint32_t mask) {
     section_box_->setValue(s.sections.empty() ? 0 : s.sections.front().index);
     section_box_->blockSignals(false);
     info_->setPlainText(QString::fromStdString(ops::info_text(s, 200)));
+  }
+  if (mask & (kChangeMeshes | kChangeObjects | kChangeSeries)) {
+    std::vector<std::tuple<std::string, Color, std::shared_ptr<const SurfaceMesh>>> surfaces;
+    for (const auto& [id, o] : doc_.state().objects)
+      if (o->mesh && o->visible) surfaces.emplace_back(o->name, o->color, o->mesh);
+    view3d_->set_surfaces(surfaces);
   }
   if (mask & kChangeObjects) {
     const auto hidden = hidden_names();

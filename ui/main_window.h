@@ -30,6 +30,8 @@ class MainWindow : public QMainWindow {
   /// Opens a series in the background; `then` runs on the GUI thread after success.
   void open_path(const QString& path, std::function<void()> then = {});
   void go_to_section(int position);
+  /// Reconstructs every object in the background (undoable); `then` runs after success.
+  void reconstruct_surfaces(std::function<void()> then = {});
   const Document& document() const { return doc_; }
 
  protected:

@@ -28,7 +28,10 @@ View3D::View3D(QWidget* parent) : QVTKOpenGLNativeWidget(parent) {
   stack_actor_ = vtkSmartPointer<vtkActor>::New();
   current_actor_ = vtkSmartPointer<vtkActor>::New();
   plane_actor_ = vtkSmartPointer<vtkActor>::New();
-  for (auto& a : {stack_actor_, current_actor_, plane_actor_}) renderer_->AddActor(a);
+  surface_actor_ = vtkSmartPointer<vtkActor>::New();
+  for (auto& a : {stack_actor_, current_actor_, plane_actor_, surface_actor_}) renderer_->AddActor(a);
+  surface_actor_->SetPickable(false);
+  surface_actor_->VisibilityOff();
   current_actor_->SetPickable(false);
   plane_actor_->SetPickable(false);
 }
@@ -51,6 +54,39 @@ void View3D::set_hidden_objects(std::set<std::string> hidden) {
   hidden_ = std::move(hidden);
   rebuild_stack();
   rebuild_current();
+  renderWindow()->Render();
+}
+
+void View3D::set_surfaces(
+    const std::vector<std::tuple<std::string, Color, std::shared_ptr<const SurfaceMesh>>>& surfaces) {
+  auto points = vtkSmartPointer<vtkPoints>::New();
+  auto polys = vtkSmartPointer<vtkCellArray>::New();
+  auto colors = vtkSmartPointer<vtkUnsignedCharArray>::New();
+  colors->SetNumberOfComponents(3);
+  colors->SetName("colors");
+  for (const auto& [name, color, mesh] : surfaces) {
+    if (!mesh || hidden_.count(name)) continue;
+    const vtkIdType base = points->GetNumberOfPoints();
+    for (const Vec3& p : mesh->positions()) points->InsertNextPoint(p.x, p.y, p.z);
+    const unsigned char rgb[3] = {static_cast<unsigned char>(255 * std::clamp(color.r, 0.f, 1.f)),
+                                  static_cast<unsigned char>(255 * std::clamp(color.g, 0.f, 1.f)),
+                                  static_cast<unsigned char>(255 * std::clamp(color.b, 0.f, 1.f))};
+    for (const auto& t : mesh->triangles()) {
+      const vtkIdType ids[3] = {base + t[0], base + t[1], base + t[2]};
+      polys->InsertNextCell(3, ids);
+      colors->InsertNextTypedTuple(rgb);
+    }
+  }
+  auto poly = vtkSmartPointer<vtkPolyData>::New();
+  poly->SetPoints(points);
+  poly->SetPolys(polys);
+  poly->GetCellData()->SetScalars(colors);
+  auto mapper = vtkSmartPointer<vtkPolyDataMapper>::New();
+  mapper->SetInputData(poly);
+  surface_actor_->SetMapper(mapper);
+  surface_actor_->SetVisibility(polys->GetNumberOfCells() > 0);
+  // With surfaces shown, the contour stack fades to a hint.
+  stack_actor_->GetProperty()->SetOpacity(polys->GetNumberOfCells() > 0 ? 0.15 : 0.55);
   renderWindow()->Render();
 }
 

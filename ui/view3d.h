@@ -11,7 +11,10 @@
 
 #include <vtkSmartPointer.h>
 
+#include <tuple>
+
 #include "model/series.h"
+#include "model/surface_mesh.h"
 
 class vtkRenderer;
 class vtkActor;
@@ -26,6 +29,8 @@ class View3D : public QVTKOpenGLNativeWidget {
   void set_series(std::shared_ptr<const Series> series);
   void set_current_section(int section);
   void set_hidden_objects(std::set<std::string> hidden);
+  /// Shows reconstructed surfaces (object colour, name) in place of nothing; empty clears.
+  void set_surfaces(const std::vector<std::tuple<std::string, Color, std::shared_ptr<const SurfaceMesh>>>& surfaces);
   void reset_camera();
 
  signals:
@@ -43,7 +48,7 @@ class View3D : public QVTKOpenGLNativeWidget {
   std::set<std::string> hidden_;
   int current_ = -1;
   vtkSmartPointer<vtkRenderer> renderer_;
-  vtkSmartPointer<vtkActor> stack_actor_, current_actor_, plane_actor_;
+  vtkSmartPointer<vtkActor> stack_actor_, current_actor_, plane_actor_, surface_actor_;
   std::vector<std::pair<int, std::string>> cell_owner_;  // per line cell: section, object
   QPoint press_pos_;
 };

@@ -63,7 +63,7 @@ find_program(XVFB_RUN xvfb-run)
 if(TARGET ultramesh AND XVFB_RUN)
   add_test(NAME gui.open_sample_screenshot
            COMMAND ${XVFB_RUN} -a -s "-screen 0 1600x1000x24" $<TARGET_FILE:ultramesh>
-                   ${PROJECT_SOURCE_DIR}/sample_data/phantom/phantom.ser --section 20
+                   ${PROJECT_SOURCE_DIR}/sample_data/phantom/phantom.ser --section 20 --reconstruct
                    --screenshot ${CMAKE_CURRENT_BINARY_DIR}/gui_sample.png)
   set_tests_properties(gui.open_sample_screenshot PROPERTIES LABELS gui TIMEOUT 120
                        PASS_REGULAR_EXPRESSION "saved .*gui_sample.png")
