@@ -3,7 +3,11 @@
 
 #include <CGAL/Box_intersection_d/Box_with_info_d.h>
 #include <CGAL/Constrained_Delaunay_triangulation_2.h>
+#include <CGAL/Boolean_set_operations_2.h>
+#include <CGAL/Exact_predicates_exact_constructions_kernel.h>
 #include <CGAL/Exact_predicates_inexact_constructions_kernel.h>
+#include <CGAL/Polygon_set_2.h>
+#include <CGAL/Polygon_with_holes_2.h>
 #include <CGAL/Polygon_2.h>
 #include <CGAL/Triangulation_face_base_with_info_2.h>
 #include <CGAL/Triangulation_vertex_base_with_info_2.h>
@@ -13,6 +17,7 @@
 #include <cstdio>
 #include <cmath>
 #include <deque>
+#include <functional>
 #include <limits>
 #include <map>
 #include <unordered_map>
@@ -212,6 +217,38 @@ bool split_self_intersections(const Ring& ring, std::vector<Ring>& loops, std::s
     if (!CGAL::Polygon_2<K>(pts.begin(), pts.end()).is_simple()) return false;
   }
   return true;
+}
+
+// The union of crossing rings (each taken as the region it encloses), as outer rings and holes
+// rounded to doubles. Exact arithmetic inside (CGAL's Boolean set operations on an exact kernel).
+bool union_of_rings(const std::vector<Ring>& parts, std::vector<Ring>& out) {
+  using EK = CGAL::Exact_predicates_exact_constructions_kernel;
+  using EPolygon = CGAL::Polygon_2<EK>;
+  CGAL::Polygon_set_2<EK> set;
+  for (const Ring& r : parts) {
+    EPolygon poly;
+    for (const Vec2& p : r) poly.push_back(EK::Point_2(p.x, p.y));
+    if (!poly.is_simple()) return false;
+    if (poly.orientation() == CGAL::CLOCKWISE) poly.reverse_orientation();
+    set.join(poly);
+  }
+  std::vector<CGAL::Polygon_with_holes_2<EK>> result;
+  set.polygons_with_holes(std::back_inserter(result));
+  auto convert = [&](const EPolygon& poly) {
+    Ring r;
+    for (auto v = poly.vertices_begin(); v != poly.vertices_end(); ++v) {
+      const Vec2 q{CGAL::to_double(v->x()), CGAL::to_double(v->y())};
+      if (r.empty() || !(r.back() == q)) r.push_back(q);
+    }
+    while (r.size() > 1 && r.front() == r.back()) r.pop_back();
+    if (r.size() >= 3) out.push_back(std::move(r));
+  };
+  for (const auto& pwh : result) {
+    if (pwh.is_unbounded()) return false;
+    convert(pwh.outer_boundary());
+    for (auto h = pwh.holes_begin(); h != pwh.holes_end(); ++h) convert(*h);
+  }
+  return !out.empty();
 }
 
 double seg_dist2(Vec2 p, Vec2 a, Vec2 b) {
@@ -590,7 +627,13 @@ TiledObject tile_object(const Series& series, const std::string& name, const Til
       if (!CGAL::Polygon_2<K>(pts.begin(), pts.end()).is_simple()) {
         std::vector<Ring> loops;
         std::size_t crossings = 0;
-        if (!split_self_intersections(r, loops, crossings) || loops.empty()) {
+        const bool split_ok = split_self_intersections(r, loops, crossings);
+        if (split_ok && loops.empty()) {  // e.g. a trace that goes out and back: no area
+          result.warnings.push_back(where + ": skipped a contour of zero area that retraces itself (line " +
+                                    std::to_string(c.source_line) + ")");
+          continue;
+        }
+        if (!split_ok) {
           result.failed = true;
           result.warnings.push_back(where + ": a contour (line " + std::to_string(c.source_line) +
                                     ") crosses itself and could not be split into simple loops; "
@@ -607,23 +650,52 @@ TiledObject tile_object(const Series& series, const std::string& name, const Til
       }
       rings[s].push_back(std::move(r));
     }
-    // Contours of one object on one section must not cross or touch each other.
+    // Contours of one object on one section that cross are merged: the traced region is their
+    // union (as the 2-D curation of issue 4 does). Sharing a vertex is allowed (pixel outlines
+    // touch at corners); the certificate then tells whether the surface stays manifold there.
     auto& rs = rings[s];
-    for (std::size_t i = 0; i < rs.size() && !result.failed; ++i)
-      for (std::size_t j = i + 1; j < rs.size() && !result.failed; ++j) {
+    std::vector<int> group(rs.size());
+    for (std::size_t i = 0; i < rs.size(); ++i) group[i] = static_cast<int>(i);
+    std::function<int(int)> root = [&](int g) { return group[static_cast<std::size_t>(g)] == g ? g : group[static_cast<std::size_t>(g)] = root(group[static_cast<std::size_t>(g)]); };
+    bool any_cross = false;
+    for (std::size_t i = 0; i < rs.size(); ++i)
+      for (std::size_t j = i + 1; j < rs.size(); ++j) {
         const Box2 bi = bounding_box(rs[i]), bj = bounding_box(rs[j]);
         if (!bi.overlaps(bj)) continue;
         std::vector<Ring> a{rs[i]}, b{rs[j]};
         Splits sa(1, std::vector<std::vector<Vec2>>(rs[i].size())), sb(1, std::vector<std::vector<Vec2>>(rs[j].size()));
-        // Sharing a vertex is allowed (pixel outlines touch at corners); the certificate then
-        // tells whether the surface stays manifold there. Crossing is not.
         if (find_splits(a, b, sa, sb) > 0) {
-          result.failed = true;
-          result.warnings.push_back(where + ": two contours of the object cross, or one touches an "
-                                    "edge of the other; merge or separate them (curation) and run again");
-          result.failure = result.warnings.back();
+          group[static_cast<std::size_t>(root(static_cast<int>(i)))] = root(static_cast<int>(j));
+          any_cross = true;
         }
       }
+    if (any_cross) {
+      std::map<int, std::vector<std::size_t>> groups;
+      for (std::size_t i = 0; i < rs.size(); ++i) groups[root(static_cast<int>(i))].push_back(i);
+      std::vector<Ring> merged;
+      for (const auto& [g, members] : groups) {
+        if (members.size() == 1) {
+          merged.push_back(rs[members[0]]);
+          continue;
+        }
+        std::vector<Ring> parts;
+        for (std::size_t m : members) parts.push_back(rs[m]);
+        std::vector<Ring> out_rings;
+        if (!union_of_rings(parts, out_rings)) {
+          result.failed = true;
+          result.warnings.push_back(where + ": " + std::to_string(members.size()) +
+                                    " contours of the object cross and could not be merged; "
+                                    "merge them (curation) and run again");
+          result.failure = result.warnings.back();
+          break;
+        }
+        result.warnings.push_back(where + ": merged " + std::to_string(members.size()) +
+                                  " crossing contours of the object into " +
+                                  std::to_string(out_rings.size()) + " outline(s)");
+        for (Ring& r : out_rings) merged.push_back(std::move(r));
+      }
+      rs = std::move(merged);
+    }
   }
   if (result.failed) return result;
 

@@ -254,3 +254,29 @@ TEST(Tiler, RealSeriesObjectsCertifyOrReportWhy) {
     EXPECT_GE(certified, c.min_certified) << c.path;
   }
 }
+
+TEST(Tiler, CrossingContoursOfOneObjectAreMerged) {
+  Stack st;
+  st.section({circle(0, 0, 1, 24), circle(1.2, 0, 1, 24)});  // two traces of one object overlap
+  st.section({circle(0.6, 0, 1.5, 32)});
+  const Series s = st.done();
+  Progress p;
+  const TiledObject t = tile_object(s, "obj", {}, p);
+  ASSERT_FALSE(t.failed) << t.failure;
+  bool merged = false;
+  for (const std::string& w : t.warnings) merged = merged || w.find("merged 2 crossing contours") != std::string::npos;
+  EXPECT_TRUE(merged);
+  EXPECT_TRUE(certify_mesh(t.mesh, p).ok());
+}
+
+TEST(Tiler, TraceThatRetracesItselfIsSkippedAsZeroArea) {
+  Stack st;
+  st.section({circle(0, 0, 1, 16), {{3, 3}, {3.1, 3.2}, {3.3, 3.1}, {3.1, 3.2}}});
+  st.section({circle(0, 0, 1, 16)});
+  Progress p;
+  const TiledObject t = tile_object(st.done(), "obj", {}, p);
+  ASSERT_FALSE(t.failed) << t.failure;
+  bool skipped = false;
+  for (const std::string& w : t.warnings) skipped = skipped || w.find("zero area that retraces") != std::string::npos;
+  EXPECT_TRUE(skipped);
+}
