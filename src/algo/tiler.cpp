@@ -76,6 +76,8 @@ using Splits = std::vector<std::vector<std::vector<Vec2>>>;  // [ring][edge] -> 
 /// Relative snap tolerance of constructed crossing points (1e-11 of the coordinate scale:
 /// 1e-11 um for coordinates in microns, far below any traced detail).
 constexpr double kSnap = 1e-11;
+/// Relative distance by which contours that touch at a vertex are pulled apart.
+constexpr double kPinchShift = 1e-9;
 
 std::size_t find_splits(const std::vector<Ring>& lo, const std::vector<Ring>& hi, Splits& slo, Splits& shi) {
   using Box = CGAL::Box_intersection_d::Box_with_info_d<double, 2, std::pair<int, int>>;
@@ -249,6 +251,62 @@ bool union_of_rings(const std::vector<Ring>& parts, std::vector<Ring>& out) {
     for (auto h = pwh.holes_begin(); h != pwh.holes_end(); ++h) convert(*h);
   }
   return !out.empty();
+}
+
+// Pulls apart the rings of one section that touch at a vertex: each occurrence of a shared
+// point moves by `shift` along the bisector of its two edges into its own material (left of the
+// ring once it is oriented by nesting: outer rings counter-clockwise, holes clockwise). Touching
+// rings would otherwise make that vertex non-manifold. Returns how many points moved.
+std::size_t separate_touching_rings(std::vector<Ring>& rings, double relative_shift) {
+  std::map<std::pair<double, double>, int> count;
+  for (const Ring& r : rings)
+    for (const Vec2& p : r) ++count[{p.x, p.y}];
+  std::size_t moved = 0;
+  bool any = false;
+  for (const auto& kv : count) any = any || kv.second > 1;
+  if (!any) return 0;
+  // Nesting depth of each ring, from a vertex that no other ring shares.
+  std::vector<int> depth(rings.size(), 0);
+  std::vector<CGAL::Polygon_2<K>> polys;
+  for (const Ring& r : rings) {
+    CGAL::Polygon_2<K> poly;
+    for (const Vec2& p : r) poly.push_back(p2(p));
+    polys.push_back(std::move(poly));
+  }
+  for (std::size_t i = 0; i < rings.size(); ++i) {
+    const Vec2* probe = nullptr;
+    for (const Vec2& p : rings[i])
+      if (count[{p.x, p.y}] == 1) { probe = &p; break; }
+    if (!probe) continue;
+    for (std::size_t j = 0; j < rings.size(); ++j)
+      if (j != i && polys[j].bounded_side(p2(*probe)) == CGAL::ON_BOUNDED_SIDE) ++depth[i];
+  }
+  std::vector<Ring> out = rings;
+  for (std::size_t i = 0; i < rings.size(); ++i) {
+    const Ring& r = rings[i];
+    const std::size_t n = r.size();
+    const bool ccw = polys[i].orientation() == CGAL::COUNTERCLOCKWISE;
+    const bool material_left = (depth[i] % 2 == 0) == ccw;
+    for (std::size_t k = 0; k < n; ++k) {
+      const Vec2 v = r[k];
+      if (count[{v.x, v.y}] < 2) continue;
+      const Vec2 a = r[(k + n - 1) % n], b = r[(k + 1) % n];
+      auto unit = [](Vec2 d) {
+        const double l = std::hypot(d.x, d.y);
+        return l > 0 ? Vec2{d.x / l, d.y / l} : Vec2{0, 0};
+      };
+      const Vec2 u1 = unit(v - a), u2 = unit(b - v);
+      Vec2 dir{-u1.y - u2.y, u1.x + u2.x};  // sum of the left normals
+      if (std::hypot(dir.x, dir.y) < 1e-12) dir = Vec2{-u1.y, u1.x};
+      dir = unit(dir);
+      if (!material_left) dir = Vec2{-dir.x, -dir.y};
+      const double eps = relative_shift * (1 + std::max(std::abs(v.x), std::abs(v.y)));
+      out[i][k] = Vec2{v.x + eps * dir.x, v.y + eps * dir.y};
+      ++moved;
+    }
+  }
+  rings = std::move(out);
+  return moved;
 }
 
 double seg_dist2(Vec2 p, Vec2 a, Vec2 b) {
@@ -699,8 +757,33 @@ TiledObject tile_object(const Series& series, const std::string& name, const Til
   }
   if (result.failed) return result;
 
+  // Rings that touch at a vertex are pulled apart by kPinchShift (1e-9 of the coordinate scale,
+  // 1e-9 um for coordinates in microns), so that the vertex stays manifold.
+  auto rings_cross = [](const std::vector<Ring>& rs) {
+    for (std::size_t i = 0; i < rs.size(); ++i)
+      for (std::size_t j = i + 1; j < rs.size(); ++j) {
+        if (!bounding_box(rs[i]).overlaps(bounding_box(rs[j]))) continue;
+        std::vector<Ring> a{rs[i]}, b{rs[j]};
+        Splits sa(1, std::vector<std::vector<Vec2>>(rs[i].size())), sb(1, std::vector<std::vector<Vec2>>(rs[j].size()));
+        if (find_splits(a, b, sa, sb) > 0) return true;
+      }
+    return false;
+  };
+  for (std::size_t s = 0; s < n; ++s) {
+    std::vector<Ring> before = rings[s];
+    std::size_t moved = separate_touching_rings(rings[s], kPinchShift);
+    if (moved && rings_cross(rings[s])) {  // pulled the wrong way: keep them touching
+      rings[s] = std::move(before);
+      moved = 0;
+    }
+    if (moved)
+      result.warnings.push_back("section " + std::to_string(series.sections[s].index) + ": " +
+                                std::to_string(moved) + " point(s) where contours touch moved apart by " +
+                                std::to_string(kPinchShift) + " of the coordinate scale");
+  }
+
   // 2. Insert the crossing points of the outlines of adjacent sections into both.
-  for (int round = 0; round < 6; ++round) {
+  for (int round = 0; round < 16; ++round) {
     std::size_t added = 0;
     for (std::size_t s = 0; s + 1 < n; ++s) {
       if (rings[s].empty() || rings[s + 1].empty()) continue;
