@@ -74,14 +74,7 @@ bool segments_intersect(Vec2 a, Vec2 b, Vec2 c, Vec2 d) {
   return false;
 }
 
-double point_segment_d2(Vec2 p, Vec2 a, Vec2 b) {
-  const double abx = b.x - a.x, aby = b.y - a.y;
-  const double len2 = abx * abx + aby * aby;
-  double t = len2 > 0 ? ((p.x - a.x) * abx + (p.y - a.y) * aby) / len2 : 0.0;
-  t = std::clamp(t, 0.0, 1.0);
-  const double dx = a.x + t * abx - p.x, dy = a.y + t * aby - p.y;
-  return dx * dx + dy * dy;
-}
+double point_segment_d2(Vec2 p, Vec2 a, Vec2 b) { return distance2_point_segment(p, a, b); }
 
 double segment_segment_d2(Vec2 a, Vec2 b, Vec2 c, Vec2 d) {
   if (segments_intersect(a, b, c, d)) return 0.0;

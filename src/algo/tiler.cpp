@@ -309,13 +309,13 @@ std::size_t separate_touching_rings(std::vector<Ring>& rings, double relative_sh
   return moved;
 }
 
-double seg_dist2(Vec2 p, Vec2 a, Vec2 b) {
-  const double dx = b.x - a.x, dy = b.y - a.y;
-  const double len2 = dx * dx + dy * dy;
-  double t = len2 > 0 ? ((p.x - a.x) * dx + (p.y - a.y) * dy) / len2 : 0;
-  t = std::clamp(t, 0.0, 1.0);
-  const double ex = a.x + t * dx - p.x, ey = a.y + t * dy - p.y;
-  return ex * ex + ey * ey;
+// Whether two rings of one section cross, or a vertex of one lies inside an edge of the other
+// (sharing a vertex is not crossing).
+bool rings_cross(const Ring& r, const Ring& q) {
+  if (!bounding_box(r).overlaps(bounding_box(q))) return false;
+  std::vector<Ring> a{r}, b{q};
+  Splits sa(1, std::vector<std::vector<Vec2>>(r.size())), sb(1, std::vector<std::vector<Vec2>>(q.size()));
+  return find_splits(a, b, sa, sb) > 0;
 }
 
 class Builder {
@@ -563,8 +563,8 @@ bool tile_slab(const std::vector<Ring>& lo, const std::vector<Ring>& hi, const S
     double max0 = 0, max1 = 0;
     for (std::size_t k = 0; k < pts.size(); ++k) {
       double m0 = std::numeric_limits<double>::infinity(), m1 = m0;
-      for (const auto& e : c.edges[0]) m0 = std::min(m0, seg_dist2(pts[k], e.first, e.second));
-      for (const auto& e : c.edges[1]) m1 = std::min(m1, seg_dist2(pts[k], e.first, e.second));
+      for (const auto& e : c.edges[0]) m0 = std::min(m0, distance2_point_segment(pts[k], e.first, e.second));
+      for (const auto& e : c.edges[1]) m1 = std::min(m1, distance2_point_segment(pts[k], e.first, e.second));
       d0[k] = std::sqrt(m0);
       d1[k] = std::sqrt(m1);
       if (has0) max0 = std::max(max0, d0[k]);
@@ -718,11 +718,7 @@ TiledObject tile_object(const Series& series, const std::string& name, const Til
     bool any_cross = false;
     for (std::size_t i = 0; i < rs.size(); ++i)
       for (std::size_t j = i + 1; j < rs.size(); ++j) {
-        const Box2 bi = bounding_box(rs[i]), bj = bounding_box(rs[j]);
-        if (!bi.overlaps(bj)) continue;
-        std::vector<Ring> a{rs[i]}, b{rs[j]};
-        Splits sa(1, std::vector<std::vector<Vec2>>(rs[i].size())), sb(1, std::vector<std::vector<Vec2>>(rs[j].size()));
-        if (find_splits(a, b, sa, sb) > 0) {
+        if (rings_cross(rs[i], rs[j])) {
           group[static_cast<std::size_t>(root(static_cast<int>(i)))] = root(static_cast<int>(j));
           any_cross = true;
         }
@@ -759,20 +755,16 @@ TiledObject tile_object(const Series& series, const std::string& name, const Til
 
   // Rings that touch at a vertex are pulled apart by kPinchShift (1e-9 of the coordinate scale,
   // 1e-9 um for coordinates in microns), so that the vertex stays manifold.
-  auto rings_cross = [](const std::vector<Ring>& rs) {
+  auto section_rings_cross = [](const std::vector<Ring>& rs) {
     for (std::size_t i = 0; i < rs.size(); ++i)
-      for (std::size_t j = i + 1; j < rs.size(); ++j) {
-        if (!bounding_box(rs[i]).overlaps(bounding_box(rs[j]))) continue;
-        std::vector<Ring> a{rs[i]}, b{rs[j]};
-        Splits sa(1, std::vector<std::vector<Vec2>>(rs[i].size())), sb(1, std::vector<std::vector<Vec2>>(rs[j].size()));
-        if (find_splits(a, b, sa, sb) > 0) return true;
-      }
+      for (std::size_t j = i + 1; j < rs.size(); ++j)
+        if (rings_cross(rs[i], rs[j])) return true;
     return false;
   };
   for (std::size_t s = 0; s < n; ++s) {
     std::vector<Ring> before = rings[s];
     std::size_t moved = separate_touching_rings(rings[s], kPinchShift);
-    if (moved && rings_cross(rings[s])) {  // pulled the wrong way: keep them touching
+    if (moved && section_rings_cross(rings[s])) {  // pulled the wrong way: keep them touching
       rings[s] = std::move(before);
       moved = 0;
     }

@@ -76,6 +76,16 @@ inline double signed_area(const std::vector<Vec2>& ring) {
   return 0.5 * twice;
 }
 
+/// Squared distance from p to the segment ab (a point when a == b).
+inline double distance2_point_segment(Vec2 p, Vec2 a, Vec2 b) {
+  const double abx = b.x - a.x, aby = b.y - a.y;
+  const double len2 = abx * abx + aby * aby;
+  double t = len2 > 0 ? ((p.x - a.x) * abx + (p.y - a.y) * aby) / len2 : 0.0;
+  t = std::clamp(t, 0.0, 1.0);
+  const double dx = a.x + t * abx - p.x, dy = a.y + t * aby - p.y;
+  return dx * dx + dy * dy;
+}
+
 inline Box2 bounding_box(const std::vector<Vec2>& pts) {
   Box2 b;
   for (const Vec2& p : pts) b.extend(p);
