@@ -19,7 +19,7 @@ std::map<std::string, std::size_t> by_reason(const Series& s) {
     const std::string& in = k.reason;
     std::string r;
     for (std::size_t i = 0; i < in.size();) {
-      const bool word_start = i == 0 || !std::isalnum(static_cast<unsigned char>(in[i - 1])) && in[i - 1] != '_';
+      const bool word_start = i == 0 || (!std::isalnum(static_cast<unsigned char>(in[i - 1])) && in[i - 1] != '_');
       std::size_t j = i;
       while (j < in.size() && (std::isdigit(static_cast<unsigned char>(in[j])) || (j > i && in[j] == '.'))) ++j;
       const bool word_end = j == in.size() || !(std::isalnum(static_cast<unsigned char>(in[j])) || in[j] == '_' || in[j] == '-');

@@ -5,13 +5,21 @@
 using namespace um;
 
 namespace {
+Contour contour(const std::string& name, bool closed, std::vector<Vec2> points) {
+  Contour c;
+  c.name = name;
+  c.closed = closed;
+  c.points = std::move(points);
+  return c;
+}
+
 Series two_objects() {
   Series s;
   Section a;
   a.index = 1;
-  a.contours.push_back({"axon", true, {{0, 0}, {1, 0}, {1, 1}}});
-  a.contours.push_back({"dend", true, {{2, 0}, {3, 0}, {3, 1}}});
-  a.contours.push_back({"axon", false, {{0, 0}, {5, 5}}});
+  a.contours.push_back(contour("axon", true, {{0, 0}, {1, 0}, {1, 1}}));
+  a.contours.push_back(contour("dend", true, {{2, 0}, {3, 0}, {3, 1}}));
+  a.contours.push_back(contour("axon", false, {{0, 0}, {5, 5}}));
   s.sections.push_back(a);
   return s;
 }

@@ -243,7 +243,7 @@ TEST(Reconstruct, MalformedFilesNameFileAndLine) {
 }
 
 TEST(Reconstruct, RoundTripDemoAndRealSeries) {
-  for (const fs::path ser : {test::shared_docs() / "format-examples/reconstruct/demo.ser",
+  for (const fs::path& ser : {test::shared_docs() / "format-examples/reconstruct/demo.ser",
                              test::shared_data() / "reconstruct/pyrecon_test_series/calibrationTool/calibration.ser",
                              test::shared_data() / "reconstruct/mesh_tools_misc/Mito9_series/mito9.ser"}) {
     if (!fs::exists(ser)) GTEST_SKIP() << "shared data not found at " << ser;
