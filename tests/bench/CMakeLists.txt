@@ -8,3 +8,11 @@ add_executable(bench_labels bench_labels.cpp)
 target_link_libraries(bench_labels PRIVATE um_io ZLIB::ZLIB)
 target_compile_definitions(bench_labels PRIVATE ULTRAMESH_SHARED_DATA="${ULTRAMESH_SHARED_DATA}"
                                                ULTRAMESH_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
+
+# Needs VTK (the marching-cubes baseline); built when the app is.
+if(ULTRAMESH_BUILD_UI)
+  find_package(VTK 9.1 REQUIRED COMPONENTS FiltersGeneral CommonDataModel CommonCore)
+  add_executable(bench_tiling bench_tiling.cpp)
+  target_link_libraries(bench_tiling PRIVATE um_io um_algo ${VTK_LIBRARIES})
+  target_compile_definitions(bench_tiling PRIVATE ULTRAMESH_SHARED_DATA="${ULTRAMESH_SHARED_DATA}")
+endif()

@@ -1,0 +1,163 @@
+// Tiling benchmark: Ultramesh's tiler against the route PyReconstruct and TrakEM2 take
+// (rasterise each object's traces at 5 nm pixels, run discrete marching cubes — VTK's
+// vtkDiscreteFlyingEdges3D), on the same objects in the same run. Both outputs go through
+// certify_mesh; the table lists times, triangles and defects.
+//
+// usage: bench_tiling [SERIES] [--objects REGEX] [--max N] [--pixel UM]
+//        (default: the calibration series, its 12 objects with the most contour points)
+#include <vtkDiscreteFlyingEdges3D.h>
+#include <vtkImageData.h>
+#include <vtkPolyData.h>
+#include <vtkCellArray.h>
+#include <vtkSmartPointer.h>
+#include <vtkUnsignedCharArray.h>
+#include <vtkPointData.h>
+
+#include <algorithm>
+#include <chrono>
+#include <cmath>
+#include <cstdio>
+#include <map>
+#include <regex>
+#include <string>
+
+#include "algo/tiler.h"
+#include "algo/verify.h"
+#include "io/readers.h"
+
+namespace fs = std::filesystem;
+
+static double now() {
+  return std::chrono::duration<double>(std::chrono::steady_clock::now().time_since_epoch()).count();
+}
+
+// Scanline fill of one section's traces of an object into a slice of the grid, each trace on its
+// own and OR-ed, as PyReconstruct rasterises traces (duplicates do not cancel).
+static void rasterise(const std::vector<const um::Contour*>& cs, double x0, double y0, double px, int nx,
+                      int ny, unsigned char* slice) {
+  std::vector<double> xs;
+  for (const um::Contour* c : cs) {
+    const auto& p = c->points;
+    for (int j = 0; j < ny; ++j) {
+      const double y = y0 + (j + 0.5) * px;
+      xs.clear();
+      for (std::size_t i = 0; i < p.size(); ++i) {
+        const um::Vec2 a = p[i], b = p[(i + 1) % p.size()];
+        if ((a.y <= y) != (b.y <= y)) xs.push_back(a.x + (y - a.y) * (b.x - a.x) / (b.y - a.y));
+      }
+      std::sort(xs.begin(), xs.end());
+      for (std::size_t k = 0; k + 1 < xs.size(); k += 2) {
+        const int i0 = std::max(0, static_cast<int>(std::ceil((xs[k] - x0) / px - 0.5)));
+        const int i1 = std::min(nx - 1, static_cast<int>(std::floor((xs[k + 1] - x0) / px - 0.5)));
+        for (int i = i0; i <= i1; ++i) slice[static_cast<std::size_t>(j) * nx + i] = 1;
+      }
+    }
+  }
+}
+
+int main(int argc, char** argv) {
+  fs::path series_path = fs::path(ULTRAMESH_SHARED_DATA) / "reconstruct/pyrecon_test_series/calibrationTool/calibration.ser";
+  std::string regex;
+  std::size_t max_objects = 12;
+  double px = 0.005;
+  for (int i = 1; i < argc; ++i) {
+    const std::string a = argv[i];
+    if (a == "--objects" && i + 1 < argc) regex = argv[++i];
+    else if (a == "--max" && i + 1 < argc) max_objects = static_cast<std::size_t>(std::atoi(argv[++i]));
+    else if (a == "--pixel" && i + 1 < argc) px = std::atof(argv[++i]);
+    else series_path = a;
+  }
+  um::Progress progress;
+  const um::Series s = um::read_any(series_path, progress);
+  // Objects by total contour points, largest first.
+  std::map<std::string, std::size_t> points;
+  for (const auto& sec : s.sections)
+    for (const auto& c : sec.contours)
+      if (c.closed && (regex.empty() || std::regex_search(c.name, std::regex(regex)))) points[c.name] += c.points.size();
+  std::vector<std::pair<std::size_t, std::string>> order;
+  for (const auto& [n, k] : points) order.emplace_back(k, n);
+  std::sort(order.rbegin(), order.rend());
+  if (order.size() > max_objects) order.resize(max_objects);
+  double mean_dz = 0;
+  for (std::size_t i = 1; i < s.sections.size(); ++i) mean_dz += s.sections[i].z - s.sections[i - 1].z;
+  mean_dz /= std::max<std::size_t>(1, s.sections.size() - 1);
+
+  std::printf("series %s, pixel %.4g um, z step %.4g um (mean section spacing)\n\n", series_path.filename().string().c_str(), px, mean_dz);
+  std::printf("| object | tiler s | tiler triangles | tiler ok | MC s (raster + flying edges) | MC triangles | MC ok | MC defects | ratio MC/tiler |\n");
+  std::printf("|---|---|---|---|---|---|---|---|---|\n");
+  double total_t = 0, total_m = 0;
+  std::size_t ok_t = 0, ok_m = 0;
+  for (const auto& [k, name] : order) {
+    double t0 = now();
+    const um::TiledObject tiled = um::tile_object(s, name, {}, progress);
+    const double tt = now() - t0;
+    const um::MeshCertificate ct = um::certify_mesh(tiled.mesh, progress);
+
+    // The baseline: bounding box of the object's contours, padded by 2 pixels and 1 slice.
+    um::Box2 box;
+    int s_first = -1, s_last = -1;
+    for (std::size_t i = 0; i < s.sections.size(); ++i)
+      for (const auto& c : s.sections[i].contours)
+        if (c.closed && c.name == name) {
+          box.extend(um::bounding_box(c.points));
+          if (s_first < 0) s_first = static_cast<int>(i);
+          s_last = static_cast<int>(i);
+        }
+    t0 = now();
+    const double x0 = box.lo.x - 2 * px, y0 = box.lo.y - 2 * px;
+    const int nx = static_cast<int>(std::ceil((box.hi.x - box.lo.x) / px)) + 4;
+    const int ny = static_cast<int>(std::ceil((box.hi.y - box.lo.y) / px)) + 4;
+    const int nz = s_last - s_first + 3;
+    auto image = vtkSmartPointer<vtkImageData>::New();
+    image->SetDimensions(nx, ny, nz);
+    image->SetSpacing(px, px, mean_dz);
+    image->SetOrigin(x0 + 0.5 * px, y0 + 0.5 * px, s.sections[static_cast<std::size_t>(s_first)].z - mean_dz);
+    image->AllocateScalars(VTK_UNSIGNED_CHAR, 1);
+    auto* voxels = static_cast<unsigned char*>(image->GetScalarPointer());
+    std::fill(voxels, voxels + static_cast<std::size_t>(nx) * ny * nz, 0);
+    for (int z = s_first; z <= s_last; ++z) {
+      std::vector<const um::Contour*> cs;
+      for (const auto& c : s.sections[static_cast<std::size_t>(z)].contours)
+        if (c.closed && c.name == name) cs.push_back(&c);
+      rasterise(cs, x0, y0, px, nx, ny, voxels + static_cast<std::size_t>(z - s_first + 1) * nx * ny);
+    }
+    auto mc = vtkSmartPointer<vtkDiscreteFlyingEdges3D>::New();
+    mc->SetInputData(image);
+    mc->SetValue(0, 1);
+    mc->ComputeNormalsOff();
+    mc->ComputeGradientsOff();
+    mc->Update();
+    const double tm = now() - t0;
+    vtkPolyData* poly = mc->GetOutput();
+    um::SurfaceMesh mesh;
+    for (vtkIdType i = 0; i < poly->GetNumberOfPoints(); ++i) {
+      double p[3];
+      poly->GetPoint(i, p);
+      mesh.add_vertex({p[0], p[1], p[2]});
+    }
+    vtkCellArray* polys = poly->GetPolys();
+    polys->InitTraversal();
+    vtkIdType npts;
+    const vtkIdType* ids;
+    std::size_t skipped = 0;
+    while (polys->GetNextCell(npts, ids)) {
+      if (npts == 3 && ids[0] != ids[1] && ids[1] != ids[2] && ids[0] != ids[2])
+        mesh.add_triangle(static_cast<std::uint32_t>(ids[0]), static_cast<std::uint32_t>(ids[1]), static_cast<std::uint32_t>(ids[2]));
+      else
+        ++skipped;
+    }
+    const um::MeshCertificate cm = um::certify_mesh(mesh, progress);
+    const std::size_t defects = cm.boundary_edges + cm.non_manifold_edges + cm.non_manifold_vertices +
+                                cm.self_intersecting_pairs + cm.degenerate_triangles + skipped;
+    total_t += tt;
+    total_m += tm;
+    ok_t += ct.ok();
+    ok_m += cm.ok();
+    std::printf("| %s | %.3f | %zu | %s | %.3f | %zu | %s | %zu | %.1f |\n", name.c_str(), tt, tiled.mesh.num_triangles(),
+                ct.ok() ? "yes" : "no", tm, mesh.num_triangles(), cm.ok() ? "yes" : "no", defects, tt > 0 ? tm / tt : 0.0);
+  }
+  std::printf("\ntotal: tiler %.2f s (%zu/%zu certified), marching cubes %.2f s (%zu/%zu certified), ratio %.1f\n",
+              total_t, ok_t, order.size(), total_m, ok_m, order.size(), total_t > 0 ? total_m / total_t : 0.0);
+  std::printf("(the marching-cubes surfaces do not pass through the traced contours: they are iso-surfaces of a %g um raster)\n", px);
+  return 0;
+}
