@@ -241,7 +241,7 @@ void MainWindow::reconstruct_surfaces(std::function<void()> then) {
                   auto copy = std::make_shared<Object>(*obj);
                   const ops::ObjectReport& r = *it->second;
                   copy->mesh = r.tiled.failed ? nullptr : std::make_shared<const SurfaceMesh>(r.tiled.mesh);
-                  (r.tiled.failed || !r.certificate.ok() ? failed : certified)++;
+                  (r.certified() ? certified : failed)++;
                   obj = copy;
                 }
                 doc_.commit(std::move(next), kChangeMeshes, "reconstruct surfaces");

@@ -153,6 +153,23 @@ void apply_splits(std::vector<Ring>& rings, Splits& splits) {
   }
 }
 
+// The ring without consecutive repeated points or a closing point equal to the first.
+Ring without_repeats(const std::vector<Vec2>& points) {
+  Ring r;
+  for (const Vec2& p : points)
+    if (r.empty() || !(r.back() == p)) r.push_back(p);
+  while (r.size() > 1 && r.front() == r.back()) r.pop_back();
+  return r;
+}
+
+// True when the ring encloses no area: fewer than 3 points, or all on one line (exact).
+bool zero_area(const Ring& r) {
+  bool collinear = true;
+  for (std::size_t i = 2; i < r.size() && collinear; ++i)
+    collinear = CGAL::collinear(p2(r[0]), p2(r[1]), p2(r[i]));
+  return collinear;
+}
+
 // Splits a self-intersecting ring into simple loops at its crossing points: the points where
 // two of its edges meet are inserted into both, and the walk is cut wherever it returns to a
 // point it has visited. Loops of zero area are dropped. Returns false if a loop is still not
@@ -188,16 +205,9 @@ bool split_self_intersections(const Ring& ring, std::vector<Ring>& loops, std::s
   // Cut loops wherever the walk revisits a point.
   std::vector<Vec2> stack;
   std::map<std::pair<double, double>, std::size_t> at;  // point -> position in stack
-  auto close_loop = [&](std::vector<Vec2> loop) {
-    Ring r;
-    for (const Vec2& p : loop)
-      if (r.empty() || !(r.back() == p)) r.push_back(p);
-    while (r.size() > 1 && r.front() == r.back()) r.pop_back();
-    if (r.size() < 3) return;
-    bool collinear = true;
-    for (std::size_t i = 2; i < r.size() && collinear; ++i)
-      collinear = CGAL::collinear(p2(r[0]), p2(r[1]), p2(r[i]));
-    if (!collinear) loops.push_back(std::move(r));
+  auto close_loop = [&](const std::vector<Vec2>& loop) {
+    Ring r = without_repeats(loop);
+    if (!zero_area(r)) loops.push_back(std::move(r));
   };
   for (const Vec2& p : walk) {
     auto it = at.find({p.x, p.y});
@@ -206,7 +216,7 @@ bool split_self_intersections(const Ring& ring, std::vector<Ring>& loops, std::s
       std::vector<Vec2> loop(stack.begin() + static_cast<std::ptrdiff_t>(k), stack.end());
       for (std::size_t q = k + 1; q < stack.size(); ++q) at.erase({stack[q].x, stack[q].y});
       stack.resize(k + 1);
-      close_loop(std::move(loop));
+      close_loop(loop);
       continue;
     }
     at[{p.x, p.y}] = stack.size();
@@ -658,17 +668,11 @@ TiledObject tile_object(const Series& series, const std::string& name, const Til
     const std::string where = "section " + std::to_string(sec.index);
     for (const Contour& c : sec.contours) {
       if (!c.closed || c.name != name) continue;
-      Ring r;
-      for (const Vec2& p : c.points)
-        if (r.empty() || !(r.back() == p)) r.push_back(p);
-      while (r.size() > 1 && r.front() == r.back()) r.pop_back();
+      Ring r = without_repeats(c.points);
       if (r.size() < c.points.size())
         result.warnings.push_back(where + ": removed " + std::to_string(c.points.size() - r.size()) +
                                   " repeated point(s) of a contour (line " + std::to_string(c.source_line) + ")");
-      bool collinear = true;
-      for (std::size_t i = 2; i < r.size() && collinear; ++i)
-        collinear = CGAL::collinear(p2(r[0]), p2(r[1]), p2(r[i]));
-      if (collinear) {
+      if (zero_area(r)) {
         result.warnings.push_back(where + ": skipped a contour of zero area (line " +
                                   std::to_string(c.source_line) + ")");
         continue;

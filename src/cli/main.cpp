@@ -200,7 +200,7 @@ int main(int argc, char** argv) {
       write_file(fs::path(rec_out) / "report.csv", ops::report_csv(r));
       std::size_t ok = 0, failed = 0, tris = 0;
       for (const auto& o : r.objects) {
-        const bool good = !o.tiled.failed && (!ro.certify || o.certificate.ok());
+        const bool good = ro.certify ? o.certified() : !o.tiled.failed;
         (good ? ok : failed)++;
         tris += o.tiled.mesh.num_triangles();
         if (!good) {
@@ -309,7 +309,7 @@ int main(int argc, char** argv) {
       for (const auto& o : rec.objects)
         if (!o.tiled.failed) {
           meshes.push_back({o.name, o.tiled.mesh});
-          ok += o.certificate.ok();
+          ok += o.certified();
           tris += o.tiled.mesh.num_triangles();
         }
       std::vector<const NamedMesh*> all;
@@ -324,7 +324,7 @@ int main(int argc, char** argv) {
                  " certified (closed, manifold, outward, no self-intersections), " + std::to_string(tris) +
                  " triangles, in " + std::to_string(rec_s) + " s\n";
       for (const auto& o : rec.objects)
-        if (o.tiled.failed || !o.certificate.ok())
+        if (!o.certified())
           summary += "  not certified: " + o.name + ": " +
                      (o.tiled.failed ? o.tiled.failure
                                      : (o.certificate.problems.empty() ? std::string("?") : o.certificate.problems.front())) + "\n";

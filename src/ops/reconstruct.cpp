@@ -127,7 +127,7 @@ std::string report_json(const Series& series, const ReconstructResult& result) {
     o["oriented"] = c.oriented_outward;
     o["self_intersection_free"] = c.self_intersection_free;
     o["min_angle_deg"] = c.min_angle_deg;
-    o["ok"] = !r.tiled.failed && c.ok();
+    o["ok"] = r.certified();
     o["slabs"] = r.tiled.slabs;
     o["caps"] = r.tiled.caps;
     o["warnings"] = r.tiled.warnings;
@@ -155,7 +155,7 @@ std::string report_csv(const ReconstructResult& result) {
       for (char ch : name) q += ch == '"' ? std::string("\"\"") : std::string(1, ch);
       name = q + "\"";
     }
-    o << name << ',' << (!r.tiled.failed && c.ok()) << ',' << r.tiled.failed << ',' << r.tiled.mesh.num_triangles()
+    o << name << ',' << r.certified() << ',' << r.tiled.failed << ',' << r.tiled.mesh.num_triangles()
       << ',' << r.tiled.mesh.area() << ',' << r.tiled.mesh.signed_volume() << ',' << c.genus << ','
       << c.components << ',' << c.closed << ',' << c.manifold << ',' << c.oriented_outward << ','
       << c.self_intersection_free << ',' << r.tiled.warnings.size() << '\n';

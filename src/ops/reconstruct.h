@@ -25,6 +25,8 @@ struct ObjectReport {
   TiledObject tiled;
   MeshCertificate certificate;  ///< valid when certified and not failed
   double tile_seconds = 0, certify_seconds = 0;
+  /// Tiled, and its certificate holds (false when the run skipped certification).
+  bool certified() const { return !tiled.failed && certificate.ok(); }
 };
 
 struct ReconstructResult {
