@@ -79,7 +79,8 @@ constexpr double kSnap = 1e-11;
 /// Relative distance by which contours that touch at a vertex are pulled apart.
 constexpr double kPinchShift = 1e-9;
 
-std::size_t find_splits(const std::vector<Ring>& lo, const std::vector<Ring>& hi, Splits& slo, Splits& shi) {
+std::size_t find_splits(const std::vector<Ring>& lo, const std::vector<Ring>& hi, Splits& slo, Splits& shi,
+                        bool snap_near = false) {
   using Box = CGAL::Box_intersection_d::Box_with_info_d<double, 2, std::pair<int, int>>;
   auto boxes = [](const std::vector<Ring>& rings) {
     std::vector<Box> out;
@@ -106,11 +107,31 @@ std::size_t find_splits(const std::vector<Ring>& lo, const std::vector<Ring>& hi
     s[static_cast<std::size_t>(id.first)][static_cast<std::size_t>(id.second)].push_back(p);
     ++added;
   };
+  // A vertex within the snap tolerance of the inside of the other section's edge (a rounded
+  // crossing point carried to a coincident edge, or nearly collinear traces) goes into that
+  // edge too: left out, it would make a sliver thinner than the spacing of doubles, which no
+  // interior vertex can be placed in.
+  auto near_inside = [](Vec2 q, Vec2 a, Vec2 b) {
+    if (q == a || q == b) return false;
+    const double dx = b.x - a.x, dy = b.y - a.y, len2 = dx * dx + dy * dy;
+    if (len2 == 0) return false;
+    const double t = ((q.x - a.x) * dx + (q.y - a.y) * dy) / len2;
+    const double eps = kSnap * (1 + std::max(std::abs(q.x), std::abs(q.y)));
+    const double ex = a.x + t * dx - q.x, ey = a.y + t * dy - q.y;
+    const double along = t * std::sqrt(len2), rest = (1 - t) * std::sqrt(len2);
+    return along > eps && rest > eps && std::abs(ex) <= eps && std::abs(ey) <= eps;
+  };
   CGAL::box_intersection_d(bl.begin(), bl.end(), bh.begin(), bh.end(), [&](const Box& x, const Box& y) {
     const auto [a, b] = edge(lo, x.info());
     const auto [c, d] = edge(hi, y.info());
-    if (!segments_cross(p2(a), p2(b), p2(c), p2(d))) return;
     bool endpoint_case = false;
+    if (snap_near) {
+      for (Vec2 q : {c, d})
+        if (!on_segment(q, a, b) && near_inside(q, a, b)) { add(slo, x.info(), q); endpoint_case = true; }
+      for (Vec2 q : {a, b})
+        if (!on_segment(q, c, d) && near_inside(q, c, d)) { add(shi, y.info(), q); endpoint_case = true; }
+    }
+    if (!segments_cross(p2(a), p2(b), p2(c), p2(d))) return;
     for (Vec2 q : {c, d})
       if (on_segment(q, a, b)) { add(slo, x.info(), q); endpoint_case = true; }
     for (Vec2 q : {a, b})
@@ -263,17 +284,36 @@ bool union_of_rings(const std::vector<Ring>& parts, std::vector<Ring>& out) {
   return !out.empty();
 }
 
-// Pulls apart the rings of one section that touch at a vertex: each occurrence of a shared
-// point moves by `shift` along the bisector of its two edges into its own material (left of the
-// ring once it is oriented by nesting: outer rings counter-clockwise, holes clockwise). Touching
-// rings would otherwise make that vertex non-manifold. Returns how many points moved.
+// Whether direction `d` lies strictly inside the counter-clockwise sweep from direction `from`
+// to direction `to` around `v` (all three given as points; exact orientation predicates).
+bool in_ccw_sweep(const P2& v, const P2& from, const P2& to, const P2& d) {
+  const CGAL::Orientation turn = CGAL::orientation(v, from, to);
+  if (turn == CGAL::LEFT_TURN)
+    return CGAL::orientation(v, from, d) == CGAL::LEFT_TURN && CGAL::orientation(v, d, to) == CGAL::LEFT_TURN;
+  if (turn == CGAL::RIGHT_TURN)  // a sweep of more than 180 degrees: not in the closed complement
+    return !(CGAL::orientation(v, to, d) != CGAL::RIGHT_TURN && CGAL::orientation(v, d, from) != CGAL::RIGHT_TURN);
+  // from and to opposite (a straight pass): the half-plane on the left of from -> v -> to
+  return CGAL::orientation(from, v, d) == CGAL::LEFT_TURN;
+}
+
+// Pulls apart the rings of one section that touch at a point (a vertex visited by two rings,
+// or twice by one ring): pixel outlines touch at corners, and a shared point would make the
+// surface non-manifold there. Each visit has a material sector between its two edges (left of
+// the ring once it is oriented by nesting: outer rings counter-clockwise, holes clockwise).
+// A visit whose sector holds none of the other visits' edges moves by `shift` along its
+// bisector into its material; a visit whose sector holds the others' edges (a hole touching the
+// outline from inside: two reflex corners) moves the other way, into its own empty sector.
+// Either way the visits end in disjoint sectors, so the rings no longer touch. Returns how many
+// points moved.
 std::size_t separate_touching_rings(std::vector<Ring>& rings, double relative_shift) {
-  std::map<std::pair<double, double>, int> count;
-  for (const Ring& r : rings)
-    for (const Vec2& p : r) ++count[{p.x, p.y}];
-  std::size_t moved = 0;
+  struct Visit {
+    std::size_t ring, index;
+  };
+  std::map<std::pair<double, double>, std::vector<Visit>> visits;
+  for (std::size_t i = 0; i < rings.size(); ++i)
+    for (std::size_t k = 0; k < rings[i].size(); ++k) visits[{rings[i][k].x, rings[i][k].y}].push_back({i, k});
   bool any = false;
-  for (const auto& kv : count) any = any || kv.second > 1;
+  for (const auto& kv : visits) any = any || kv.second.size() > 1;
   if (!any) return 0;
   // Nesting depth of each ring, from a vertex that no other ring shares.
   std::vector<int> depth(rings.size(), 0);
@@ -286,32 +326,48 @@ std::size_t separate_touching_rings(std::vector<Ring>& rings, double relative_sh
   for (std::size_t i = 0; i < rings.size(); ++i) {
     const Vec2* probe = nullptr;
     for (const Vec2& p : rings[i])
-      if (count[{p.x, p.y}] == 1) { probe = &p; break; }
+      if (visits[{p.x, p.y}].size() == 1) { probe = &p; break; }
     if (!probe) continue;
     for (std::size_t j = 0; j < rings.size(); ++j)
       if (j != i && polys[j].bounded_side(p2(*probe)) == CGAL::ON_BOUNDED_SIDE) ++depth[i];
   }
+  std::vector<bool> material_left(rings.size());
+  for (std::size_t i = 0; i < rings.size(); ++i)
+    material_left[i] = (depth[i] % 2 == 0) == (polys[i].orientation() == CGAL::COUNTERCLOCKWISE);
+  auto prev_of = [&](const Visit& w) { const Ring& r = rings[w.ring]; return r[(w.index + r.size() - 1) % r.size()]; };
+  auto next_of = [&](const Visit& w) { const Ring& r = rings[w.ring]; return r[(w.index + 1) % r.size()]; };
+  auto unit = [](Vec2 d) {
+    const double l = std::hypot(d.x, d.y);
+    return l > 0 ? Vec2{d.x / l, d.y / l} : Vec2{0, 0};
+  };
   std::vector<Ring> out = rings;
-  for (std::size_t i = 0; i < rings.size(); ++i) {
-    const Ring& r = rings[i];
-    const std::size_t n = r.size();
-    const bool ccw = polys[i].orientation() == CGAL::COUNTERCLOCKWISE;
-    const bool material_left = (depth[i] % 2 == 0) == ccw;
-    for (std::size_t k = 0; k < n; ++k) {
-      const Vec2 v = r[k];
-      if (count[{v.x, v.y}] < 2) continue;
-      const Vec2 a = r[(k + n - 1) % n], b = r[(k + 1) % n];
-      auto unit = [](Vec2 d) {
-        const double l = std::hypot(d.x, d.y);
-        return l > 0 ? Vec2{d.x / l, d.y / l} : Vec2{0, 0};
-      };
+  std::size_t moved = 0;
+  for (const auto& [key, here] : visits) {
+    if (here.size() < 2) continue;
+    const Vec2 v{key.first, key.second};
+    for (const Visit& w : here) {
+      const Vec2 a = prev_of(w), b = next_of(w);
+      // The material sector, counter-clockwise from `from` to `to`.
+      const Vec2 from = material_left[w.ring] ? b : a, to = material_left[w.ring] ? a : b;
+      bool holds_others = false;
+      for (const Visit& o : here)
+        if (&o != &w)
+          for (const Vec2& q : {prev_of(o), next_of(o)})
+            holds_others = holds_others || in_ccw_sweep(p2(v), p2(from), p2(to), p2(q));
       const Vec2 u1 = unit(v - a), u2 = unit(b - v);
       Vec2 dir{-u1.y - u2.y, u1.x + u2.x};  // sum of the left normals
       if (std::hypot(dir.x, dir.y) < 1e-12) dir = Vec2{-u1.y, u1.x};
       dir = unit(dir);
-      if (!material_left) dir = Vec2{-dir.x, -dir.y};
+      if (material_left[w.ring] == holds_others) dir = Vec2{-dir.x, -dir.y};
+      // Turned off the bisector by an eighth of the sector's half-angle, alternately either way:
+      // opposite bisectors (diagonal pixels) would put the moved copies in line with the point
+      // itself, which another section may still have, and bound a sliver no interior vertex fits.
+      const Vec2 edge_dir = unit(material_left[w.ring] == holds_others ? a - v : b - v);
+      const double half = std::acos(std::clamp(dir.x * edge_dir.x + dir.y * edge_dir.y, -1.0, 1.0));
+      const double turn = (&w - here.data()) % 2 == 0 ? half / 8 : -half / 8;
+      dir = Vec2{dir.x * std::cos(turn) - dir.y * std::sin(turn), dir.x * std::sin(turn) + dir.y * std::cos(turn)};
       const double eps = relative_shift * (1 + std::max(std::abs(v.x), std::abs(v.y)));
-      out[i][k] = Vec2{v.x + eps * dir.x, v.y + eps * dir.y};
+      out[w.ring][w.index] = Vec2{v.x + eps * dir.x, v.y + eps * dir.y};
       ++moved;
     }
   }
@@ -326,6 +382,112 @@ bool rings_cross(const Ring& r, const Ring& q) {
   std::vector<Ring> a{r}, b{q};
   Splits sa(1, std::vector<std::vector<Vec2>>(r.size())), sb(1, std::vector<std::vector<Vec2>>(q.size()));
   return find_splits(a, b, sa, sb) > 0;
+}
+
+bool near_point(Vec2 p, Vec2 q) {
+  const double eps = kSnap * (1 + std::max(std::abs(p.x), std::abs(p.y)));
+  return std::abs(p.x - q.x) <= eps && std::abs(p.y - q.y) <= eps;
+}
+
+bool lex_less(Vec2 p, Vec2 q) { return p.x < q.x || (p.x == q.x && p.y < q.y); }
+
+// Moves each vertex of `rings` that lies within the snap tolerance of a different vertex of
+// `below` (the section underneath) onto it. Contours copied from section to section reach us
+// through two transforms and can differ in the last bits; left apart, such near-coincident
+// vertices bound slivers thinner than the spacing of doubles. Returns how many moved, and the
+// largest move.
+std::size_t snap_to_section_below(const std::vector<Ring>& below, std::vector<Ring>& rings, double& largest) {
+  if (below.empty() || rings.empty()) return 0;
+  double scale = 0;
+  for (const std::vector<Ring>* rs : {&below, static_cast<const std::vector<Ring>*>(&rings)})
+    for (const Ring& r : *rs)
+      for (const Vec2& p : r) scale = std::max({scale, std::abs(p.x), std::abs(p.y)});
+  const double cell = 2 * kSnap * (1 + scale);
+  auto key = [&](double x, double y) {
+    return std::make_pair(static_cast<long long>(std::floor(x / cell)), static_cast<long long>(std::floor(y / cell)));
+  };
+  std::map<std::pair<long long, long long>, std::vector<Vec2>> grid;
+  for (const Ring& r : below)
+    for (const Vec2& p : r) grid[key(p.x, p.y)].push_back(p);
+  std::size_t moved = 0;
+  for (Ring& r : rings)
+    for (Vec2& q : r) {
+      const auto k = key(q.x, q.y);
+      const Vec2* best = nullptr;
+      double best_d = 0;
+      for (long long dx = -1; dx <= 1; ++dx)
+        for (long long dy = -1; dy <= 1; ++dy) {
+          auto it = grid.find({k.first + dx, k.second + dy});
+          if (it == grid.end()) continue;
+          for (const Vec2& p : it->second) {
+            if (p == q || !near_point(q, p)) continue;
+            const double d = std::hypot(p.x - q.x, p.y - q.y);
+            if (!best || d < best_d || (d == best_d && lex_less(p, *best))) { best = &p; best_d = d; }
+          }
+        }
+      if (best) {
+        largest = std::max(largest, best_d);
+        q = *best;
+        ++moved;
+      }
+    }
+  if (moved)
+    for (Ring& r : rings) r = without_repeats(r);
+  return moved;
+}
+
+// Removes from `ring` the constructed points (crossing points, points carried over from a
+// neighbouring section: those not in the sorted `originals`) that lie within the snap
+// tolerance of the point before them on the ring; where a constructed point is that close to an
+// original one, the original stays. Returns whether anything was removed.
+bool drop_near_constructed(Ring& ring, const std::vector<Vec2>& originals) {
+  auto original = [&](Vec2 p) { return std::binary_search(originals.begin(), originals.end(), p, lex_less); };
+  Ring out;
+  out.reserve(ring.size());
+  bool dropped = false;
+  for (const Vec2& p : ring) {
+    if (!out.empty() && near_point(out.back(), p)) {
+      const bool po = original(p), bo = original(out.back());
+      if (!po || !bo) {
+        if (po) out.back() = p;
+        dropped = true;
+        continue;
+      }
+    }
+    out.push_back(p);
+  }
+  while (out.size() > 3 && near_point(out.back(), out.front())) {
+    const bool bo = original(out.back()), fo = original(out.front());
+    if (bo && fo) break;
+    if (bo) out.front() = out.back();
+    out.pop_back();
+    dropped = true;
+  }
+  if (dropped) ring = std::move(out);
+  return dropped;
+}
+
+// A point strictly inside the counter-clockwise triangle abc after rounding (exact test): the
+// centroid, or failing that (a sliver a few units in the last place wide) other barycentric
+// points. Returns the centroid if none is strictly inside; the certificate then reports it.
+Vec2 interior_point(Vec2 a, Vec2 b, Vec2 c) {
+  auto at = [&](double wa, double wb, double wc) {
+    return Vec2{a.x * wa + b.x * wb + c.x * wc, a.y * wa + b.y * wb + c.y * wc};
+  };
+  auto inside = [&](Vec2 p) {
+    return CGAL::orientation(p2(a), p2(b), p2(p)) == CGAL::LEFT_TURN &&
+           CGAL::orientation(p2(b), p2(c), p2(p)) == CGAL::LEFT_TURN &&
+           CGAL::orientation(p2(c), p2(a), p2(p)) == CGAL::LEFT_TURN;
+  };
+  const Vec2 centroid{a.x + ((b.x - a.x) + (c.x - a.x)) / 3, a.y + ((b.y - a.y) + (c.y - a.y)) / 3};
+  if (inside(centroid)) return centroid;
+  const double w[][3] = {{0.5, 0.25, 0.25}, {0.25, 0.5, 0.25}, {0.25, 0.25, 0.5},
+                         {0.6, 0.2, 0.2},   {0.2, 0.6, 0.2},   {0.2, 0.2, 0.6}};
+  for (const auto& q : w) {
+    const Vec2 p = at(q[0], q[1], q[2]);
+    if (inside(p)) return p;
+  }
+  return centroid;
 }
 
 class Builder {
@@ -551,9 +713,8 @@ bool tile_slab(const std::vector<Ring>& lo, const std::vector<Ring>& hi, const S
     for (std::size_t k = 0; k < c.faces.size(); ++k) {
       if (!plan[k].centroid) continue;
       FH f = c.faces[k];
-      const Vec2 a = vpos(f->vertex(0)), b = vpos(f->vertex(1)), d = vpos(f->vertex(2));
       face_point[k] = static_cast<int>(pts.size());
-      pts.push_back({a.x + ((b.x - a.x) + (d.x - a.x)) / 3, a.y + ((b.y - a.y) + (d.y - a.y)) / 3});
+      pts.push_back(interior_point(vpos(f->vertex(0)), vpos(f->vertex(1)), vpos(f->vertex(2))));
     }
     for (std::size_t k = 0; k < c.faces.size(); ++k) {
       FH f = c.faces[k];
@@ -757,6 +918,19 @@ TiledObject tile_object(const Series& series, const std::string& name, const Til
   }
   if (result.failed) return result;
 
+  // Vertices within the snap tolerance of the section below's become equal to them.
+  for (std::size_t s = 1; s < n; ++s) {
+    double largest = 0;
+    const std::size_t snapped = snap_to_section_below(rings[s - 1], rings[s], largest);
+    if (snapped) {
+      char buf[160];
+      std::snprintf(buf, sizeof buf,
+                    ": %zu vertex/vertices moved by at most %.3g onto the coinciding vertex of the section below",
+                    snapped, largest);
+      result.warnings.push_back("section " + std::to_string(series.sections[s].index) + buf);
+    }
+  }
+
   // Rings that touch at a vertex are pulled apart by kPinchShift (1e-9 of the coordinate scale,
   // 1e-9 um for coordinates in microns), so that the vertex stays manifold.
   auto section_rings_cross = [](const std::vector<Ring>& rs) {
@@ -768,32 +942,70 @@ TiledObject tile_object(const Series& series, const std::string& name, const Til
   for (std::size_t s = 0; s < n; ++s) {
     std::vector<Ring> before = rings[s];
     std::size_t moved = separate_touching_rings(rings[s], kPinchShift);
-    if (moved && section_rings_cross(rings[s])) {  // pulled the wrong way: keep them touching
+    const std::string where = "section " + std::to_string(series.sections[s].index) + ": ";
+    if (moved && section_rings_cross(rings[s])) {  // no disjoint position found: keep them touching
       rings[s] = std::move(before);
+      result.warnings.push_back(where + std::to_string(moved) +
+                                " point(s) where contours touch could not be pulled apart; the surface "
+                                "may be non-manifold there");
       moved = 0;
     }
-    if (moved)
-      result.warnings.push_back("section " + std::to_string(series.sections[s].index) + ": " +
-                                std::to_string(moved) + " point(s) where contours touch moved apart by " +
-                                std::to_string(kPinchShift) + " of the coordinate scale");
+    if (moved) {
+      char buf[160];
+      std::snprintf(buf, sizeof buf, "%zu point(s) where contours touch moved apart by %.3g of the coordinate scale",
+                    moved, kPinchShift);
+      result.warnings.push_back(where + buf);
+    }
+  }
+  // The section vertices from here on that are not constructed (crossing points added below).
+  std::vector<std::vector<Vec2>> originals(n);
+  for (std::size_t s = 0; s < n; ++s) {
+    for (const Ring& r : rings[s]) originals[s].insert(originals[s].end(), r.begin(), r.end());
+    std::sort(originals[s].begin(), originals[s].end(), lex_less);
   }
 
-  // 2. Insert the crossing points of the outlines of adjacent sections into both.
-  for (int round = 0; round < 16; ++round) {
-    std::size_t added = 0;
-    for (std::size_t s = 0; s + 1 < n; ++s) {
-      if (rings[s].empty() || rings[s + 1].empty()) continue;
+  // 2. Insert the crossing points of the outlines of adjacent sections into both. A point added
+  // to a section can create new crossings with its other neighbour (collinear edges stacked
+  // over many sections, as on a cropped volume's boundary, carry one section's vertices through
+  // the whole stack), so pairs are re-checked until none changes; sweeps alternate direction so
+  // points travel both ways within two sweeps.
+  {
+    std::vector<std::size_t> version(n, 1), checked(n, 0);  // checked[s]: versions seen by pair (s, s+1)
+    auto check_pair = [&](std::size_t s) -> bool {
+      const std::size_t seen = version[s] * 1000003u + version[s + 1];
+      if (checked[s] == seen || rings[s].empty() || rings[s + 1].empty()) return false;
       Splits lo(rings[s].size()), hi(rings[s + 1].size());
       for (std::size_t r = 0; r < rings[s].size(); ++r) lo[r].resize(rings[s][r].size());
       for (std::size_t r = 0; r < rings[s + 1].size(); ++r) hi[r].resize(rings[s + 1][r].size());
-      const std::size_t k = find_splits(rings[s], rings[s + 1], lo, hi);
-      if (k) {
+      bool changed = false;
+      if (find_splits(rings[s], rings[s + 1], lo, hi, /*snap_near=*/true)) {
+        const std::vector<Ring> old_lo = rings[s], old_hi = rings[s + 1];
         apply_splits(rings[s], lo);
         apply_splits(rings[s + 1], hi);
-        added += k;
+        for (std::size_t t : {s, s + 1})
+          for (Ring& r : rings[t]) drop_near_constructed(r, originals[t]);
+        if (rings[s] != old_lo) { ++version[s]; changed = true; }
+        if (rings[s + 1] != old_hi) { ++version[s + 1]; changed = true; }
       }
+      checked[s] = version[s] * 1000003u + version[s + 1];
+      return changed;
+    };
+    bool converged = n < 2;
+    const std::size_t max_sweeps = 2 * n + 32;
+    for (std::size_t sweep = 0; sweep < max_sweeps && !converged; ++sweep) {
+      progress.throw_if_cancelled();
+      bool changed = false;
+      for (std::size_t k = 0; k + 1 < n; ++k) changed = check_pair(sweep % 2 == 0 ? k : n - 2 - k) || changed;
+      converged = !changed;
     }
-    if (!added) break;
+    if (!converged) {
+      result.failed = true;
+      result.failure = "the crossing points of adjacent sections' outlines did not settle after " +
+                       std::to_string(max_sweeps) + " sweeps (nearly parallel edges over many sections); "
+                       "report this series";
+      result.warnings.push_back(result.failure);
+      return result;
+    }
   }
 
   // 3. Slabs and caps.
