@@ -34,6 +34,7 @@ find_package(CGAL REQUIRED)
 add_library(um_algo STATIC
   algo/phantom.cpp
   algo/verify.cpp
+  algo/contour_reproduction.cpp
   algo/contour_validity.cpp
   algo/tiler.cpp
 )

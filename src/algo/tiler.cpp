@@ -816,14 +816,12 @@ bool tile_slab(const std::vector<Ring>& lo, const std::vector<Ring>& hi, const S
 
 }  // namespace
 
-TiledObject tile_object(const Series& series, const std::string& name, const TilerOptions& options,
-                        Progress& progress) {
-  TiledObject result;
-  result.name = name;
+SectionOutlines clean_outlines(const Series& series, const std::string& name) {
+  SectionOutlines result;
   const std::size_t n = series.sections.size();
-  std::vector<std::vector<Ring>> rings(n);
+  result.rings.resize(n);
+  auto& rings = result.rings;
 
-  // 1. Clean and check each section's contours of the object.
   for (std::size_t s = 0; s < n; ++s) {
     const Section& sec = series.sections[s];
     const std::string where = "section " + std::to_string(sec.index);
@@ -916,7 +914,22 @@ TiledObject tile_object(const Series& series, const std::string& name, const Til
       rs = std::move(merged);
     }
   }
+  return result;
+}
+
+TiledObject tile_object(const Series& series, const std::string& name, const TilerOptions& options,
+                        Progress& progress) {
+  TiledObject result;
+  result.name = name;
+  const std::size_t n = series.sections.size();
+
+  // 1. Clean and check each section's contours of the object.
+  SectionOutlines cleaned = clean_outlines(series, name);
+  result.warnings = std::move(cleaned.warnings);
+  result.failed = cleaned.failed;
+  result.failure = std::move(cleaned.failure);
   if (result.failed) return result;
+  std::vector<std::vector<Ring>> rings = std::move(cleaned.rings);
 
   // Vertices within the snap tolerance of the section below's become equal to them.
   for (std::size_t s = 1; s < n; ++s) {

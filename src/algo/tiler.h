@@ -40,6 +40,20 @@ struct TiledObject {
   std::size_t slabs = 0, caps = 0, walls = 0;
 };
 
+/// The outlines of one object that the tiler reproduces, per section (indexed like
+/// series.sections): its closed contours with repeated points and exact duplicates removed,
+/// traces of zero area skipped, self-intersecting contours split into simple loops at their
+/// crossings and contours that cross each other merged into their union. Every change is a
+/// warning naming the section and the contour's line. `failed` (with the first reason in
+/// `failure`) when a contour cannot be repaired.
+struct SectionOutlines {
+  std::vector<std::vector<std::vector<Vec2>>> rings;
+  std::vector<std::string> warnings;
+  bool failed = false;
+  std::string failure;
+};
+SectionOutlines clean_outlines(const Series& series, const std::string& name);
+
 /// Tiles the object `name` over the sections of `series` (all of them, in order). Throws
 /// Cancelled when cancelled.
 TiledObject tile_object(const Series& series, const std::string& name, const TilerOptions& options,

@@ -8,10 +8,13 @@
 #include <iomanip>
 #include <iostream>
 #include <new>
+#include <optional>
+#include <set>
 #include <sstream>
 
 #include "algo/contour_validity.h"
 #include "algo/phantom.h"
+#include "algo/contour_reproduction.h"
 #include "algo/verify.h"
 #include "cli/console_progress.h"
 #include "core/errors.h"
@@ -146,6 +149,15 @@ int main(int argc, char** argv) {
   auto* verify = app.add_subcommand("verify", "Certify surface meshes (.obj .off .ply .stl .mesh): closed, manifold, outward, no self-intersections; exit 0 all pass, 1 some fail, 2 unreadable");
   verify->add_option("MESH", verify_paths, "Mesh files")->required();
   verify->add_flag("--json", verify_json, "Print a JSON array, one object per mesh object");
+  std::string verify_series;
+  double verify_tolerance = ReproductionOptions{}.relative_tolerance;
+  verify->add_option("--series", verify_series,
+                     "Also slice each mesh object at every section of this series and compare with the "
+                     "contours of the object of the same name (the largest deviation is reported)");
+  verify->add_option("--tolerance", verify_tolerance,
+                     "Largest contour deviation accepted, relative to 1 + the largest |coordinate|")
+      ->capture_default_str();
+  add_input_options(verify, common);
 
   CLI11_PARSE(app, argc, argv);
 
@@ -204,10 +216,8 @@ int main(int argc, char** argv) {
         (good ? ok : failed)++;
         tris += o.tiled.mesh.num_triangles();
         if (!good) {
-          std::cerr << "object '" << o.name << "': " << (o.tiled.failed ? "not reconstructed" : "certificate failed");
-          if (o.tiled.failed) std::cerr << ": " << o.tiled.failure;
-          else if (!o.certificate.problems.empty()) std::cerr << ": " << o.certificate.problems.front();
-          std::cerr << "\n";
+          std::cerr << "object '" << o.name << "': " << (o.tiled.failed ? "not reconstructed" : "certificate failed")
+                    << ": " << o.first_problem() << "\n";
         }
       }
       std::cout << r.objects.size() << " objects: " << ok << " ok, " << failed << " failed; " << tris
@@ -219,6 +229,19 @@ int main(int argc, char** argv) {
   if (*verify) {
     bool all_ok = true, unreadable = false;
     nlohmann::json arr = nlohmann::json::array();
+    std::optional<Series> series;
+    std::set<std::string> series_objects;
+    if (!verify_series.empty()) {
+      try {
+        series = read_any(verify_series, progress, common.label_options());
+      } catch (const Error& e) {
+        std::cerr << "error: " << e.what() << "\n";
+        return 2;
+      }
+      for (const Section& sec : series->sections)
+        for (const Contour& c : sec.contours)
+          if (c.closed) series_objects.insert(c.name);
+    }
     for (const auto& path : verify_paths) {
       std::vector<NamedMesh> meshes;
       try {
@@ -231,13 +254,25 @@ int main(int argc, char** argv) {
       }
       for (const auto& nm : meshes) {
         MeshCertificate c;
+        std::optional<ContourReproduction> rep;
         try {
           c = certify_mesh(nm.mesh, progress);
+          if (series) {
+            if (!series_objects.count(nm.name)) {
+              rep = ContourReproduction{};
+              rep->problems.push_back("the series has no object named '" + nm.name +
+                                      "' (mesh objects are matched to series objects by name)");
+            } else {
+              ReproductionOptions ro;
+              ro.relative_tolerance = verify_tolerance;
+              rep = check_contour_reproduction(nm.mesh, *series, nm.name, ro, progress);
+            }
+          }
         } catch (const Cancelled&) {
           std::cerr << "cancelled\n";
           return 130;
         }
-        all_ok = all_ok && c.ok();
+        all_ok = all_ok && c.ok() && (!rep || rep->ok());
         if (verify_json) {
           arr.push_back({{"file", path}, {"object", nm.name}, {"ok", c.ok()},
                          {"vertices", c.vertices}, {"triangles", c.triangles},
@@ -254,9 +289,19 @@ int main(int argc, char** argv) {
                          {"area", c.area}, {"volume", c.volume},
                          {"min_angle_deg", c.min_angle_deg}, {"max_angle_deg", c.max_angle_deg},
                          {"problems", c.problems}});
+          if (rep) {
+            arr.back()["ok"] = c.ok() && rep->ok();
+            arr.back()["contours_reproduced"] = rep->ok();
+            arr.back()["contour_deviation"] = rep->max_deviation;
+            arr.back()["contour_deviation_section"] = rep->worst_section;
+            arr.back()["contour_tolerance"] = rep->tolerance;
+            arr.back()["sections_checked"] = rep->sections_checked;
+            for (const auto& p : rep->problems) arr.back()["problems"].push_back(p);
+          }
         } else {
           std::ostringstream line;
-          line << std::setprecision(6) << (c.ok() ? "PASS " : "FAIL ") << path << " [" << nm.name
+          const bool pass = c.ok() && (!rep || rep->ok());
+          line << std::setprecision(6) << (pass ? "PASS " : "FAIL ") << path << " [" << nm.name
                << "] triangles=" << c.triangles << " closed=" << (c.closed ? "yes" : "no")
                << " manifold=" << (c.manifold ? "yes" : "no")
                << " oriented=" << (c.oriented_outward ? "yes" : "no")
@@ -264,8 +309,13 @@ int main(int argc, char** argv) {
                << " genus=" << (c.closed && c.manifold ? std::to_string(c.genus) : std::string("n/a"))
                << " components=" << c.components << " area=" << c.area << " volume=" << c.volume
                << " min-angle=" << c.min_angle_deg;
+          if (rep)
+            line << " contours=" << (rep->ok() ? "reproduced" : "NOT reproduced") << " deviation=" << rep->max_deviation
+                 << " (section " << rep->worst_section << ", " << rep->sections_checked << " sections checked)";
           std::cout << line.str() << "\n";
           for (const auto& p : c.problems) std::cout << "  problem: " << p << "\n";
+          if (rep)
+            for (const auto& p : rep->problems) std::cout << "  problem: " << p << "\n";
         }
       }
     }
@@ -321,13 +371,11 @@ int main(int argc, char** argv) {
       summary += ops::info_text(s, 50, &validity);
       summary += "\nread in " + std::to_string(read_s) + " s\n";
       summary += "surfaces: " + std::to_string(rec.objects.size()) + " objects, " + std::to_string(ok) +
-                 " certified (closed, manifold, outward, no self-intersections), " + std::to_string(tris) +
+                  " certified (closed, manifold, outward, no self-intersections, contours reproduced), " + std::to_string(tris) +
                  " triangles, in " + std::to_string(rec_s) + " s\n";
       for (const auto& o : rec.objects)
         if (!o.certified())
-          summary += "  not certified: " + o.name + ": " +
-                     (o.tiled.failed ? o.tiled.failure
-                                     : (o.certificate.problems.empty() ? std::string("?") : o.certificate.problems.front())) + "\n";
+          summary += "  not certified: " + o.name + ": " + o.first_problem() + "\n";
       summary += "wrote: info.json, series/" + s.name + ".ser (RECONSTRUCT copy), surfaces.obj, report.json, report.csv\n";
       summary += "not yet in this release: intersection-free forests with a gap between objects, cable models, MCell export\n";
       write_file(fs::path(pipe_out) / "summary.txt", summary);

@@ -92,6 +92,7 @@ ReconstructResult reconstruct(const Series& series, const ReconstructOptions& op
     if (options.certify && !r.tiled.failed) {
       auto t2 = std::chrono::steady_clock::now();
       r.certificate = certify_mesh(r.tiled.mesh, inner);
+      r.reproduction = check_contour_reproduction(r.tiled.mesh, chosen, name, {}, inner);
       r.certify_seconds = seconds_since(t2);
       result.certify_seconds += r.certify_seconds;
     }
@@ -127,11 +128,16 @@ std::string report_json(const Series& series, const ReconstructResult& result) {
     o["oriented"] = c.oriented_outward;
     o["self_intersection_free"] = c.self_intersection_free;
     o["min_angle_deg"] = c.min_angle_deg;
+    o["contours_reproduced"] = !r.tiled.failed && r.reproduction.ok();
+    o["contour_deviation"] = r.reproduction.max_deviation;
+    o["contour_deviation_section"] = r.reproduction.worst_section;
     o["ok"] = r.certified();
     o["slabs"] = r.tiled.slabs;
     o["caps"] = r.tiled.caps;
     o["warnings"] = r.tiled.warnings;
-    o["problems"] = c.problems;
+    json problems = c.problems;
+    for (const std::string& p : r.reproduction.problems) problems.push_back(p);
+    o["problems"] = problems;
     o["seconds"] = {{"tile", r.tile_seconds}, {"certify", r.certify_seconds}};
     (o["ok"].get<bool>() ? ok : failed)++;
     triangles += r.tiled.mesh.num_triangles();
@@ -146,7 +152,7 @@ std::string report_json(const Series& series, const ReconstructResult& result) {
 std::string report_csv(const ReconstructResult& result) {
   std::ostringstream o;
   o.precision(12);
-  o << "name,ok,failed,triangles,area,volume,genus,components,closed,manifold,oriented,self_intersection_free,warnings\n";
+  o << "name,ok,failed,triangles,area,volume,genus,components,closed,manifold,oriented,self_intersection_free,contours_reproduced,contour_deviation,warnings\n";
   for (const ObjectReport& r : result.objects) {
     const MeshCertificate& c = r.certificate;
     std::string name = r.name;
@@ -158,7 +164,8 @@ std::string report_csv(const ReconstructResult& result) {
     o << name << ',' << r.certified() << ',' << r.tiled.failed << ',' << r.tiled.mesh.num_triangles()
       << ',' << r.tiled.mesh.area() << ',' << r.tiled.mesh.signed_volume() << ',' << c.genus << ','
       << c.components << ',' << c.closed << ',' << c.manifold << ',' << c.oriented_outward << ','
-      << c.self_intersection_free << ',' << r.tiled.warnings.size() << '\n';
+      << c.self_intersection_free << ',' << r.reproduction.ok() << ',' << r.reproduction.max_deviation << ','
+      << r.tiled.warnings.size() << '\n';
   }
   return o.str();
 }

@@ -5,6 +5,7 @@
 #include <string>
 #include <vector>
 
+#include "algo/contour_reproduction.h"
 #include "algo/tiler.h"
 #include "algo/verify.h"
 #include "core/progress.h"
@@ -24,9 +25,19 @@ struct ObjectReport {
   std::string name;
   TiledObject tiled;
   MeshCertificate certificate;  ///< valid when certified and not failed
+  ContourReproduction reproduction;  ///< the mesh sliced at each section against the contours
   double tile_seconds = 0, certify_seconds = 0;
-  /// Tiled, and its certificate holds (false when the run skipped certification).
-  bool certified() const { return !tiled.failed && certificate.ok(); }
+  /// Tiled, its certificate holds and it reproduces the contours on their sections (false when
+  /// the run skipped certification).
+  bool certified() const { return !tiled.failed && certificate.ok() && reproduction.ok(); }
+  /// Why it is not certified: the tiler's failure, else the first problem of the certificate,
+  /// else of the contour reproduction; empty when certified.
+  std::string first_problem() const {
+    if (tiled.failed) return tiled.failure;
+    if (!certificate.problems.empty()) return certificate.problems.front();
+    if (!reproduction.problems.empty()) return reproduction.problems.front();
+    return certified() ? std::string() : std::string("not certified");
+  }
 };
 
 struct ReconstructResult {
