@@ -258,14 +258,27 @@ int main(int argc, char** argv) {
         try {
           c = certify_mesh(nm.mesh, progress);
           if (series) {
-            if (!series_objects.count(nm.name)) {
+            // Mesh formats lose leading and trailing blanks of names ("d19rh14 total "): match
+            // on the trimmed name when the exact one is absent and the trimmed one is unique.
+            auto trim = [](const std::string& t) {
+              const auto b = t.find_first_not_of(" \t"), e = t.find_last_not_of(" \t");
+              return b == std::string::npos ? std::string() : t.substr(b, e - b + 1);
+            };
+            std::string object = nm.name;
+            if (!series_objects.count(object)) {
+              std::vector<std::string> same;
+              for (const std::string& o : series_objects)
+                if (trim(o) == trim(nm.name)) same.push_back(o);
+              if (same.size() == 1) object = same.front();
+            }
+            if (!series_objects.count(object)) {
               rep = ContourReproduction{};
               rep->problems.push_back("the series has no object named '" + nm.name +
                                       "' (mesh objects are matched to series objects by name)");
             } else {
               ReproductionOptions ro;
               ro.relative_tolerance = verify_tolerance;
-              rep = check_contour_reproduction(nm.mesh, *series, nm.name, ro, progress);
+              rep = check_contour_reproduction(nm.mesh, *series, object, ro, progress);
             }
           }
         } catch (const Cancelled&) {

@@ -196,7 +196,14 @@ std::vector<NamedMesh> read_obj(const std::string& file, const std::string& text
       for (std::size_t i = 1; i + 1 < idx.size(); ++i)
         pending.push_back({{idx[0], idx[i], idx[i + 1]}, line, s.objects.size() - 1});
     } else if (k == "o" || k == "g") {
-      std::string name(trim(strip_comment(ln).substr(ln.find(k) + 1)));
+      // The name is the rest of the line after the keyword's blank, kept as written (trailing
+      // blanks too, so that names such as RECONSTRUCT's "d23sph30 " round-trip; our writer puts
+      // names verbatim) apart from a line end's carriage return.
+      std::string_view rest = ln.substr(ln.find(k) + 1);
+      while (!rest.empty() && (rest.front() == ' ' || rest.front() == '\t')) rest.remove_prefix(1);
+      while (!rest.empty() && (rest.back() == '\r' || rest.back() == '\n')) rest.remove_suffix(1);
+      std::string name(rest);
+      if (trim(name).empty()) name.clear();
       if (name.empty()) name = k == "g" ? "default" : stem;
       s.objects.push_back({name, {}});
     }

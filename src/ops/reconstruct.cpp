@@ -64,6 +64,13 @@ Series select(const Series& series, const ReconstructOptions& options) {
   return out;
 }
 
+namespace {
+std::string trim_blanks(const std::string& t) {
+  const auto b = t.find_first_not_of(" \t"), e = t.find_last_not_of(" \t");
+  return b == std::string::npos ? std::string() : t.substr(b, e - b + 1);
+}
+}  // namespace
+
 ReconstructResult reconstruct(const Series& series, const ReconstructOptions& options, Progress& progress) {
   ReconstructResult result;
   auto t0 = std::chrono::steady_clock::now();
@@ -87,6 +94,11 @@ ReconstructResult reconstruct(const Series& series, const ReconstructOptions& op
     inner.follow_cancellation_of(&progress);
     auto t1 = std::chrono::steady_clock::now();
     r.tiled = tile_object(chosen, name, options.tiler, inner);
+    for (const std::string& other : names)
+      if (other != name && trim_blanks(other) == trim_blanks(name))
+        r.tiled.warnings.push_back("another object, '" + other +
+                                   "', has the same name but for blanks; the two are reconstructed "
+                                   "separately (rename one to merge them)");
     r.tile_seconds = seconds_since(t1);
     result.tile_seconds += r.tile_seconds;
     if (options.certify && !r.tiled.failed) {

@@ -74,3 +74,38 @@ endif()
 add_test(NAME cli.huge_slice_refused COMMAND ${CLI} info ${CMAKE_CURRENT_SOURCE_DIR}/../data/fuzz_corpus/huge_slice_gzip.nrrd)
 set_tests_properties(cli.huge_slice_refused PROPERTIES LABELS cli TIMEOUT 20
   PASS_REGULAR_EXPRESSION "huge_slice_gzip.nrrd:4: a z slice of 100000 x 100000 pixels is larger")
+
+# Every object of every shared real series reconstructs and certifies, contours included, and
+# the written meshes re-verify against the series (issue 3's "done when").
+if(SYSTEM_SH)
+  set(REAL_SERIES
+    "calibration|reconstruct/pyrecon_test_series/calibrationTool/calibration.ser"
+    "excel|reconstruct/pyrecon_test_series/excelTool/excel.ser"
+    "curation_distant|reconstruct/pyrecon_test_series/curationTool/distant/distant.ser"
+    "curation_duplicate|reconstruct/pyrecon_test_series/curationTool/duplicate/duplicate.ser"
+    "curation_reverse|reconstruct/pyrecon_test_series/curationTool/reverse/reverse.ser"
+    "merge1|reconstruct/pyrecon_test_series/mergeTool/1/merge.ser"
+    "merge2|reconstruct/pyrecon_test_series/mergeTool/2/merge.ser"
+    "mito9|reconstruct/mesh_tools_misc/Mito9_series/mito9.ser"
+    "ben_scholl|reconstruct/mesh_tools_misc/ben_scholl_model/ben_scholl_model.ser"
+    "ben_scholl_interp|reconstruct/mesh_tools_misc/ben_scholl_model_interp/ben_scholl_model_interp.ser"
+    "mystery2|reconstruct/synapseweb_small/Mystery-Object-2/mystery2.ser"
+    "bezier_bunny|reconstruct/synapseweb_small/Mystery-Object-2/bezier_bunny.ser"
+    "cube_ideal|reconstruct/synapseweb_small/Reconstruct-experiments/Transforms/Cube_Ideal.ser"
+    "organelle|reconstruct/synapseweb_small/Reconstruct-experiments/organelle_series/calibrated_organelle.ser"
+    "jser_class|pyreconstruct_jser/class_series.jser"
+    "jser_shapes1|pyreconstruct_jser/shapes1.jser"
+    "jser_shapes2|pyreconstruct_jser/shapes2.jser"
+    "pinky40|labels/pinky40_cutout/connectomics_cutout_z0-63_y128-383_x128-383_u16_zyx.nhdr"
+    "gala_train|labels/gala_fibsem/train-gt.gzip.h5|--hdf5-dataset|stack"
+    "gala_test|labels/gala_fibsem/test-gt.gzip.h5|--hdf5-dataset|stack")
+  foreach(entry IN LISTS REAL_SERIES)
+    string(REPLACE "|" ";" parts "${entry}")
+    list(POP_FRONT parts label path)
+    add_test(NAME cli.reconstruct_real.${label}
+             COMMAND ${SYSTEM_SH} ${CMAKE_CURRENT_SOURCE_DIR}/reconstruct_and_verify.sh ${CLI}
+                     ${DATA}/${path} ${CMAKE_CURRENT_BINARY_DIR}/real_${label} ${parts})
+    set_tests_properties(cli.reconstruct_real.${label} PROPERTIES LABELS cli TIMEOUT 600
+                         SKIP_RETURN_CODE 77 PASS_REGULAR_EXPRESSION "all objects certified and re-verified")
+  endforeach()
+endif()

@@ -91,6 +91,18 @@ TEST(MeshIo, ObjRoundTripIsBitExactWithObjects) {
   expect_same(b.mesh, back[1].mesh, true);
 }
 
+// RECONSTRUCT names such as "d23sph30 " (trailing blank) are distinct objects from "d23sph30";
+// the OBJ reader once trimmed them, so verify --series matched the wrong object.
+TEST(MeshIo, ObjNamesKeepTrailingBlanks) {
+  const auto dir = test::temp_dir("obj_blank");
+  const NamedMesh a = awkward_mesh("d23sph30", 0), b = awkward_mesh("d23sph30 ", 0.25);
+  write_obj({&a, &b}, dir / "two.obj");
+  const auto back = read_meshes(dir / "two.obj");
+  ASSERT_EQ(back.size(), 2u);
+  EXPECT_EQ(back[0].name, "d23sph30");
+  EXPECT_EQ(back[1].name, "d23sph30 ");
+}
+
 TEST(MeshIo, OffRoundTripIsBitExactAndHasNoComments) {
   const auto dir = test::temp_dir("off");
   const NamedMesh a = awkward_mesh("a", 0);

@@ -4,6 +4,7 @@
 #include <cmath>
 #include <set>
 
+#include "algo/contour_reproduction.h"
 #include "algo/phantom.h"
 #include "algo/tiler.h"
 #include "algo/verify.h"
@@ -45,7 +46,9 @@ struct Stack {
   }
 };
 
-void expect_valid(const Series& s, const std::string& name, const std::string& label) {
+// exact_vertices: every contour vertex is a mesh vertex bit for bit (not where touching
+// contours are pulled apart by 1e-9: the reproduction check then bounds the move).
+void expect_valid(const Series& s, const std::string& name, const std::string& label, bool exact_vertices = true) {
   Progress p;
   const TiledObject t = tile_object(s, name, {}, p);
   ASSERT_FALSE(t.failed) << label << ": " << (t.warnings.empty() ? "" : t.warnings.front());
@@ -53,6 +56,10 @@ void expect_valid(const Series& s, const std::string& name, const std::string& l
   EXPECT_TRUE(c.ok()) << label << ": " << (c.problems.empty() ? "" : c.problems.front()) << " ("
                       << c.problems.size() << " problems)";
   EXPECT_GT(c.volume, 0) << label;
+  const ContourReproduction rep = check_contour_reproduction(t.mesh, s, name, {}, p);
+  EXPECT_TRUE(rep.ok()) << label << ": " << (rep.problems.empty() ? "" : rep.problems.front());
+  EXPECT_LE(rep.max_deviation, 1e-8 * (1 + 10)) << label;
+  if (!exact_vertices) return;
   // Contour vertices are mesh vertices on their section; no other vertex on a section plane.
   std::set<double> planes;
   for (const Section& sec : s.sections) planes.insert(sec.z);
@@ -279,4 +286,84 @@ TEST(Tiler, TraceThatRetracesItselfIsSkippedAsZeroArea) {
   bool skipped = false;
   for (const std::string& w : t.warnings) skipped = skipped || w.find("zero area that retraces") != std::string::npos;
   EXPECT_TRUE(skipped);
+}
+
+namespace {
+std::vector<Vec2> rect(double x0, double y0, double x1, double y1, bool cw = false) {
+  std::vector<Vec2> r{{x0, y0}, {x1, y0}, {x1, y1}, {x0, y1}};
+  if (cw) std::reverse(r.begin(), r.end());
+  return r;
+}
+}  // namespace
+
+// Pixel outlines: a one-pixel hole touching its outline at a corner from inside (two reflex
+// corners meet). The pull-apart once moved both copies into each other and was reverted, which
+// left a non-manifold vertex (pinky40 label_1316).
+TEST(Tiler, HoleTouchingTheOutlineAtACornerIsPulledApart) {
+  Stack st;
+  std::vector<Vec2> outer{{0, 0}, {3, 0}, {3, 2}, {2, 2}, {2, 3}, {0, 3}};  // 3x3 minus the top-right pixel
+  std::vector<Vec2> hole = rect(1, 1, 2, 2, /*cw=*/true);                    // touches (2,2)
+  st.section({rect(0, 0, 3, 3)});
+  st.section({outer, hole});
+  st.section({outer, hole});
+  st.section({rect(0, 0, 3, 3)});
+  expect_valid(st.done(), "obj", "hole touching outline", /*exact_vertices=*/false);
+}
+
+// Two diagonal pixels of one object touch at a corner; the section above has a vertex exactly
+// there. Moving both copies along the one diagonal put them in line with it (gala label_13).
+TEST(Tiler, DiagonalPixelsUnderAVertexOfTheNextSection) {
+  Stack st;
+  st.section({rect(0, 0, 1, 1), rect(1, 1, 2, 2)});
+  st.section({std::vector<Vec2>{{0, 0}, {2, 0}, {2, 2}, {1, 2}, {1, 1}, {0, 1}}});
+  expect_valid(st.done(), "obj", "diagonal pixels", /*exact_vertices=*/false);
+}
+
+// A straight edge shared by more than 16 sections (a cropped volume's boundary): every
+// section's vertices on it must reach every other section; the augmentation once stopped
+// after 16 rounds and left holes (pinky40 label_118).
+TEST(Tiler, CollinearEdgesOverManySectionsConform) {
+  Stack st;
+  for (int i = 0; i < 40; ++i) {
+    const double y = 0.2 + 0.04 * i;  // a different vertex on the x = 0 edge on every section
+    st.section({std::vector<Vec2>{{0, 0}, {1 + 0.01 * i, 0}, {1, 2}, {0, 2}, {0, y}}});
+  }
+  expect_valid(st.done(), "obj", "collinear stack");
+}
+
+// The same contour through two transforms: vertices of adjacent sections that differ in the
+// last bits (calibration d04, sections 68-69) bounded slivers no interior vertex fits in.
+TEST(Tiler, VerticesOneUlpApartAcrossSections) {
+  Stack st;
+  std::vector<Vec2> a = circle(7.4, 5.3, 0.5, 40);
+  std::vector<Vec2> b = a;
+  for (std::size_t i = 0; i < b.size(); i += 3) b[i].x = std::nextafter(b[i].x, 100.0);
+  std::vector<Vec2> c = circle(7.45, 5.31, 0.45, 37);
+  st.section({c});
+  st.section({a});
+  st.section({b});
+  st.section({c});
+  expect_valid(st.done(), "obj", "one ulp apart", /*exact_vertices=*/false);  // snapped by an ulp
+}
+
+// The reproduction check fails when the mesh does not pass through a section's contours.
+TEST(ContourReproduction, DetectsAMeshOffItsContours) {
+  Stack st;
+  for (int i = 0; i < 3; ++i) st.section({circle(0, 0, 1, 24)});
+  Series s = st.done();
+  Progress p;
+  TiledObject t = tile_object(s, "obj", {}, p);
+  ASSERT_FALSE(t.failed);
+  EXPECT_TRUE(check_contour_reproduction(t.mesh, s, "obj", {}, p).ok());
+  // Contours of another radius on the middle section: the mesh no longer reproduces them.
+  Series other = s;
+  other.sections[1].contours[0].points = circle(0, 0, 1.1, 24);
+  const ContourReproduction bad = check_contour_reproduction(t.mesh, other, "obj", {}, p);
+  EXPECT_FALSE(bad.ok());
+  EXPECT_NEAR(bad.max_deviation, 0.1, 1e-9);
+  EXPECT_EQ(bad.worst_section, other.sections[1].index);
+  // A section where the object has no contour must not be crossed.
+  Series missing = s;
+  missing.sections[1].contours.clear();
+  EXPECT_FALSE(check_contour_reproduction(t.mesh, missing, "obj", {}, p).ok());
 }
