@@ -35,6 +35,7 @@ add_library(um_algo STATIC
   algo/phantom.cpp
   algo/verify.cpp
   algo/contour_reproduction.cpp
+  algo/predicates.cpp
   algo/contour_validity.cpp
   algo/tiler.cpp
 )

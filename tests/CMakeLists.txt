@@ -16,7 +16,7 @@ add_executable(um_tests
   unit/test_contour_validity.cpp
   unit/test_tiler.cpp
 )
-target_link_libraries(um_tests PRIVATE um_io um_algo GTest::gtest)
+target_link_libraries(um_tests PRIVATE um_ops um_io um_algo GTest::gtest)
 target_include_directories(um_tests PRIVATE ${CMAKE_CURRENT_SOURCE_DIR}/unit)
 target_compile_definitions(um_tests PRIVATE
   ULTRAMESH_SHARED_DATA="${ULTRAMESH_SHARED_DATA}"

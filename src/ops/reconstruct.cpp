@@ -7,6 +7,7 @@
 #include <set>
 #include <sstream>
 
+#include "algo/predicates.h"
 #include "core/errors.h"
 
 namespace um::ops {
@@ -14,19 +15,6 @@ namespace um::ops {
 namespace {
 double seconds_since(std::chrono::steady_clock::time_point t0) {
   return std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
-}
-bool meets(const std::vector<Vec2>& pts, const Box2& w) {
-  const Box2 b = bounding_box(pts);
-  if (!b.overlaps(w)) return false;
-  for (const Vec2& p : pts)
-    if (p.x >= w.lo.x && p.x <= w.hi.x && p.y >= w.lo.y && p.y <= w.hi.y) return true;
-  // An edge may cross the window with both ends outside: test edges against the box sides.
-  for (std::size_t i = 0; i < pts.size(); ++i) {
-    const Vec2 a = pts[i], c = pts[(i + 1) % pts.size()];
-    const Box2 eb = bounding_box(std::vector<Vec2>{a, c});
-    if (eb.overlaps(w)) return true;  // conservative: near the window counts
-  }
-  return false;
 }
 }  // namespace
 
@@ -52,7 +40,7 @@ Series select(const Series& series, const ReconstructOptions& options) {
     for (const Contour& c : s.contours) {
       if (!c.closed || keep.count(c.name)) continue;
       if (re && !std::regex_search(c.name, *re)) continue;
-      if (options.window && !meets(c.points, *options.window)) continue;
+      if (options.window && !ring_meets_box(c.points, *options.window)) continue;
       keep.insert(c.name);
     }
   for (Section& s : out.sections) {

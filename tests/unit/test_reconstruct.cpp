@@ -1,10 +1,12 @@
 #include <cmath>
 #include <fstream>
+#include <set>
 
 #include "algo/phantom.h"
 #include "core/errors.h"
 #include "io/readers.h"
 #include "model/object.h"
+#include "ops/reconstruct.h"
 #include "test_support.h"
 
 using namespace um;
@@ -286,4 +288,33 @@ TEST(Reconstruct, RoundTripPhantomWithAffineAndNonLinearSections) {
       for (const Contour& c : s.contours) non_affine += !c.transform.is_affine();
     EXPECT_GT(non_affine, 0u);
   }
+}
+
+// --window keeps objects whose contour region meets the rectangle: an edge passing near the
+// window does not count (the bounding-box test once did), a contour enclosing it does.
+TEST(ReconstructSelect, WindowUsesTheContourNotItsBoundingBox) {
+  Series s;
+  Section sec;
+  sec.index = 1;
+  sec.thickness = 0.05;
+  auto contour = [](const char* name, std::vector<Vec2> pts) {
+    Contour c;
+    c.name = name;
+    c.points = std::move(pts);
+    return c;
+  };
+  // A thin diagonal sliver whose bounding box covers the window but which misses it.
+  sec.contours.push_back(contour("diagonal", {{0, 0}, {10, 10}, {10, 10.5}}));
+  // A big square that encloses the window without any vertex or edge in it.
+  sec.contours.push_back(contour("around", {{-100, -100}, {100, -100}, {100, 100}, {-100, 100}}));
+  // A contour with one vertex inside.
+  sec.contours.push_back(contour("inside", {{7, 2}, {20, 2}, {20, 20}}));
+  s.sections.push_back(sec);
+  apply_reconstruct_z_rule(s);
+  ops::ReconstructOptions o;
+  o.window = Box2{{6, 1}, {8, 3}};
+  const Series chosen = ops::select(s, o);
+  std::set<std::string> names;
+  for (const Contour& c : chosen.sections[0].contours) names.insert(c.name);
+  EXPECT_EQ(names, (std::set<std::string>{"around", "inside"}));
 }

@@ -200,7 +200,7 @@ TEST(Tiler, SelfIntersectingContourIsRepairedAndReported) {
 }
 
 TEST(Tiler, PhantomObjectsOverSeeds) {
-  for (std::uint64_t seed = 1; seed <= 3; ++seed) {
+  for (std::uint64_t seed = 1; seed <= 8; ++seed) {
     PhantomOptions o;
     o.seed = seed;
     o.sections = 30;
@@ -366,4 +366,68 @@ TEST(ContourReproduction, DetectsAMeshOffItsContours) {
   Series missing = s;
   missing.sections[1].contours.clear();
   EXPECT_FALSE(check_contour_reproduction(t.mesh, missing, "obj", {}, p).ok());
+}
+
+// Volumes against the exact values of the linear interpolation between two sections (caps made
+// negligible with cap_height 1e-6). Identical contours are exact (vertical walls); similar
+// concentric contours are a frustum, which the distance-ratio heights reproduce exactly (the
+// height is linear along every normal between parallel edges); shifted contours are a sheared prism (Cavalieri:
+// area x height), which the surface over the two crescents approximates.
+namespace {
+double tiled_volume(const Series& s, double* area = nullptr) {
+  Progress p;
+  TilerOptions o;
+  o.cap_height = 1e-6;
+  const TiledObject t = tile_object(s, "obj", o, p);
+  EXPECT_FALSE(t.failed);
+  EXPECT_TRUE(certify_mesh(t.mesh, p).ok());
+  if (area) *area = t.mesh.area();
+  return t.mesh.signed_volume();
+}
+}  // namespace
+
+TEST(TilerVolume, PrismIsExact) {
+  Stack st;
+  st.section({circle(0, 0, 1, 48)}, 0.05);
+  st.section({circle(0, 0, 1, 48)}, 0.05);
+  const Series s = st.done();
+  const double A = std::abs(signed_area(s.sections[0].contours[0].points));
+  double perimeter = 0;
+  const auto& pts = s.sections[0].contours[0].points;
+  for (std::size_t i = 0; i < pts.size(); ++i)
+    perimeter += std::hypot(pts[(i + 1) % pts.size()].x - pts[i].x, pts[(i + 1) % pts.size()].y - pts[i].y);
+  const double h = s.sections[1].z - s.sections[0].z;
+  double area = 0;
+  const double v = tiled_volume(s, &area);
+  EXPECT_NEAR(v, A * h, 2 * A * 1e-6 * 0.05 + 1e-12);   // plus the two 1e-6 caps at most
+  EXPECT_NEAR(area, perimeter * h + 2 * A, 1e-6 * A);    // walls plus the (flat) caps
+}
+
+TEST(TilerVolume, FrustumOfSimilarContours) {
+  for (int n : {8, 32, 96}) {
+    Stack st;
+    st.section({circle(0, 0, 1, n)}, 0.05);
+    st.section({circle(0, 0, 0.5, n)}, 0.05);
+    const Series s = st.done();
+    const double A0 = std::abs(signed_area(s.sections[0].contours[0].points));
+    const double A1 = std::abs(signed_area(s.sections[1].contours[0].points));
+    const double h = s.sections[1].z - s.sections[0].z;
+    const double exact = h / 3 * (A0 + A1 + std::sqrt(A0 * A1));
+    const double v = tiled_volume(s);
+    EXPECT_NEAR(v / exact, 1.0, 1e-5) << n << "-gon: " << v << " vs " << exact;
+  }
+}
+
+TEST(TilerVolume, ShearedPrismOfShiftedContours) {
+  for (double shift : {0.1, 0.3, 0.6}) {
+    Stack st;
+    st.section({circle(0, 0, 1, 64)}, 0.05);
+    st.section({circle(shift, 0, 1, 64)}, 0.05);
+    const Series s = st.done();
+    const double A = std::abs(signed_area(s.sections[0].contours[0].points));
+    const double h = s.sections[1].z - s.sections[0].z;
+    const double v = tiled_volume(s);
+    // measured 0.99955, 0.99255, 0.96891: the deficit grows as the shift squared
+    EXPECT_NEAR(v / (A * h), 1.0, 0.1 * shift * shift) << "shift " << shift << ": " << v << " vs " << A * h;
+  }
 }
