@@ -1,6 +1,9 @@
 // The slab tiler: see tiler.h for the construction and its guarantees.
 #include "algo/tiler.h"
 
+#include <CGAL/AABB_segment_primitive.h>
+#include <CGAL/AABB_traits.h>
+#include <CGAL/AABB_tree.h>
 #include <CGAL/Box_intersection_d/Box_with_info_d.h>
 #include <CGAL/Constrained_Delaunay_triangulation_2.h>
 #include <CGAL/Boolean_set_operations_2.h>
@@ -490,6 +493,38 @@ Vec2 interior_point(Vec2 a, Vec2 b, Vec2 c) {
   return centroid;
 }
 
+// The distance from each point to the nearest of `edges` (infinity when there are none). Large
+// regions (over a million point-edge pairs) use an AABB tree instead of all pairs; below that
+// the tree costs more than it saves (measured on calibration).
+void nearest_distances(const std::vector<std::pair<Vec2, Vec2>>& edges, const std::vector<Vec2>& pts,
+                       std::vector<double>& out) {
+  out.assign(pts.size(), std::numeric_limits<double>::infinity());
+  if (edges.empty() || pts.empty()) return;
+  if (edges.size() * pts.size() < (1u << 20)) {
+    for (std::size_t k = 0; k < pts.size(); ++k) {
+      double m = std::numeric_limits<double>::infinity();
+      for (const auto& e : edges) m = std::min(m, distance2_point_segment(pts[k], e.first, e.second));
+      out[k] = std::sqrt(m);
+    }
+    return;
+  }
+  using Segment = K::Segment_3;
+  using Primitive = CGAL::AABB_segment_primitive<K, std::vector<Segment>::const_iterator>;
+  using Tree = CGAL::AABB_tree<CGAL::AABB_traits<K, Primitive>>;
+  std::vector<Segment> segs;
+  segs.reserve(edges.size());
+  for (const auto& e : edges) segs.emplace_back(K::Point_3(e.first.x, e.first.y, 0), K::Point_3(e.second.x, e.second.y, 0));
+  Tree tree(segs.begin(), segs.end());
+  tree.accelerate_distance_queries();
+  for (std::size_t k = 0; k < pts.size(); ++k) {
+    const auto [closest, primitive] = tree.closest_point_and_primitive(K::Point_3(pts[k].x, pts[k].y, 0));
+    const Segment& sg = *primitive;
+    // The same arithmetic as the all-pairs branch, on the nearest edge the tree found.
+    out[k] = std::sqrt(distance2_point_segment(pts[k], Vec2{sg.source().x(), sg.source().y()},
+                                               Vec2{sg.target().x(), sg.target().y()}));
+  }
+}
+
 class Builder {
  public:
   Builder(SurfaceMesh& mesh) : mesh_(mesh) {}
@@ -732,12 +767,9 @@ bool tile_slab(const std::vector<Ring>& lo, const std::vector<Ring>& hi, const S
     // Heights strictly between the sections.
     std::vector<double> d0(pts.size(), 0), d1(pts.size(), 0);
     double max0 = 0, max1 = 0;
+    nearest_distances(c.edges[0], pts, d0);
+    nearest_distances(c.edges[1], pts, d1);
     for (std::size_t k = 0; k < pts.size(); ++k) {
-      double m0 = std::numeric_limits<double>::infinity(), m1 = m0;
-      for (const auto& e : c.edges[0]) m0 = std::min(m0, distance2_point_segment(pts[k], e.first, e.second));
-      for (const auto& e : c.edges[1]) m1 = std::min(m1, distance2_point_segment(pts[k], e.first, e.second));
-      d0[k] = std::sqrt(m0);
-      d1[k] = std::sqrt(m1);
       if (has0) max0 = std::max(max0, d0[k]);
       if (has1) max1 = std::max(max1, d1[k]);
     }

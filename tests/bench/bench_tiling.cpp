@@ -3,7 +3,8 @@
 // vtkDiscreteFlyingEdges3D), on the same objects in the same run. Both outputs go through
 // certify_mesh; the table lists times, triangles and defects.
 //
-// usage: bench_tiling [SERIES] [--objects REGEX] [--max N] [--pixel UM]
+// usage: bench_tiling [SERIES] [--objects REGEX] [--max N] [--pixel UM] [--rows N]
+// (--max 0: every object; --rows: how many table rows to print, the largest objects first)
 //        (default: the calibration series, its 12 objects with the most contour points)
 #include <vtkDiscreteFlyingEdges3D.h>
 #include <vtkImageData.h>
@@ -58,13 +59,14 @@ static void rasterise(const std::vector<const um::Contour*>& cs, double x0, doub
 int main(int argc, char** argv) {
   fs::path series_path = fs::path(ULTRAMESH_SHARED_DATA) / "reconstruct/pyrecon_test_series/calibrationTool/calibration.ser";
   std::string regex;
-  std::size_t max_objects = 12;
+  std::size_t max_objects = 12, rows = 1000000;
   double px = 0.005;
   for (int i = 1; i < argc; ++i) {
     const std::string a = argv[i];
     if (a == "--objects" && i + 1 < argc) regex = argv[++i];
     else if (a == "--max" && i + 1 < argc) max_objects = static_cast<std::size_t>(std::atoi(argv[++i]));
     else if (a == "--pixel" && i + 1 < argc) px = std::atof(argv[++i]);
+    else if (a == "--rows" && i + 1 < argc) rows = static_cast<std::size_t>(std::atoi(argv[++i]));
     else series_path = a;
   }
   um::Progress progress;
@@ -77,7 +79,7 @@ int main(int argc, char** argv) {
   std::vector<std::pair<std::size_t, std::string>> order;
   for (const auto& [n, k] : points) order.emplace_back(k, n);
   std::sort(order.rbegin(), order.rend());
-  if (order.size() > max_objects) order.resize(max_objects);
+  if (max_objects > 0 && order.size() > max_objects) order.resize(max_objects);
   double mean_dz = 0;
   for (std::size_t i = 1; i < s.sections.size(); ++i) mean_dz += s.sections[i].z - s.sections[i - 1].z;
   mean_dz /= std::max<std::size_t>(1, s.sections.size() - 1);
@@ -86,7 +88,7 @@ int main(int argc, char** argv) {
   std::printf("| object | tiler s | tiler triangles | tiler ok | MC s (raster + flying edges) | MC triangles | MC ok | MC defects | ratio MC/tiler |\n");
   std::printf("|---|---|---|---|---|---|---|---|---|\n");
   double total_t = 0, total_m = 0;
-  std::size_t ok_t = 0, ok_m = 0;
+  std::size_t ok_t = 0, ok_m = 0, tris_t = 0, tris_m = 0, defects_m = 0, row = 0;
   for (const auto& [k, name] : order) {
     double t0 = now();
     const um::TiledObject tiled = um::tile_object(s, name, {}, progress);
@@ -153,11 +155,17 @@ int main(int argc, char** argv) {
     total_m += tm;
     ok_t += ct.ok();
     ok_m += cm.ok();
-    std::printf("| %s | %.3f | %zu | %s | %.3f | %zu | %s | %zu | %.1f |\n", name.c_str(), tt, tiled.mesh.num_triangles(),
-                ct.ok() ? "yes" : "no", tm, mesh.num_triangles(), cm.ok() ? "yes" : "no", defects, tt > 0 ? tm / tt : 0.0);
+    tris_t += tiled.mesh.num_triangles();
+    tris_m += mesh.num_triangles();
+    defects_m += defects;
+    if (row++ < rows)
+      std::printf("| %s | %.3f | %zu | %s | %.3f | %zu | %s | %zu | %.1f |\n", name.c_str(), tt, tiled.mesh.num_triangles(),
+                  ct.ok() ? "yes" : "no", tm, mesh.num_triangles(), cm.ok() ? "yes" : "no", defects, tt > 0 ? tm / tt : 0.0);
   }
-  std::printf("\ntotal: tiler %.2f s (%zu/%zu certified), marching cubes %.2f s (%zu/%zu certified), ratio %.1f\n",
-              total_t, ok_t, order.size(), total_m, ok_m, order.size(), total_t > 0 ? total_m / total_t : 0.0);
+  std::printf("\ntotal over %zu objects: tiler %.2f s, %zu triangles (%.2f M/s), %zu certified; marching cubes %.2f s, "
+              "%zu triangles, %zu certified, %zu defects; time ratio MC/tiler %.2f\n",
+              order.size(), total_t, tris_t, total_t > 0 ? tris_t / total_t / 1e6 : 0.0, ok_t, total_m, tris_m, ok_m,
+              defects_m, total_t > 0 ? total_m / total_t : 0.0);
   std::printf("(the marching-cubes surfaces do not pass through the traced contours: they are iso-surfaces of a %g um raster)\n", px);
   return 0;
 }
