@@ -36,6 +36,7 @@ add_library(um_algo STATIC
   algo/verify.cpp
   algo/contour_reproduction.cpp
   algo/predicates.cpp
+  algo/mesh_quality.cpp
   algo/contour_validity.cpp
   algo/tiler.cpp
 )

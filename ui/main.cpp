@@ -24,6 +24,10 @@ int main(int argc, char** argv) {
   QCommandLineOption screenshot("screenshot", "Open the series, go to section N (see --section), save a PNG of the window and quit.", "png");
   QCommandLineOption section("section", "Section position to show first (0-based).", "n", "0");
   QCommandLineOption reconstruct("reconstruct", "Reconstruct the surfaces after opening.");
+  QCommandLineOption select("select", "Select this object after opening (and reconstructing).", "name");
+  parser.addOption(select);
+  QCommandLineOption csv("measurements-csv", "With --screenshot: also write the Measurements panel as CSV.", "csv");
+  parser.addOption(csv);
   parser.addOption(reconstruct);
   parser.addOption(screenshot);
   parser.addOption(section);
@@ -36,9 +40,20 @@ int main(int argc, char** argv) {
   const QString shot = parser.value(screenshot);
   if (!args.isEmpty()) {
     const bool rec = parser.isSet(reconstruct);
-    window.open_path(args.front(), [&window, first, shot, rec] {
+    const QString chosen = parser.value(select);
+    const QString csv_path = parser.value(csv);
+    window.open_path(args.front(), [&window, first, shot, rec, chosen, csv_path] {
       window.go_to_section(first);
-      auto finish = [&window, shot] {
+      auto finish = [&window, shot, chosen, csv_path] {
+        if (!chosen.isEmpty()) window.select_object(chosen);
+        if (!csv_path.isEmpty()) {
+          std::FILE* f = std::fopen(qPrintable(csv_path), "w");
+          if (f) {
+            const std::string text = window.measurements_csv();
+            std::fwrite(text.data(), 1, text.size(), f);
+            std::fclose(f);
+          }
+        }
         if (!shot.isEmpty())
           QTimer::singleShot(800, &window, [&window, shot] {
             const bool ok = window.grab().save(shot);

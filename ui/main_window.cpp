@@ -1,6 +1,10 @@
 #include "main_window.h"
 
 #include <QAction>
+#include <QVBoxLayout>
+#include <QPushButton>
+#include <QFile>
+#include <QClipboard>
 #include <QApplication>
 #include <QDockWidget>
 #include <QDragEnterEvent>
@@ -23,6 +27,8 @@
 #include <QStatusBar>
 #include <QToolBar>
 #include <QTreeWidget>
+
+#include <cmath>
 
 #include "io/readers.h"
 #include "ops/info.h"
@@ -62,24 +68,62 @@ MainWindow::MainWindow() : tasks_(new TaskRunner(this)) {
   filter_->setPlaceholderText(tr("Filter objects (wildcards: d0*, *spine*)"));
   filter_->setClearButtonEnabled(true);
   objects_ = new QTreeWidget;
-  objects_->setColumnCount(4);
-  objects_->setHeaderLabels({tr("Object"), tr("Contours"), tr("Sections"), tr("Open traces")});
+  objects_->setColumnCount(8);
   objects_->setRootIsDecorated(false);
   objects_->setSelectionMode(QAbstractItemView::ExtendedSelection);
   objects_->setSortingEnabled(true);
   objects_->sortByColumn(0, Qt::AscendingOrder);
-  objects_->setHeaderLabels({tr("Object"), tr("Contours"), tr("Sections"), tr("Lines")});
+  objects_->setHeaderLabels({tr("Object"), tr("Contours"), tr("Sections"), tr("Lines"), tr("Area"), tr("Volume"),
+                             tr("Genus"), tr("Surface")});
   objects_->header()->setStretchLastSection(false);
   objects_->header()->setSectionResizeMode(0, QHeaderView::Stretch);
-  for (int c = 1; c < 4; ++c) objects_->header()->setSectionResizeMode(c, QHeaderView::ResizeToContents);
+  for (int c = 1; c < 8; ++c) objects_->header()->setSectionResizeMode(c, QHeaderView::ResizeToContents);
   objects_->header()->setMinimumSectionSize(40);
-  list_panel->setMinimumWidth(380);
+  list_panel->setMinimumWidth(440);
   list_layout->addWidget(filter_);
   list_layout->addWidget(objects_);
   auto* dock = new QDockWidget(tr("Objects"), this);
   dock->setObjectName("objects");
   dock->setWidget(list_panel);
   addDockWidget(Qt::LeftDockWidgetArea, dock);
+
+  // Measurements of the selected objects' surfaces: copy and CSV export.
+  auto* measure_panel = new QWidget;
+  auto* measure_layout = new QVBoxLayout(measure_panel);
+  measure_layout->setContentsMargins(2, 2, 2, 2);
+  measurements_ = new QTreeWidget;
+  measurements_->setRootIsDecorated(false);
+  measurements_->setColumnCount(6);
+  measurements_->setHeaderLabels({tr("Object"), tr("Area"), tr("Volume"), tr("Genus"), tr("Triangles"), tr("Surface")});
+  measurements_->header()->setSectionResizeMode(0, QHeaderView::Stretch);
+  auto* buttons = new QHBoxLayout;
+  auto* copy_button = new QPushButton(tr("Copy"));
+  auto* csv_button = new QPushButton(tr("Export CSV..."));
+  buttons->addWidget(copy_button);
+  buttons->addWidget(csv_button);
+  buttons->addStretch(1);
+  measure_layout->addWidget(measurements_);
+  measure_layout->addLayout(buttons);
+  auto* measure_dock = new QDockWidget(tr("Measurements"), this);
+  measure_dock->setObjectName("measurements");
+  measure_dock->setWidget(measure_panel);
+  addDockWidget(Qt::LeftDockWidgetArea, measure_dock);
+  connect(copy_button, &QPushButton::clicked, this, [this] {
+    QApplication::clipboard()->setText(QString::fromStdString(measurements_table('\t')));
+    status_->setText(tr("Measurements copied (tab-separated)"));
+  });
+  connect(csv_button, &QPushButton::clicked, this, [this] {
+    const QString path = QFileDialog::getSaveFileName(this, tr("Export measurements"), "measurements.csv",
+                                                      tr("CSV (*.csv)"));
+    if (path.isEmpty()) return;
+    QFile f(path);
+    if (!f.open(QIODevice::WriteOnly | QIODevice::Truncate)) {
+      QMessageBox::warning(this, tr("Cannot write"), tr("Cannot write %1: %2").arg(path, f.errorString()));
+      return;
+    }
+    f.write(QByteArray::fromStdString(measurements_table(',')));
+    status_->setText(tr("Measurements written to %1").arg(path));
+  });
 
   info_ = new QPlainTextEdit;
   info_->setReadOnly(true);
@@ -121,6 +165,21 @@ MainWindow::MainWindow() : tasks_(new TaskRunner(this)) {
   connect(objects_, &QTreeWidget::itemSelectionChanged, this, [this] {
     const auto items = objects_->selectedItems();
     section_view_->set_selected_object(items.isEmpty() ? std::string() : items.front()->text(0).toStdString());
+    refresh_measurements();
+  });
+  connect(view3d_, &View3D::surface_clicked, this, [this](const QString& name, double z) {
+    select_object(name);
+    // The section whose plane is nearest the picked point.
+    const Series& s = doc_.series();
+    int best = -1;
+    for (std::size_t i = 0; i < s.sections.size(); ++i)
+      if (best < 0 || std::abs(s.sections[i].z - z) < std::abs(s.sections[static_cast<std::size_t>(best)].z - z))
+        best = static_cast<int>(i);
+    if (best >= 0) go_to_section(best);
+    section_view_->set_selected_object(name.toStdString());
+    status_->setText(tr("Picked the surface of %1 near section %2")
+                         .arg(name)
+                         .arg(best >= 0 ? s.sections[static_cast<std::size_t>(best)].index : 0));
   });
   connect(section_view_, &SectionView::object_clicked, this, [this](const QString& name) {
     for (int i = 0; i < objects_->topLevelItemCount(); ++i) {
@@ -241,6 +300,18 @@ void MainWindow::reconstruct_surfaces(std::function<void()> then) {
                   auto copy = std::make_shared<Object>(*obj);
                   const ops::ObjectReport& r = *it->second;
                   copy->mesh = r.tiled.failed ? nullptr : std::make_shared<const SurfaceMesh>(r.tiled.mesh);
+                  SurfaceFigures& f = copy->figures;
+                  f = SurfaceFigures{};
+                  f.measured = true;
+                  f.area = r.tiled.mesh.area();
+                  f.volume = r.tiled.mesh.signed_volume();
+                  f.genus = r.certificate.genus;
+                  f.components = r.certificate.components;
+                  f.triangles = r.tiled.mesh.num_triangles();
+                  f.certified = r.certified();
+                  f.problem = r.first_problem();
+                  f.min_angle_deg = r.quality.min_angle_deg;
+                  f.contour_deviation = r.reproduction.max_deviation;
                   (r.certified() ? certified : failed)++;
                   obj = copy;
                 }
@@ -311,6 +382,10 @@ void MainWindow::on_document_changed(std::uint32_t mask) {
     view3d_->set_hidden_objects(hidden);
     refresh_object_list();
   }
+  if (mask & (kChangeMeshes | kChangeObjects | kChangeSeries)) {
+    if (mask & kChangeMeshes) refresh_object_list();
+    refresh_measurements();
+  }
   undo_->setEnabled(doc_.can_undo());
   redo_->setEnabled(doc_.can_redo());
   undo_->setText(doc_.can_undo() ? tr("&Undo %1").arg(QString::fromStdString(doc_.undo_text())) : tr("&Undo"));
@@ -334,6 +409,17 @@ void MainWindow::refresh_object_list() {
     it->setData(1, Qt::DisplayRole, static_cast<int>(o->contours.size()));
     it->setData(2, Qt::DisplayRole, static_cast<int>(sections.size()));
     it->setData(3, Qt::DisplayRole, static_cast<int>(o->open_traces.size()));
+    if (o->figures.measured) {
+      const SurfaceFigures& f = o->figures;
+      it->setData(4, Qt::DisplayRole, f.area);
+      it->setData(5, Qt::DisplayRole, f.volume);
+      it->setData(6, Qt::DisplayRole, f.genus);
+      it->setText(7, f.certified ? tr("certified") : tr("not certified"));
+      it->setToolTip(7, f.certified ? tr("closed, manifold, outward, no self-intersections, contours reproduced "
+                                         "(largest deviation %1)").arg(f.contour_deviation)
+                                    : QString::fromStdString(f.problem));
+      if (!f.certified) it->setForeground(7, QBrush(QColor(200, 60, 40)));
+    }
     QPixmap swatch(12, 12);
     swatch.fill(QColor::fromRgbF(o->color.r, o->color.g, o->color.b));
     it->setIcon(0, QIcon(swatch));
@@ -341,6 +427,75 @@ void MainWindow::refresh_object_list() {
     objects_->addTopLevelItem(it);
   }
   objects_->setSortingEnabled(true);
+}
+
+void MainWindow::select_object(const QString& name) {
+  for (int i = 0; i < objects_->topLevelItemCount(); ++i) {
+    QTreeWidgetItem* it = objects_->topLevelItem(i);
+    if (it->text(0) == name) {
+      objects_->setCurrentItem(it);
+      objects_->scrollToItem(it);
+      return;
+    }
+  }
+}
+
+void MainWindow::refresh_measurements() {
+  measurements_->clear();
+  double area = 0, volume = 0;
+  std::size_t triangles = 0;
+  int rows = 0;
+  for (QTreeWidgetItem* sel : objects_->selectedItems()) {
+    auto found = doc_.state().objects.find(sel->data(0, kIdRole).toULongLong());
+    if (found == doc_.state().objects.end() || !found->second->figures.measured) continue;
+    const SurfaceFigures& f = found->second->figures;
+    auto* it = new QTreeWidgetItem;
+    it->setText(0, QString::fromStdString(found->second->name));
+    it->setData(1, Qt::DisplayRole, f.area);
+    it->setData(2, Qt::DisplayRole, f.volume);
+    it->setData(3, Qt::DisplayRole, f.genus);
+    it->setData(4, Qt::DisplayRole, static_cast<qulonglong>(f.triangles));
+    it->setText(5, f.certified ? tr("certified") : tr("not certified"));
+    measurements_->addTopLevelItem(it);
+    area += f.area;
+    volume += f.volume;
+    triangles += f.triangles;
+    ++rows;
+  }
+  if (rows > 1) {
+    auto* total = new QTreeWidgetItem;
+    total->setText(0, tr("Total (%1 objects)").arg(rows));
+    total->setData(1, Qt::DisplayRole, area);
+    total->setData(2, Qt::DisplayRole, volume);
+    total->setData(4, Qt::DisplayRole, static_cast<qulonglong>(triangles));
+    QFont bold = total->font(0);
+    bold.setBold(true);
+    for (int c = 0; c < 6; ++c) total->setFont(c, bold);
+    measurements_->addTopLevelItem(total);
+  }
+}
+
+std::string MainWindow::measurements_table(char sep) const {
+  const std::string units = doc_.series().units.empty() ? std::string("units") : doc_.series().units;
+  std::string out = "object" + std::string(1, sep) + "area (" + units + "^2)" + sep + "volume (" + units + "^3)" +
+                    sep + "genus" + sep + "triangles" + sep + "surface\n";
+  for (int i = 0; i < measurements_->topLevelItemCount(); ++i) {
+    const QTreeWidgetItem* it = measurements_->topLevelItem(i);
+    std::string name = it->text(0).toStdString();
+    if (sep == ',' && name.find_first_of(",\"") != std::string::npos) {
+      std::string q = "\"";
+      for (char ch : name) q += ch == '"' ? std::string("\"\"") : std::string(1, ch);
+      name = q + "\"";
+    }
+    out += name;
+    for (int c = 1; c < 6; ++c) {
+      out += sep;
+      const QVariant v = it->data(c, Qt::DisplayRole);
+      out += v.type() == QVariant::Double ? QString::number(v.toDouble(), 'g', 12).toStdString() : v.toString().toStdString();
+    }
+    out += '\n';
+  }
+  return out;
 }
 
 void MainWindow::go_to_section(int position) {

@@ -33,6 +33,10 @@ class MainWindow : public QMainWindow {
   /// Reconstructs every object in the background (undoable); `then` runs after success.
   void reconstruct_surfaces(std::function<void()> then = {});
   const Document& document() const { return doc_; }
+  /// Selects the object of that name in the list (its measurements appear in their panel).
+  void select_object(const QString& name);
+  /// The Measurements panel as CSV (what Export CSV writes).
+  std::string measurements_csv() const { return measurements_table(','); }
 
  protected:
   void dragEnterEvent(QDragEnterEvent* e) override;
@@ -45,12 +49,16 @@ class MainWindow : public QMainWindow {
   void refresh_recent_menu();
   void set_visibility_of_selected(bool visible);
   std::set<std::string> hidden_names() const;
+  void refresh_measurements();
+  /// The measurements panel as text: a header row and one row per line, fields separated by `sep`.
+  std::string measurements_table(char sep) const;
 
   Document doc_;
   TaskRunner* tasks_;
   SectionView* section_view_;
   View3D* view3d_;
   QTreeWidget* objects_;
+  QTreeWidget* measurements_;
   QLineEdit* filter_;
   QPlainTextEdit* info_;
   QSlider* slider_;

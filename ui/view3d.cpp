@@ -30,7 +30,6 @@ View3D::View3D(QWidget* parent) : QVTKOpenGLNativeWidget(parent) {
   plane_actor_ = vtkSmartPointer<vtkActor>::New();
   surface_actor_ = vtkSmartPointer<vtkActor>::New();
   for (auto& a : {stack_actor_, current_actor_, plane_actor_, surface_actor_}) renderer_->AddActor(a);
-  surface_actor_->SetPickable(false);
   surface_actor_->VisibilityOff();
   current_actor_->SetPickable(false);
   plane_actor_->SetPickable(false);
@@ -64,8 +63,12 @@ void View3D::set_surfaces(
   auto colors = vtkSmartPointer<vtkUnsignedCharArray>::New();
   colors->SetNumberOfComponents(3);
   colors->SetName("colors");
+  surface_owner_.clear();
+  surface_names_.clear();
   for (const auto& [name, color, mesh] : surfaces) {
     if (!mesh || hidden_.count(name)) continue;
+    const auto owner = static_cast<std::uint32_t>(surface_names_.size());
+    surface_names_.push_back(name);
     const vtkIdType base = points->GetNumberOfPoints();
     for (const Vec3& p : mesh->positions()) points->InsertNextPoint(p.x, p.y, p.z);
     const unsigned char rgb[3] = {static_cast<unsigned char>(255 * std::clamp(color.r, 0.f, 1.f)),
@@ -75,6 +78,7 @@ void View3D::set_surfaces(
       const vtkIdType ids[3] = {base + t[0], base + t[1], base + t[2]};
       polys->InsertNextCell(3, ids);
       colors->InsertNextTypedTuple(rgb);
+      surface_owner_.push_back(owner);
     }
   }
   auto poly = vtkSmartPointer<vtkPolyData>::New();
@@ -177,7 +181,17 @@ void View3D::mouseReleaseEvent(QMouseEvent* e) {
   const int y = static_cast<int>((height() - e->pos().y() - 1) * ratio);
   auto picker = vtkSmartPointer<vtkCellPicker>::New();
   picker->SetTolerance(0.005);
-  if (picker->Pick(x, y, 0, renderer_) && picker->GetActor() == stack_actor_) {
+  if (!picker->Pick(x, y, 0, renderer_)) return;
+  if (picker->GetActor() == surface_actor_) {
+    const vtkIdType cell = picker->GetCellId();
+    if (cell >= 0 && static_cast<std::size_t>(cell) < surface_owner_.size()) {
+      double p[3];
+      picker->GetPickPosition(p);
+      emit surface_clicked(QString::fromStdString(surface_names_[surface_owner_[static_cast<std::size_t>(cell)]]), p[2]);
+    }
+    return;
+  }
+  if (picker->GetActor() == stack_actor_) {
     const vtkIdType cell = picker->GetCellId();
     if (cell >= 0 && static_cast<std::size_t>(cell) < cell_owner_.size())
       emit contour_clicked(cell_owner_[static_cast<std::size_t>(cell)].first,

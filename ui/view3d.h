@@ -1,7 +1,7 @@
 #pragma once
 // The 3-D view (VTK inside Qt): the traced contours stacked at their z in object colours, the
 // current section's contours drawn bold on a translucent plane. Clicking a contour jumps to
-// its section. Surface meshes join this view when reconstruction lands (issue 3).
+// its section; clicking a surface selects its object and jumps to the nearest section.
 #include <QPoint>
 #include <QVTKOpenGLNativeWidget.h>
 #include <memory>
@@ -36,6 +36,8 @@ class View3D : public QVTKOpenGLNativeWidget {
  signals:
   /// A contour was clicked: its section position and object name.
   void contour_clicked(int section, QString name);
+  /// A surface was clicked: its object's name and the z of the picked point.
+  void surface_clicked(QString name, double z);
 
  protected:
   void mousePressEvent(QMouseEvent* e) override;
@@ -50,6 +52,8 @@ class View3D : public QVTKOpenGLNativeWidget {
   vtkSmartPointer<vtkRenderer> renderer_;
   vtkSmartPointer<vtkActor> stack_actor_, current_actor_, plane_actor_, surface_actor_;
   std::vector<std::pair<int, std::string>> cell_owner_;  // per line cell: section, object
+  std::vector<std::uint32_t> surface_owner_;  // per surface triangle: index into surface_names_
+  std::vector<std::string> surface_names_;
   QPoint press_pos_;
 };
 

@@ -15,6 +15,7 @@
 #include "algo/contour_validity.h"
 #include "algo/phantom.h"
 #include "algo/contour_reproduction.h"
+#include "algo/mesh_quality.h"
 #include "algo/verify.h"
 #include "cli/console_progress.h"
 #include "core/errors.h"
@@ -302,6 +303,13 @@ int main(int argc, char** argv) {
                          {"area", c.area}, {"volume", c.volume},
                          {"min_angle_deg", c.min_angle_deg}, {"max_angle_deg", c.max_angle_deg},
                          {"problems", c.problems}});
+          {
+            const MeshQuality q = measure_quality(nm.mesh);
+            arr.back()["quality"] = {{"min_angle_deg", q.min_angle_deg}, {"mean_min_angle_deg", q.mean_min_angle_deg},
+                                     {"max_angle_deg", q.max_angle_deg}, {"mean_max_angle_deg", q.mean_max_angle_deg},
+                                     {"q_min", q.q_min}, {"q_mean", q.q_mean}, {"ratio_max", q.ratio_max},
+                                     {"ratio_mean", q.ratio_mean}, {"ratio_median", q.ratio_median}};
+          }
           if (rep) {
             arr.back()["ok"] = c.ok() && rep->ok();
             arr.back()["contours_reproduced"] = rep->ok();
@@ -322,6 +330,11 @@ int main(int argc, char** argv) {
                << " genus=" << (c.closed && c.manifold ? std::to_string(c.genus) : std::string("n/a"))
                << " components=" << c.components << " area=" << c.area << " volume=" << c.volume
                << " min-angle=" << c.min_angle_deg;
+          {
+            const MeshQuality q = measure_quality(nm.mesh);
+            line << " mean-min-angle=" << q.mean_min_angle_deg << " Q-mean=" << q.q_mean
+                 << " ratio-median=" << q.ratio_median;
+          }
           if (rep)
             line << " contours=" << (rep->ok() ? "reproduced" : "NOT reproduced") << " deviation=" << rep->max_deviation
                  << " (section " << rep->worst_section << ", " << rep->sections_checked << " sections checked)";

@@ -18,6 +18,19 @@ struct ContourRef {
   std::size_t contour = 0;  ///< position in Section::contours
 };
 
+/// What reconstruction measured about an object's surface (units: series units, squared and
+/// cubed). Valid when `measured`.
+struct SurfaceFigures {
+  bool measured = false;
+  double area = 0, volume = 0;
+  int genus = 0;
+  std::size_t components = 0, triangles = 0;
+  bool certified = false;   ///< closed, manifold, outward, no self-intersections, contours reproduced
+  std::string problem;      ///< why not certified (empty when certified)
+  double min_angle_deg = 0;
+  double contour_deviation = 0;  ///< largest distance between the sliced mesh and the contours
+};
+
 struct Object {
   ObjectId id = 0;
   std::string name;
@@ -26,6 +39,7 @@ struct Object {
   std::vector<ContourRef> contours;       ///< closed contours, by section order
   std::vector<ContourRef> open_traces;    ///< lines: kept, never reconstructed
   std::shared_ptr<const SurfaceMesh> mesh;  ///< null until reconstructed
+  SurfaceFigures figures;                   ///< with the mesh
 };
 
 struct Series;

@@ -3,6 +3,7 @@
 #include <nlohmann/json.hpp>
 
 #include <chrono>
+#include <cstdio>
 #include <regex>
 #include <set>
 #include <sstream>
@@ -53,6 +54,26 @@ Series select(const Series& series, const ReconstructOptions& options) {
 }
 
 namespace {
+nlohmann::ordered_json quality_json(const MeshQuality& q) {
+  nlohmann::ordered_json j;
+  j["min_angle_deg"] = q.min_angle_deg;
+  j["mean_min_angle_deg"] = q.mean_min_angle_deg;
+  j["max_angle_deg"] = q.max_angle_deg;
+  j["mean_max_angle_deg"] = q.mean_max_angle_deg;
+  j["q_min"] = q.q_min;
+  j["q_mean"] = q.q_mean;
+  j["ratio_max"] = q.ratio_max;
+  j["ratio_mean"] = q.ratio_mean;
+  j["ratio_median"] = q.ratio_median;
+  for (std::size_t k = 0; k < MeshQuality::kRatioMarks.size(); ++k) {
+    char key[48];
+    std::snprintf(key, sizeof key, "fraction_ratio_at_most_%g", MeshQuality::kRatioMarks[k]);
+    j[key] = q.fraction_ratio_at_most[k];
+  }
+  j["degenerate"] = q.degenerate;
+  return j;
+}
+
 std::string trim_blanks(const std::string& t) {
   const auto b = t.find_first_not_of(" \t"), e = t.find_last_not_of(" \t");
   return b == std::string::npos ? std::string() : t.substr(b, e - b + 1);
@@ -93,6 +114,7 @@ ReconstructResult reconstruct(const Series& series, const ReconstructOptions& op
       auto t2 = std::chrono::steady_clock::now();
       r.certificate = certify_mesh(r.tiled.mesh, inner);
       r.reproduction = check_contour_reproduction(r.tiled.mesh, chosen, name, {}, inner);
+      r.quality = measure_quality(r.tiled.mesh);
       r.certify_seconds = seconds_since(t2);
       result.certify_seconds += r.certify_seconds;
     }
@@ -128,6 +150,7 @@ std::string report_json(const Series& series, const ReconstructResult& result) {
     o["oriented"] = c.oriented_outward;
     o["self_intersection_free"] = c.self_intersection_free;
     o["min_angle_deg"] = c.min_angle_deg;
+    o["quality"] = quality_json(r.quality);
     o["contours_reproduced"] = !r.tiled.failed && r.reproduction.ok();
     o["contour_deviation"] = r.reproduction.max_deviation;
     o["contour_deviation_section"] = r.reproduction.worst_section;
@@ -152,7 +175,7 @@ std::string report_json(const Series& series, const ReconstructResult& result) {
 std::string report_csv(const ReconstructResult& result) {
   std::ostringstream o;
   o.precision(12);
-  o << "name,ok,failed,triangles,area,volume,genus,components,closed,manifold,oriented,self_intersection_free,contours_reproduced,contour_deviation,warnings\n";
+  o << "name,ok,failed,triangles,area,volume,genus,components,closed,manifold,oriented,self_intersection_free,contours_reproduced,contour_deviation,min_angle_deg,mean_min_angle_deg,q_min,q_mean,ratio_median,warnings\n";
   for (const ObjectReport& r : result.objects) {
     const MeshCertificate& c = r.certificate;
     std::string name = r.name;
@@ -165,7 +188,8 @@ std::string report_csv(const ReconstructResult& result) {
       << ',' << r.tiled.mesh.area() << ',' << r.tiled.mesh.signed_volume() << ',' << c.genus << ','
       << c.components << ',' << c.closed << ',' << c.manifold << ',' << c.oriented_outward << ','
       << c.self_intersection_free << ',' << r.reproduction.ok() << ',' << r.reproduction.max_deviation << ','
-      << r.tiled.warnings.size() << '\n';
+      << r.quality.min_angle_deg << ',' << r.quality.mean_min_angle_deg << ',' << r.quality.q_min << ','
+      << r.quality.q_mean << ',' << r.quality.ratio_median << ',' << r.tiled.warnings.size() << '\n';
   }
   return o.str();
 }

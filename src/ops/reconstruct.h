@@ -6,6 +6,7 @@
 #include <vector>
 
 #include "algo/contour_reproduction.h"
+#include "algo/mesh_quality.h"
 #include "algo/tiler.h"
 #include "algo/verify.h"
 #include "core/progress.h"
@@ -26,6 +27,7 @@ struct ObjectReport {
   TiledObject tiled;
   MeshCertificate certificate;  ///< valid when certified and not failed
   ContourReproduction reproduction;  ///< the mesh sliced at each section against the contours
+  MeshQuality quality;               ///< triangle quality (with the certificate)
   double tile_seconds = 0, certify_seconds = 0;
   /// Tiled, its certificate holds and it reproduces the contours on their sections (false when
   /// the run skipped certification).

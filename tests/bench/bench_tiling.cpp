@@ -23,6 +23,7 @@
 #include <string>
 
 #include "algo/tiler.h"
+#include "algo/mesh_quality.h"
 #include "algo/verify.h"
 #include "io/readers.h"
 
@@ -89,6 +90,8 @@ int main(int argc, char** argv) {
   std::printf("|---|---|---|---|---|---|---|---|---|\n");
   double total_t = 0, total_m = 0;
   std::size_t ok_t = 0, ok_m = 0, tris_t = 0, tris_m = 0, defects_m = 0, row = 0;
+  double qsum_t[3] = {0, 0, 0}, qsum_m[3] = {0, 0, 0};  // triangle-weighted mean min angle, Q, ratio
+  double qmin_t = 180, qmin_m = 180;
   for (const auto& [k, name] : order) {
     double t0 = now();
     const um::TiledObject tiled = um::tile_object(s, name, {}, progress);
@@ -157,6 +160,15 @@ int main(int argc, char** argv) {
     ok_m += cm.ok();
     tris_t += tiled.mesh.num_triangles();
     tris_m += mesh.num_triangles();
+    for (int which = 0; which < 2; ++which) {
+      const um::MeshQuality q = um::measure_quality(which == 0 ? tiled.mesh : mesh);
+      double* sum = which == 0 ? qsum_t : qsum_m;
+      const double n = static_cast<double>(q.triangles);
+      sum[0] += q.mean_min_angle_deg * n;
+      sum[1] += q.q_mean * n;
+      sum[2] += q.ratio_mean * n;
+      if (q.triangles) (which == 0 ? qmin_t : qmin_m) = std::min(which == 0 ? qmin_t : qmin_m, q.min_angle_deg);
+    }
     defects_m += defects;
     if (row++ < rows)
       std::printf("| %s | %.3f | %zu | %s | %.3f | %zu | %s | %zu | %.1f |\n", name.c_str(), tt, tiled.mesh.num_triangles(),
@@ -166,6 +178,11 @@ int main(int argc, char** argv) {
               "%zu triangles, %zu certified, %zu defects; time ratio MC/tiler %.2f\n",
               order.size(), total_t, tris_t, total_t > 0 ? tris_t / total_t / 1e6 : 0.0, ok_t, total_m, tris_m, ok_m,
               defects_m, total_t > 0 ? total_m / total_t : 0.0);
+  std::printf("quality (triangle-weighted means): tiler min angle %.4g deg, mean min angle %.2f deg, mean Q %.3f, mean ratio rc/2ri %.3g;"
+              " marching cubes min angle %.4g deg, mean min angle %.2f deg, mean Q %.3f, mean ratio %.3g\n",
+              qmin_t, qsum_t[0] / std::max<double>(1, tris_t), qsum_t[1] / std::max<double>(1, tris_t),
+              qsum_t[2] / std::max<double>(1, tris_t), qmin_m, qsum_m[0] / std::max<double>(1, tris_m),
+              qsum_m[1] / std::max<double>(1, tris_m), qsum_m[2] / std::max<double>(1, tris_m));
   std::printf("(the marching-cubes surfaces do not pass through the traced contours: they are iso-surfaces of a %g um raster)\n", px);
   return 0;
 }

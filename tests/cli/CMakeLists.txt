@@ -109,3 +109,13 @@ if(SYSTEM_SH)
                          SKIP_RETURN_CODE 77 PASS_REGULAR_EXPRESSION "all objects certified and re-verified")
   endforeach()
 endif()
+
+# The app reconstructs the sample, selects d01 and writes its Measurements panel: the figures
+# must be the ones the CLI reports for the same object.
+if(TARGET ultramesh AND XVFB_RUN AND SYSTEM_SH)
+  add_test(NAME gui.measurements_match_cli
+           COMMAND ${SYSTEM_SH} ${CMAKE_CURRENT_SOURCE_DIR}/gui_measurements.sh ${XVFB_RUN} $<TARGET_FILE:ultramesh> ${CLI}
+                   ${PROJECT_SOURCE_DIR}/sample_data/phantom/phantom.ser ${CMAKE_CURRENT_BINARY_DIR}/gui_measure)
+  set_tests_properties(gui.measurements_match_cli PROPERTIES LABELS gui TIMEOUT 180
+                       PASS_REGULAR_EXPRESSION "measurements match")
+endif()

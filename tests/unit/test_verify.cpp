@@ -1,6 +1,8 @@
 // Mesh certification: good meshes pass, each constructed defect is found and named.
 #include <chrono>
+#include <cmath>
 
+#include "algo/mesh_quality.h"
 #include "algo/verify.h"
 #include "core/errors.h"
 #include "io/mesh_io.h"
@@ -286,4 +288,38 @@ TEST(Verify, WatertightSharedMeshes) {
     EXPECT_EQ(c.ok(), e.self_pairs == 0) << all_problems(c);
     EXPECT_NEAR(c.volume, e.volume, 1e-9 * std::abs(e.volume));
   }
+}
+
+// Quality figures against hand values: an equilateral triangle is perfect in every measure;
+// the right isosceles triangle has angles 45/45/90 and r_i = (2 - sqrt 2) / 2, r_c = sqrt 2 / 2.
+TEST(MeshQuality, EquilateralAndRightIsosceles) {
+  SurfaceMesh m;
+  m.add_vertex({0, 0, 0});
+  m.add_vertex({1, 0, 0});
+  m.add_vertex({0.5, std::sqrt(3.0) / 2, 0});
+  m.add_triangle(0, 1, 2);
+  MeshQuality q = measure_quality(m);
+  EXPECT_EQ(q.triangles, 1u);
+  EXPECT_NEAR(q.min_angle_deg, 60, 1e-9);
+  EXPECT_NEAR(q.max_angle_deg, 60, 1e-9);
+  EXPECT_NEAR(q.q_min, 1, 1e-12);
+  EXPECT_NEAR(q.ratio_max, 1, 1e-12);
+  EXPECT_DOUBLE_EQ(q.fraction_ratio_at_most[0], 1.0);
+
+  SurfaceMesh r;
+  r.add_vertex({0, 0, 0});
+  r.add_vertex({1, 0, 0});
+  r.add_vertex({0, 1, 0});
+  r.add_vertex({5, 5, 5});
+  r.add_vertex({5, 5, 5});  // a zero-area triangle: counted apart
+  r.add_triangle(0, 1, 2);
+  r.add_triangle(3, 4, 0);
+  q = measure_quality(r);
+  EXPECT_EQ(q.triangles, 1u);
+  EXPECT_EQ(q.degenerate, 1u);
+  const double inradius = (2 - std::sqrt(2.0)) / 2, circumradius = std::sqrt(2.0) / 2;
+  EXPECT_NEAR(q.min_angle_deg, 45, 1e-9);
+  EXPECT_NEAR(q.max_angle_deg, 90, 1e-9);
+  EXPECT_NEAR(q.ratio_max, circumradius / (2 * inradius), 1e-12);
+  EXPECT_NEAR(q.q_min, 6 / std::sqrt(3.0) * inradius / std::sqrt(2.0), 1e-12);
 }
