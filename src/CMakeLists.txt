@@ -37,6 +37,7 @@ add_library(um_algo STATIC
   algo/contour_reproduction.cpp
   algo/predicates.cpp
   algo/mesh_quality.cpp
+  algo/forest_certificate.cpp
   algo/contour_validity.cpp
   algo/tiler.cpp
 )

@@ -82,6 +82,23 @@ constexpr double kSnap = 1e-11;
 /// Relative distance by which contours that touch at a vertex are pulled apart.
 constexpr double kPinchShift = 1e-9;
 
+// The crossing point of two segments that cross properly, rounded to doubles: computed in long
+// double along the first, with the coordinate of an axis-parallel edge kept exact (a box edge
+// x = 3 of a clipped phantom must not become x = 3 + 1 ulp, off the collinear edges of the next
+// section). Exact constructions (EPECK) cost about a fifth more tiling time on calibration.
+Vec2 rounded_crossing(Vec2 a, Vec2 b, Vec2 c, Vec2 d) {
+  const long double dx1 = b.x - a.x, dy1 = b.y - a.y, dx2 = d.x - c.x, dy2 = d.y - c.y;
+  const long double den = dx1 * dy2 - dy1 * dx2;
+  if (den == 0) return {(a.x + b.x) / 2, (a.y + b.y) / 2};  // not a proper crossing: cannot happen
+  const long double t = ((c.x - a.x) * dy2 - (c.y - a.y) * dx2) / den;
+  Vec2 p{static_cast<double>(a.x + t * dx1), static_cast<double>(a.y + t * dy1)};
+  if (a.x == b.x) p.x = a.x;
+  if (c.x == d.x) p.x = c.x;
+  if (a.y == b.y) p.y = a.y;
+  if (c.y == d.y) p.y = c.y;
+  return p;
+}
+
 std::size_t find_splits(const std::vector<Ring>& lo, const std::vector<Ring>& hi, Splits& slo, Splits& shi,
                         bool snap_near = false) {
   using Box = CGAL::Box_intersection_d::Box_with_info_d<double, 2, std::pair<int, int>>;
@@ -142,11 +159,9 @@ std::size_t find_splits(const std::vector<Ring>& lo, const std::vector<Ring>& hi
     if (endpoint_case) return;
     if (a == c || a == d || b == c || b == d) return;  // meet at a shared vertex
     // A proper crossing: the rounded crossing point goes into both edges.
-    const long double dx1 = b.x - a.x, dy1 = b.y - a.y, dx2 = d.x - c.x, dy2 = d.y - c.y;
-    const long double den = dx1 * dy2 - dy1 * dx2;
-    if (den == 0) return;  // collinear overlaps are handled by the endpoint case
-    const long double t = ((c.x - a.x) * dy2 - (c.y - a.y) * dx2) / den;
-    Vec2 p{static_cast<double>(a.x + t * dx1), static_cast<double>(a.y + t * dy1)};
+    if (CGAL::collinear(p2(a), p2(b), p2(c)) && CGAL::collinear(p2(a), p2(b), p2(d)))
+      return;  // collinear overlaps are handled by the endpoint case
+    Vec2 p = rounded_crossing(a, b, c, d);
     // A crossing within the snap tolerance of an endpoint is that endpoint: rounded crossing
     // points of nearly parallel edges would otherwise cross again, without end.
     const double eps = kSnap * (1 + std::max({std::abs(p.x), std::abs(p.y)}));
@@ -1032,7 +1047,9 @@ TiledObject tile_object(const Series& series, const std::string& name, const Til
         if (rings[s] != old_lo) { ++version[s]; changed = true; }
         if (rings[s + 1] != old_hi) { ++version[s + 1]; changed = true; }
       }
-      checked[s] = version[s] * 1000003u + version[s + 1];
+      // The versions seen before this check: if it changed either ring, the pair is checked
+      // again (new points can meet the other ring's edges anew).
+      checked[s] = seen;
       return changed;
     };
     bool converged = n < 2;

@@ -15,6 +15,7 @@
 #include "algo/contour_validity.h"
 #include "algo/phantom.h"
 #include "algo/contour_reproduction.h"
+#include "algo/forest_certificate.h"
 #include "algo/mesh_quality.h"
 #include "algo/verify.h"
 #include "cli/console_progress.h"
@@ -142,6 +143,11 @@ int main(int argc, char** argv) {
   reconstruct->add_option("--format", rec_format, "Mesh format: obj, off, ply or stl")->check(CLI::IsMember({"obj", "off", "ply", "stl"}))->capture_default_str();
   reconstruct->add_flag("--single-file", rec_single, "All objects in one OBJ file (one 'o' group each)");
   reconstruct->add_flag("--no-certify", rec_no_certify, "Skip the certificate (faster; report has no verdicts)");
+  double rec_delta = -1;
+  reconstruct->add_option("--delta", rec_delta,
+                          "Also certify the objects together as a forest: no intersections between objects and a "
+                          "gap of at least D (series units) between them; writes certificate.json. (Removing the "
+                          "intersections is issue 4's next step: real tracings fail this today.)");
   add_input_options(reconstruct, common);
 
   // verify
@@ -155,6 +161,10 @@ int main(int argc, char** argv) {
   verify->add_option("--series", verify_series,
                      "Also slice each mesh object at every section of this series and compare with the "
                      "contours of the object of the same name (the largest deviation is reported)");
+  double verify_delta = -1;
+  verify->add_option("--delta", verify_delta,
+                     "Also certify all mesh objects together as a forest: no intersections between objects "
+                     "and a gap of at least D between them (a measured gap within 1 % of D passes)");
   verify->add_option("--tolerance", verify_tolerance,
                      "Largest contour deviation accepted, relative to 1 + the largest |coordinate|")
       ->capture_default_str();
@@ -224,7 +234,23 @@ int main(int argc, char** argv) {
       std::cout << r.objects.size() << " objects: " << ok << " ok, " << failed << " failed; " << tris
                 << " triangles; tiling " << r.tile_seconds << " s, certificate " << r.certify_seconds
                 << " s; report in " << (fs::path(rec_out) / "report.json").string() << "\n";
-      return failed ? 1 : 0;
+      bool forest_ok = true;
+      if (rec_delta >= 0) {
+        std::vector<const SurfaceMesh*> ms;
+        std::vector<std::string> names;
+        for (const auto& m : meshes) {
+          ms.push_back(&m.mesh);
+          names.push_back(m.name);
+        }
+        const auto t0 = std::chrono::steady_clock::now();
+        const ForestCertificate fc = certify_forest(ms, rec_delta, progress);
+        write_file(fs::path(rec_out) / "certificate.json", ops::forest_json(fc, names));
+        std::cout << ops::forest_summary(fc) << " ("
+                  << std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count()
+                  << " s); pairs in " << (fs::path(rec_out) / "certificate.json").string() << "\n";
+        forest_ok = fc.ok();
+      }
+      return failed || !forest_ok ? 1 : 0;
     });
   }
   if (*verify) {
@@ -342,6 +368,39 @@ int main(int argc, char** argv) {
           for (const auto& p : c.problems) std::cout << "  problem: " << p << "\n";
           if (rep)
             for (const auto& p : rep->problems) std::cout << "  problem: " << p << "\n";
+        }
+      }
+    }
+    if (verify_delta >= 0 && !unreadable) {
+      std::vector<NamedMesh> forest;
+      for (const auto& path : verify_paths)
+        for (auto& nm : read_meshes(path)) forest.push_back(std::move(nm));
+      std::vector<const SurfaceMesh*> ms;
+      std::vector<std::string> names;
+      for (const auto& nm : forest) {
+        ms.push_back(&nm.mesh);
+        names.push_back(nm.name);
+      }
+      ForestCertificate fc;
+      try {
+        fc = certify_forest(ms, verify_delta, progress);
+      } catch (const Cancelled&) {
+        std::cerr << "cancelled\n";
+        return 130;
+      }
+      all_ok = all_ok && fc.ok();
+      if (verify_json) {
+        arr.push_back({{"forest", nlohmann::json::parse(ops::forest_json(fc, names))}});
+      } else {
+        std::cout << ops::forest_summary(fc) << "\n";
+        std::size_t shown = 0;
+        for (const ForestPair& p : fc.failing) {
+          if (++shown > 20) {
+            std::cout << "  ... " << fc.failing.size() - 20 << " more pairs (see --json)\n";
+            break;
+          }
+          std::cout << "  pair: " << names[p.a] << " / " << names[p.b] << ": " << p.intersecting_pairs
+                    << " intersecting triangle pairs, gap " << p.min_gap << "\n";
         }
       }
     }

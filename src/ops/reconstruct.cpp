@@ -3,6 +3,7 @@
 #include <nlohmann/json.hpp>
 
 #include <chrono>
+#include <cmath>
 #include <cstdio>
 #include <regex>
 #include <set>
@@ -170,6 +171,42 @@ std::string report_json(const Series& series, const ReconstructResult& result) {
   j["seconds"] = {{"select", result.select_seconds}, {"tile", result.tile_seconds}, {"certify", result.certify_seconds}};
   j["objects"] = objs;
   return j.dump(2, ' ', false, json::error_handler_t::replace);
+}
+
+std::string forest_json(const ForestCertificate& c, const std::vector<std::string>& names) {
+  using json = nlohmann::ordered_json;
+  json j;
+  j["delta"] = c.delta;
+  j["verdict"] = c.ok() ? "PASS" : "FAIL";
+  j["objects"] = c.objects;
+  j["neighbouring_pairs"] = c.neighbouring_pairs;
+  j["intersecting_object_pairs"] = c.intersecting_object_pairs;
+  j["intersecting_triangle_pairs"] = c.intersecting_triangle_pairs;
+  j["pairs_below_delta"] = c.pairs_below_delta;
+  if (std::isfinite(c.min_gap)) j["min_gap"] = c.min_gap;
+  else j["min_gap"] = nullptr;  // no pair closer than delta
+  json pairs = json::array();
+  for (const ForestPair& p : c.failing) {
+    json o;
+    o["a"] = p.a < names.size() ? names[p.a] : std::to_string(p.a);
+    o["b"] = p.b < names.size() ? names[p.b] : std::to_string(p.b);
+    o["intersecting_triangle_pairs"] = p.intersecting_pairs;
+    o["min_gap"] = p.min_gap;
+    pairs.push_back(o);
+  }
+  j["failing_pairs"] = pairs;
+  return j.dump(2, ' ', false, json::error_handler_t::replace);
+}
+
+std::string forest_summary(const ForestCertificate& c) {
+  std::ostringstream o;
+  o.precision(6);
+  o << "forest (delta " << c.delta << "): " << (c.ok() ? "PASS" : "FAIL") << "; " << c.objects << " objects, "
+    << c.neighbouring_pairs << " neighbouring pairs, " << c.intersecting_object_pairs << " intersecting ("
+    << c.intersecting_triangle_pairs << " triangle pairs), " << c.pairs_below_delta << " closer than delta; min gap ";
+  if (std::isfinite(c.min_gap)) o << c.min_gap;
+  else o << ">= delta";
+  return o.str();
 }
 
 std::string report_csv(const ReconstructResult& result) {

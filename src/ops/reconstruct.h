@@ -6,6 +6,7 @@
 #include <vector>
 
 #include "algo/contour_reproduction.h"
+#include "algo/forest_certificate.h"
 #include "algo/mesh_quality.h"
 #include "algo/tiler.h"
 #include "algo/verify.h"
@@ -56,6 +57,12 @@ ReconstructResult reconstruct(const Series& series, const ReconstructOptions& op
 /// report.json: per object name, triangles, vertices, area, volume, genus, components, closed,
 /// manifold, oriented, self_intersection_free, ok, warnings; and the time per stage.
 std::string report_json(const Series& series, const ReconstructResult& result);
+/// certificate.json of a forest: delta, the verdict, counts, and every failing pair by name with
+/// its intersecting triangle pairs and measured gap (null gap: at least delta).
+std::string forest_json(const ForestCertificate& c, const std::vector<std::string>& names);
+/// One line: the verdict and the counts.
+std::string forest_summary(const ForestCertificate& c);
+
 /// report.csv: one row per object with the same figures.
 std::string report_csv(const ReconstructResult& result);
 

@@ -119,3 +119,13 @@ if(TARGET ultramesh AND XVFB_RUN AND SYSTEM_SH)
   set_tests_properties(gui.measurements_match_cli PROPERTIES LABELS gui TIMEOUT 180
                        PASS_REGULAR_EXPRESSION "measurements match")
 endif()
+
+# The sample phantom has 3 deliberately overlapping pairs: reconstructed one object at a time,
+# the forest certificate must find exactly those 3 pairs (meshcheck agrees) and fail.
+if(SYSTEM_SH)
+  add_test(NAME cli.forest_certificate_sample
+           COMMAND ${SYSTEM_SH} -c "\"$0\" -q reconstruct \"$1\" -o \"$2\" --delta 0.01; echo \"exit status $?\""
+                   ${CLI} ${PROJECT_SOURCE_DIR}/sample_data/phantom/phantom.ser ${CMAKE_CURRENT_BINARY_DIR}/forest_sample)
+  set_tests_properties(cli.forest_certificate_sample PROPERTIES LABELS cli
+    PASS_REGULAR_EXPRESSION "forest \\(delta 0.01\\): FAIL; 10 objects, [0-9]+ neighbouring pairs, 3 intersecting.*exit status 1")
+endif()

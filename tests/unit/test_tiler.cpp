@@ -431,3 +431,14 @@ TEST(TilerVolume, ShearedPrismOfShiftedContours) {
     EXPECT_NEAR(v / (A * h), 1.0, 0.1 * shift * shift) << "shift " << shift << ": " << v << " vs " << A * h;
   }
 }
+
+// Phantom seed 4 (60 sections) clips an axon at the box edge x = 3, where the contours of
+// adjacent sections run along x = 3 and x = 3 - 1 ulp. A pair of sections was marked settled
+// right after its own check had added points, which can meet the other ring's edges anew: 26
+// boundary edges were left open.
+TEST(Tiler, PhantomSeed4AxonAtTheBoxEdge) {
+  PhantomOptions o;
+  o.seed = 4;
+  const Series s = generate_phantom(o);
+  expect_valid(s, "a06", "phantom seed 4 a06");
+}

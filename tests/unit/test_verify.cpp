@@ -2,6 +2,7 @@
 #include <chrono>
 #include <cmath>
 
+#include "algo/forest_certificate.h"
 #include "algo/mesh_quality.h"
 #include "algo/verify.h"
 #include "core/errors.h"
@@ -322,4 +323,50 @@ TEST(MeshQuality, EquilateralAndRightIsosceles) {
   EXPECT_NEAR(q.max_angle_deg, 90, 1e-9);
   EXPECT_NEAR(q.ratio_max, circumradius / (2 * inradius), 1e-12);
   EXPECT_NEAR(q.q_min, 6 / std::sqrt(3.0) * inradius / std::sqrt(2.0), 1e-12);
+}
+
+namespace {
+// An axis-aligned box as a closed, outward triangle mesh.
+SurfaceMesh box_mesh(Vec3 lo, Vec3 hi) {
+  SurfaceMesh m;
+  for (int i = 0; i < 8; ++i)
+    m.add_vertex({i & 1 ? hi.x : lo.x, i & 2 ? hi.y : lo.y, i & 4 ? hi.z : lo.z});
+  const int quads[6][4] = {{0, 2, 3, 1}, {4, 5, 7, 6}, {0, 1, 5, 4}, {2, 6, 7, 3}, {0, 4, 6, 2}, {1, 3, 7, 5}};
+  for (const auto& q : quads) {
+    m.add_triangle(q[0], q[1], q[2]);
+    m.add_triangle(q[0], q[2], q[3]);
+  }
+  return m;
+}
+}  // namespace
+
+// The forest certificate: the gap between two boxes is measured exactly, an overlap is counted
+// as intersecting triangle pairs, a box inside another is delta away from its walls, and the
+// verdict follows delta with the 1 % tolerance.
+TEST(ForestCertificate, GapsIntersectionsAndNesting) {
+  Progress p;
+  const SurfaceMesh a = box_mesh({0, 0, 0}, {1, 1, 1});
+  const SurfaceMesh b = box_mesh({1.03, 0.2, 0.2}, {2, 0.8, 0.8});  // 0.03 from a
+  const SurfaceMesh c = box_mesh({0.5, 0.5, 0.5}, {1.5, 1.5, 1.5});  // overlaps a
+  const SurfaceMesh d = box_mesh({0.3, 0.3, 0.3}, {0.7, 0.7, 0.7});  // inside a, 0.3 from its walls
+  ForestCertificate f = certify_forest({&a, &b}, 0.02, p);
+  EXPECT_TRUE(f.ok());
+  EXPECT_EQ(f.neighbouring_pairs, 0u);  // boxes 0.03 apart do not come within 0.02
+  f = certify_forest({&a, &b}, 0.05, p);
+  EXPECT_FALSE(f.ok());
+  ASSERT_EQ(f.failing.size(), 1u);
+  EXPECT_NEAR(f.failing[0].min_gap, 0.03, 1e-12);
+  EXPECT_EQ(f.failing[0].intersecting_pairs, 0u);
+  f = certify_forest({&a, &b}, 0.0302, p);  // within 1 % of delta passes
+  EXPECT_TRUE(f.ok());
+  f = certify_forest({&a, &c}, 0.01, p);
+  EXPECT_FALSE(f.ok());
+  EXPECT_EQ(f.intersecting_object_pairs, 1u);
+  EXPECT_GT(f.intersecting_triangle_pairs, 0u);
+  EXPECT_EQ(f.min_gap, 0);
+  f = certify_forest({&a, &d}, 0.25, p);
+  EXPECT_TRUE(f.ok());
+  f = certify_forest({&a, &d}, 0.35, p);
+  ASSERT_EQ(f.failing.size(), 1u);
+  EXPECT_NEAR(f.failing[0].min_gap, 0.3, 1e-12);
 }
