@@ -48,7 +48,8 @@ add_library(um_ops STATIC
   ops/info.cpp
   ops/reconstruct.cpp
 )
-target_link_libraries(um_ops PUBLIC um_core um_algo PRIVATE nlohmann_json::nlohmann_json)
+find_package(Threads REQUIRED)
+target_link_libraries(um_ops PUBLIC um_core um_algo PRIVATE nlohmann_json::nlohmann_json Threads::Threads)
 
 add_executable(ultramesh-cli
   cli/main.cpp

@@ -17,6 +17,7 @@
 #include <CGAL/box_intersection_d.h>
 
 #include <algorithm>
+#include <array>
 #include <cstdio>
 #include <cmath>
 #include <deque>
@@ -52,6 +53,8 @@ using VH = CDT::Vertex_handle;
 using FH = CDT::Face_handle;
 
 P2 p2(Vec2 v) { return {v.x, v.y}; }
+
+bool lex_less(Vec2 p, Vec2 q) { return p.x < q.x || (p.x == q.x && p.y < q.y); }
 
 bool same_ring(const Ring& r, const Ring& s) {
   if (r.size() != s.size()) return false;
@@ -181,9 +184,12 @@ void apply_splits(std::vector<Ring>& rings, Splits& splits) {
       const Vec2 a = ring[i], b = ring[(i + 1) % ring.size()];
       out.push_back(a);
       auto& pts = splits[r][i];
+      // A total order (ties by coordinates): CGAL's box intersection reports pairs in an order
+      // that depends on global box ids, and the rings must not depend on it (determinism).
       std::sort(pts.begin(), pts.end(), [&](Vec2 p, Vec2 q) {
-        return (p.x - a.x) * (b.x - a.x) + (p.y - a.y) * (b.y - a.y) <
-               (q.x - a.x) * (b.x - a.x) + (q.y - a.y) * (b.y - a.y);
+        const double tp = (p.x - a.x) * (b.x - a.x) + (p.y - a.y) * (b.y - a.y);
+        const double tq = (q.x - a.x) * (b.x - a.x) + (q.y - a.y) * (b.y - a.y);
+        return tp < tq || (tp == tq && lex_less(p, q));
       });
       for (const Vec2& p : pts)
         if (!(p == out.back()) && !(p == b)) out.push_back(p);
@@ -407,8 +413,6 @@ bool near_point(Vec2 p, Vec2 q) {
   return std::abs(p.x - q.x) <= eps && std::abs(p.y - q.y) <= eps;
 }
 
-bool lex_less(Vec2 p, Vec2 q) { return p.x < q.x || (p.x == q.x && p.y < q.y); }
-
 // Moves each vertex of `rings` that lies within the snap tolerance of a different vertex of
 // `below` (the section underneath) onto it. Contours copied from section to section reach us
 // through two transforms and can differ in the last bits; left apart, such near-coincident
@@ -540,25 +544,76 @@ void nearest_distances(const std::vector<std::pair<Vec2, Vec2>>& edges, const st
   }
 }
 
+// Collects one slab's triangles and writes them to the mesh in a canonical order, so that the
+// mesh does not depend on how CGAL happens to store the triangulation (its internal sets of
+// handles are ordered by address, which changes from run to run and between threads).
+// Section vertices are shared between slabs by (section, x, y); interior vertices belong to one
+// slab.
 class Builder {
  public:
   Builder(SurfaceMesh& mesh) : mesh_(mesh) {}
 
   int section_vertex(int section, Vec2 p, double z) {
-    const Key k{section, p.x, p.y};
-    auto it = section_vertices_.find(k);
-    if (it != section_vertices_.end()) return it->second;
-    const int id = static_cast<int>(mesh_.add_vertex({p.x, p.y, z}));
-    section_vertices_.emplace(k, id);
-    return id;
+    descs_.push_back({{p.x, p.y, z}, section});
+    return static_cast<int>(descs_.size() - 1);
   }
-  int free_vertex(Vec3 p) { return static_cast<int>(mesh_.add_vertex(p)); }
+  int free_vertex(Vec3 p) {
+    descs_.push_back({p, kFree});
+    return static_cast<int>(descs_.size() - 1);
+  }
   void triangle(int a, int b, int c, bool reverse) {
     if (reverse) std::swap(b, c);
-    mesh_.add_triangle(static_cast<std::uint32_t>(a), static_cast<std::uint32_t>(b), static_cast<std::uint32_t>(c));
+    tris_.push_back({a, b, c});
+  }
+
+  /// Writes the slab's triangles: each rotated to start at its least corner (orientation kept),
+  /// sorted, and their vertices created in order of first use.
+  void flush() {
+    auto less = [&](int u, int v) {
+      const Desc &p = descs_[static_cast<std::size_t>(u)], &q = descs_[static_cast<std::size_t>(v)];
+      if (p.pos.x != q.pos.x) return p.pos.x < q.pos.x;
+      if (p.pos.y != q.pos.y) return p.pos.y < q.pos.y;
+      if (p.pos.z != q.pos.z) return p.pos.z < q.pos.z;
+      return p.section < q.section;
+    };
+    for (auto& t : tris_) {
+      int m = 0;
+      for (int k = 1; k < 3; ++k)
+        if (less(t[static_cast<std::size_t>(k)], t[static_cast<std::size_t>(m)])) m = k;
+      std::rotate(t.begin(), t.begin() + m, t.end());
+    }
+    std::sort(tris_.begin(), tris_.end(), [&](const std::array<int, 3>& x, const std::array<int, 3>& y) {
+      for (std::size_t k = 0; k < 3; ++k) {
+        if (less(x[k], y[k])) return true;
+        if (less(y[k], x[k])) return false;
+      }
+      return false;
+    });
+    std::vector<int> id(descs_.size(), -1);
+    auto resolve = [&](int d) {
+      int& slot = id[static_cast<std::size_t>(d)];
+      if (slot >= 0) return slot;
+      const Desc& v = descs_[static_cast<std::size_t>(d)];
+      if (v.section == kFree) return slot = static_cast<int>(mesh_.add_vertex(v.pos));
+      const Key k{v.section, v.pos.x, v.pos.y};
+      auto it = section_vertices_.find(k);
+      if (it == section_vertices_.end()) it = section_vertices_.emplace(k, static_cast<int>(mesh_.add_vertex(v.pos))).first;
+      return slot = it->second;
+    };
+    for (const auto& t : tris_) {
+      const int a = resolve(t[0]), b = resolve(t[1]), c = resolve(t[2]);
+      mesh_.add_triangle(static_cast<std::uint32_t>(a), static_cast<std::uint32_t>(b), static_cast<std::uint32_t>(c));
+    }
+    descs_.clear();
+    tris_.clear();
   }
 
  private:
+  static constexpr int kFree = std::numeric_limits<int>::min();
+  struct Desc {
+    Vec3 pos;
+    int section;
+  };
   struct Key {
     int section;
     double x, y;
@@ -572,6 +627,8 @@ class Builder {
   };
   SurfaceMesh& mesh_;
   std::unordered_map<Key, int, Hash> section_vertices_;
+  std::vector<Desc> descs_;
+  std::vector<std::array<int, 3>> tris_;
 };
 
 struct SlabLevels {
@@ -1082,7 +1139,9 @@ TiledObject tile_object(const Series& series, const std::string& name, const Til
     std::string why;
     if (s + 1 < n && !rings[s + 1].empty()) {
       SlabLevels L{static_cast<int>(s), static_cast<int>(s + 1), z(s), z(s + 1)};
-      if (!tile_slab(rings[s], rings[s + 1], L, out, result.walls, why)) {
+      const bool tiled = tile_slab(rings[s], rings[s + 1], L, out, result.walls, why);
+      out.flush();
+      if (!tiled) {
         result.failed = true;
         result.warnings.push_back("sections " + std::to_string(series.sections[s].index) + "-" +
                                   std::to_string(series.sections[s + 1].index) + ": " + why);
@@ -1092,11 +1151,13 @@ TiledObject tile_object(const Series& series, const std::string& name, const Til
     } else {
       SlabLevels L{static_cast<int>(s), -1, z(s), z(s) + options.cap_height * gap_up};
       tile_slab(rings[s], {}, L, out, result.walls, why);
+      out.flush();
       ++result.caps;
     }
     if (s == 0 || rings[s - 1].empty()) {
       SlabLevels L{-1, static_cast<int>(s), z(s) - options.cap_height * gap_down, z(s)};
       tile_slab({}, rings[s], L, out, result.walls, why);
+      out.flush();
       ++result.caps;
     }
     progress.advance(static_cast<double>(s + 1) / static_cast<double>(n));

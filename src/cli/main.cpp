@@ -143,6 +143,8 @@ int main(int argc, char** argv) {
   reconstruct->add_option("--format", rec_format, "Mesh format: obj, off, ply or stl")->check(CLI::IsMember({"obj", "off", "ply", "stl"}))->capture_default_str();
   reconstruct->add_flag("--single-file", rec_single, "All objects in one OBJ file (one 'o' group each)");
   reconstruct->add_flag("--no-certify", rec_no_certify, "Skip the certificate (faster; report has no verdicts)");
+  reconstruct->add_option("--threads", ro.threads, "Objects reconstructed at once (0: one per core; the output is the same)")
+      ->capture_default_str();
   double rec_delta = -1;
   reconstruct->add_option("--delta", rec_delta,
                           "Also certify the objects together as a forest: no intersections between objects and a "
@@ -233,7 +235,8 @@ int main(int argc, char** argv) {
       }
       std::cout << r.objects.size() << " objects: " << ok << " ok, " << failed << " failed; " << tris
                 << " triangles; tiling " << r.tile_seconds << " s, certificate " << r.certify_seconds
-                << " s; report in " << (fs::path(rec_out) / "report.json").string() << "\n";
+                << " s (summed over objects); " << r.wall_seconds << " s on " << r.threads << " thread(s); report in "
+                << (fs::path(rec_out) / "report.json").string() << "\n";
       bool forest_ok = true;
       if (rec_delta >= 0) {
         std::vector<const SurfaceMesh*> ms;

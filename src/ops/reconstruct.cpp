@@ -2,6 +2,11 @@
 
 #include <nlohmann/json.hpp>
 
+#include <atomic>
+#include <map>
+#include <mutex>
+#include <thread>
+#include <exception>
 #include <chrono>
 #include <cmath>
 #include <cstdio>
@@ -94,34 +99,73 @@ ReconstructResult reconstruct(const Series& series, const ReconstructOptions& op
         if (seen.insert(c.name).second) names.push_back(c.name);
   }
   result.select_seconds = seconds_since(t0);
-  progress.set_total_weight(static_cast<double>(std::max<std::size_t>(1, names.size())));
-  for (const std::string& name : names) {
-    progress.throw_if_cancelled();
-    progress.begin_stage("Reconstructing " + name, 1.0);
-    ObjectReport r;
+  // Names that differ only by blanks, found once (not per pair of objects).
+  std::map<std::string, std::vector<std::string>> by_trimmed;
+  for (const std::string& n : names) by_trimmed[trim_blanks(n)].push_back(n);
+
+  // Objects are independent: workers take them in turn and each result goes to its own slot,
+  // so the output is the same, byte for byte, whatever the number of threads.
+  std::vector<ObjectReport> reports(names.size());
+  const unsigned hw = std::max(1u, std::thread::hardware_concurrency());
+  const std::size_t threads =
+      std::min<std::size_t>(options.threads ? options.threads : hw, std::max<std::size_t>(1, names.size()));
+  progress.begin_stage("Reconstructing " + std::to_string(names.size()) + " objects", 1.0);
+  std::atomic<std::size_t> next{0}, done{0};
+  std::mutex error_mutex;
+  std::exception_ptr error;
+  std::atomic<bool> stop{false};
+  auto reconstruct_one = [&](std::size_t k) {
+    const std::string& name = names[k];
+    ObjectReport& r = reports[k];
     r.name = name;
     Progress inner;  // per-object stages are not shown; cancelling the run cancels them
     inner.follow_cancellation_of(&progress);
     auto t1 = std::chrono::steady_clock::now();
     r.tiled = tile_object(chosen, name, options.tiler, inner);
-    for (const std::string& other : names)
-      if (other != name && trim_blanks(other) == trim_blanks(name))
+    for (const std::string& other : by_trimmed[trim_blanks(name)])
+      if (other != name)
         r.tiled.warnings.push_back("another object, '" + other +
                                    "', has the same name but for blanks; the two are reconstructed "
                                    "separately (rename one to merge them)");
     r.tile_seconds = seconds_since(t1);
-    result.tile_seconds += r.tile_seconds;
     if (options.certify && !r.tiled.failed) {
       auto t2 = std::chrono::steady_clock::now();
       r.certificate = certify_mesh(r.tiled.mesh, inner);
       r.reproduction = check_contour_reproduction(r.tiled.mesh, chosen, name, {}, inner);
       r.quality = measure_quality(r.tiled.mesh);
       r.certify_seconds = seconds_since(t2);
-      result.certify_seconds += r.certify_seconds;
     }
-    result.objects.push_back(std::move(r));
-    progress.advance(1.0);
+  };
+  auto worker = [&] {
+    for (;;) {
+      const std::size_t k = next.fetch_add(1);
+      if (k >= names.size() || stop.load()) return;
+      try {
+        reconstruct_one(k);
+      } catch (...) {
+        std::lock_guard<std::mutex> lock(error_mutex);
+        if (!error) error = std::current_exception();
+        stop.store(true);
+        return;
+      }
+      progress.advance(static_cast<double>(done.fetch_add(1) + 1) / static_cast<double>(names.size()));
+    }
+  };
+  {
+    std::vector<std::thread> pool;
+    for (std::size_t t = 1; t < threads; ++t) pool.emplace_back(worker);
+    worker();
+    for (std::thread& t : pool) t.join();
   }
+  if (error) std::rethrow_exception(error);
+  progress.throw_if_cancelled();
+  for (ObjectReport& r : reports) {
+    result.tile_seconds += r.tile_seconds;
+    result.certify_seconds += r.certify_seconds;
+    result.objects.push_back(std::move(r));
+  }
+  result.wall_seconds = seconds_since(t0);
+  result.threads = threads;
   return result;
 }
 
@@ -168,7 +212,9 @@ std::string report_json(const Series& series, const ReconstructResult& result) {
     objs.push_back(o);
   }
   j["summary"] = {{"objects", result.objects.size()}, {"ok", ok}, {"failed", failed}, {"triangles", triangles}};
-  j["seconds"] = {{"select", result.select_seconds}, {"tile", result.tile_seconds}, {"certify", result.certify_seconds}};
+  j["seconds"] = {{"select", result.select_seconds}, {"tile", result.tile_seconds}, {"certify", result.certify_seconds},
+                  {"wall", result.wall_seconds}};
+  j["threads"] = result.threads;
   j["objects"] = objs;
   return j.dump(2, ' ', false, json::error_handler_t::replace);
 }

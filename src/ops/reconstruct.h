@@ -20,6 +20,8 @@ struct ReconstructOptions {
   std::optional<int> first_section, last_section;  ///< section numbers (inclusive)
   std::optional<Box2> window;           ///< keep objects with a contour meeting this xy box
   bool certify = true;
+  /// Objects reconstructed at once (0: one per core). The output does not depend on it.
+  std::size_t threads = 0;
   TilerOptions tiler;
 };
 
@@ -46,7 +48,9 @@ struct ObjectReport {
 struct ReconstructResult {
   std::vector<ObjectReport> objects;
   std::size_t sections_used = 0;
-  double select_seconds = 0, tile_seconds = 0, certify_seconds = 0;
+  /// tile and certify: summed over objects (core-seconds); wall: the whole run.
+  double select_seconds = 0, tile_seconds = 0, certify_seconds = 0, wall_seconds = 0;
+  std::size_t threads = 1;
 };
 
 /// Restricts the series to the selected sections (their contours only) and objects.

@@ -318,3 +318,28 @@ TEST(ReconstructSelect, WindowUsesTheContourNotItsBoundingBox) {
   for (const Contour& c : chosen.sections[0].contours) names.insert(c.name);
   EXPECT_EQ(names, (std::set<std::string>{"around", "inside"}));
 }
+
+// Objects are reconstructed on several threads; the meshes and figures must not depend on it.
+TEST(ReconstructThreads, OutputIsTheSameOnOneAndTwoThreads) {
+  PhantomOptions po;
+  po.seed = 2;
+  po.sections = 20;
+  const Series s = generate_phantom(po);
+  ops::ReconstructOptions o;
+  o.threads = 1;
+  Progress p;
+  const ops::ReconstructResult one = ops::reconstruct(s, o, p);
+  o.threads = 2;
+  const ops::ReconstructResult two = ops::reconstruct(s, o, p);
+  ASSERT_EQ(one.objects.size(), two.objects.size());
+  ASSERT_GT(one.objects.size(), 2u);
+  for (std::size_t i = 0; i < one.objects.size(); ++i) {
+    const auto &a = one.objects[i], &b = two.objects[i];
+    EXPECT_EQ(a.name, b.name);
+    EXPECT_EQ(a.certified(), b.certified());
+    EXPECT_EQ(a.tiled.warnings, b.tiled.warnings);
+    EXPECT_EQ(a.tiled.mesh.positions(), b.tiled.mesh.positions()) << a.name;
+    EXPECT_EQ(a.tiled.mesh.triangles(), b.tiled.mesh.triangles()) << a.name;
+  }
+  EXPECT_EQ(two.threads, 2u);
+}
