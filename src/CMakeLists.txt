@@ -1,7 +1,8 @@
 # um_core: geometry types, errors, progress, transforms, the document model. No third-party
-# dependency: everything above links it.
+# dependency but the system's threads: everything above links it.
 add_library(um_core STATIC
   core/color.cpp
+  core/parallel.cpp
   core/progress.cpp
   core/transform.cpp
   model/series.cpp
@@ -9,6 +10,7 @@ add_library(um_core STATIC
   model/surface_mesh.cpp
   model/document.cpp
 )
+find_package(Threads REQUIRED)
 target_include_directories(um_core PUBLIC ${CMAKE_CURRENT_SOURCE_DIR})
 target_link_libraries(um_core PUBLIC Threads::Threads)
 
@@ -48,8 +50,7 @@ add_library(um_ops STATIC
   ops/info.cpp
   ops/reconstruct.cpp
 )
-find_package(Threads REQUIRED)
-target_link_libraries(um_ops PUBLIC um_core um_algo PRIVATE nlohmann_json::nlohmann_json Threads::Threads)
+target_link_libraries(um_ops PUBLIC um_core um_algo PRIVATE nlohmann_json::nlohmann_json)
 
 add_executable(ultramesh-cli
   cli/main.cpp

@@ -1,5 +1,7 @@
 #include "algo/forest_certificate.h"
 
+#include "core/parallel.h"
+
 #include <CGAL/Box_intersection_d/Box_with_info_d.h>
 #include <CGAL/Exact_predicates_inexact_constructions_kernel.h>
 #include <CGAL/box_intersection_d.h>
@@ -81,18 +83,22 @@ ForestCertificate certify_forest(const std::vector<const SurfaceMesh*>& meshes, 
   out.neighbouring_pairs = candidates.size();
   const double threshold = delta * 0.99;
   progress.begin_stage("Checking pairs of objects");
-  for (std::size_t c = 0; c < candidates.size(); ++c) {
-    progress.throw_if_cancelled();
+  // Pairs are independent: each result goes to its own slot and the report is assembled in
+  // pair order, so it does not depend on the number of threads.
+  std::vector<ForestPair> results(candidates.size());
+  auto check_pair = [&](std::size_t c) {
     const auto [a, b] = candidates[c];
     const SurfaceMesh& A = *meshes[a];
     const SurfaceMesh& B = *meshes[b];
     std::vector<Box> ba = triangle_boxes(A, pad), bb = triangle_boxes(B, pad);
-    ForestPair pr;
+    ForestPair& pr = results[c];
     pr.a = a;
     pr.b = b;
     pr.threshold = threshold;
     double min2 = std::numeric_limits<double>::infinity();
+    std::size_t calls = 0;
     CGAL::box_intersection_d(ba.begin(), ba.end(), bb.begin(), bb.end(), [&](const Box& x, const Box& y) {
+      if (++calls % 65536 == 0) progress.throw_if_cancelled();
       const K::Triangle_3 ta = triangle(A, x.info()), tb = triangle(B, y.info());
       if (CGAL::do_intersect(ta, tb)) {
         ++pr.intersecting_pairs;
@@ -102,6 +108,10 @@ ForestCertificate certify_forest(const std::vector<const SurfaceMesh*>& meshes, 
       if (min2 > 0) min2 = std::min(min2, CGAL::to_double(CGAL::squared_distance(ta, tb)));
     });
     pr.min_gap = std::sqrt(min2);
+  };
+  parallel_for(candidates.size(), 0, check_pair, progress);
+  progress.throw_if_cancelled();
+  for (const ForestPair& pr : results) {
     out.min_gap = std::min(out.min_gap, pr.min_gap);
     if (pr.intersecting_pairs) {
       ++out.intersecting_object_pairs;
@@ -111,7 +121,6 @@ ForestCertificate certify_forest(const std::vector<const SurfaceMesh*>& meshes, 
       ++out.pairs_below_delta;
       out.failing.push_back(pr);
     }
-    progress.advance(static_cast<double>(c + 1) / static_cast<double>(candidates.size()));
   }
   return out;
 }

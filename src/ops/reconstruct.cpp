@@ -2,19 +2,16 @@
 
 #include <nlohmann/json.hpp>
 
-#include <atomic>
-#include <map>
-#include <mutex>
-#include <thread>
-#include <exception>
 #include <chrono>
 #include <cmath>
 #include <cstdio>
+#include <map>
 #include <regex>
 #include <set>
 #include <sstream>
 
 #include "algo/predicates.h"
+#include "core/parallel.h"
 #include "core/errors.h"
 
 namespace um::ops {
@@ -106,14 +103,8 @@ ReconstructResult reconstruct(const Series& series, const ReconstructOptions& op
   // Objects are independent: workers take them in turn and each result goes to its own slot,
   // so the output is the same, byte for byte, whatever the number of threads.
   std::vector<ObjectReport> reports(names.size());
-  const unsigned hw = std::max(1u, std::thread::hardware_concurrency());
-  const std::size_t threads =
-      std::min<std::size_t>(options.threads ? options.threads : hw, std::max<std::size_t>(1, names.size()));
+  const std::size_t threads = parallel_threads(names.size(), options.threads);
   progress.begin_stage("Reconstructing " + std::to_string(names.size()) + " objects", 1.0);
-  std::atomic<std::size_t> next{0}, done{0};
-  std::mutex error_mutex;
-  std::exception_ptr error;
-  std::atomic<bool> stop{false};
   auto reconstruct_one = [&](std::size_t k) {
     const std::string& name = names[k];
     ObjectReport& r = reports[k];
@@ -136,28 +127,7 @@ ReconstructResult reconstruct(const Series& series, const ReconstructOptions& op
       r.certify_seconds = seconds_since(t2);
     }
   };
-  auto worker = [&] {
-    for (;;) {
-      const std::size_t k = next.fetch_add(1);
-      if (k >= names.size() || stop.load()) return;
-      try {
-        reconstruct_one(k);
-      } catch (...) {
-        std::lock_guard<std::mutex> lock(error_mutex);
-        if (!error) error = std::current_exception();
-        stop.store(true);
-        return;
-      }
-      progress.advance(static_cast<double>(done.fetch_add(1) + 1) / static_cast<double>(names.size()));
-    }
-  };
-  {
-    std::vector<std::thread> pool;
-    for (std::size_t t = 1; t < threads; ++t) pool.emplace_back(worker);
-    worker();
-    for (std::thread& t : pool) t.join();
-  }
-  if (error) std::rethrow_exception(error);
+  parallel_for(names.size(), threads, reconstruct_one, progress);
   progress.throw_if_cancelled();
   for (ObjectReport& r : reports) {
     result.tile_seconds += r.tile_seconds;

@@ -1,8 +1,11 @@
 #include <gtest/gtest.h>
 
+#include <atomic>
 #include <cmath>
+#include <vector>
 #include <thread>
 
+#include "core/parallel.h"
 #include "core/progress.h"
 #include "core/transform.h"
 #include "io/text_scan.h"
@@ -128,4 +131,23 @@ TEST(Progress, CancelFromAnotherThread) {
   std::thread t([&] { p.cancel(); });
   t.join();
   EXPECT_THROW(p.throw_if_cancelled(), Cancelled);
+}
+
+// parallel_for visits every index once on any number of threads, and the first exception of an
+// item reaches the caller after the threads have stopped.
+TEST(Parallel, VisitsEachIndexOnceAndRethrows) {
+  for (std::size_t threads : {1u, 2u, 4u}) {
+    std::vector<std::atomic<int>> seen(1000);
+    Progress p;
+    p.begin_stage("items");
+    parallel_for(seen.size(), threads, [&](std::size_t i) { seen[i].fetch_add(1); }, p);
+    for (const auto& s : seen) EXPECT_EQ(s.load(), 1);
+    EXPECT_NEAR(p.overall(), 1.0, 1e-9);
+  }
+  Progress p;
+  EXPECT_THROW(parallel_for(100, 2, [](std::size_t i) { if (i == 37) throw InvalidInput("x", 1, "item 37"); }, p),
+               InvalidInput);
+  Progress cancelled;
+  cancelled.cancel();
+  EXPECT_THROW(parallel_for(100, 2, [&](std::size_t) { cancelled.throw_if_cancelled(); }, cancelled), Cancelled);
 }
