@@ -182,13 +182,7 @@ MainWindow::MainWindow() : tasks_(new TaskRunner(this)) {
                          .arg(best >= 0 ? s.sections[static_cast<std::size_t>(best)].index : 0));
   });
   connect(section_view_, &SectionView::object_clicked, this, [this](const QString& name) {
-    for (int i = 0; i < objects_->topLevelItemCount(); ++i) {
-      QTreeWidgetItem* it = objects_->topLevelItem(i);
-      if (it->text(0) == name) {
-        objects_->setCurrentItem(it);
-        objects_->scrollToItem(it);
-      }
-    }
+    select_object(name);
     status_->setText(tr("Selected %1").arg(name));
   });
   connect(view3d_, &View3D::contour_clicked, this, [this](int section, const QString& name) {
@@ -380,12 +374,9 @@ void MainWindow::on_document_changed(std::uint32_t mask) {
     const auto hidden = hidden_names();
     section_view_->set_hidden_objects(hidden);
     view3d_->set_hidden_objects(hidden);
-    refresh_object_list();
   }
-  if (mask & (kChangeMeshes | kChangeObjects | kChangeSeries)) {
-    if (mask & kChangeMeshes) refresh_object_list();
-    refresh_measurements();
-  }
+  if (mask & (kChangeMeshes | kChangeObjects)) refresh_object_list();
+  if (mask & (kChangeMeshes | kChangeObjects | kChangeSeries)) refresh_measurements();
   undo_->setEnabled(doc_.can_undo());
   redo_->setEnabled(doc_.can_redo());
   undo_->setText(doc_.can_undo() ? tr("&Undo %1").arg(QString::fromStdString(doc_.undo_text())) : tr("&Undo"));
@@ -481,13 +472,8 @@ std::string MainWindow::measurements_table(char sep) const {
                     sep + "genus" + sep + "triangles" + sep + "surface\n";
   for (int i = 0; i < measurements_->topLevelItemCount(); ++i) {
     const QTreeWidgetItem* it = measurements_->topLevelItem(i);
-    std::string name = it->text(0).toStdString();
-    if (sep == ',' && name.find_first_of(",\"") != std::string::npos) {
-      std::string q = "\"";
-      for (char ch : name) q += ch == '"' ? std::string("\"\"") : std::string(1, ch);
-      name = q + "\"";
-    }
-    out += name;
+    const std::string name = it->text(0).toStdString();
+    out += sep == ',' ? ops::csv_field(name) : name;
     for (int c = 1; c < 6; ++c) {
       out += sep;
       const QVariant v = it->data(c, Qt::DisplayRole);

@@ -49,10 +49,14 @@ double one_sided(const std::vector<Seg2>& from, const std::vector<Seg2>& to) {
 ContourReproduction check_contour_reproduction(const SurfaceMesh& mesh, const Series& series,
                                                const std::string& object,
                                                const ReproductionOptions& options, Progress& progress) {
+  return check_contour_reproduction(mesh, series, clean_outlines(series, object), options, progress);
+}
+
+ContourReproduction check_contour_reproduction(const SurfaceMesh& mesh, const Series& series,
+                                               const SectionOutlines& outlines,
+                                               const ReproductionOptions& options, Progress& progress) {
   ContourReproduction out;
   const std::size_t n = series.sections.size();
-  // Outlines per section.
-  const SectionOutlines outlines = clean_outlines(series, object);
   std::vector<std::vector<Seg2>> expected(n);
   double scale = 0;
   for (std::size_t s = 0; s < n && s < outlines.rings.size(); ++s)
@@ -136,11 +140,9 @@ ContourReproduction check_contour_reproduction(const SurfaceMesh& mesh, const Se
     const double to_slice = one_sided(expected[s], slice[s]);
     const double dev = std::max(to_outline, to_slice);
     const int index = series.sections[s].index;
-    if (dev > out.max_deviation || out.worst_section < 0) {
-      if (dev >= out.max_deviation) {
-        out.max_deviation = dev;
-        out.worst_section = index;
-      }
+    if (out.worst_section < 0 || dev > out.max_deviation) {
+      out.max_deviation = dev;
+      out.worst_section = index;
     }
     if (dev > out.tolerance) {
       char buf[256];

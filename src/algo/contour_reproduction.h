@@ -43,5 +43,10 @@ struct ContourReproduction {
 ContourReproduction check_contour_reproduction(const SurfaceMesh& mesh, const Series& series,
                                                const std::string& object,
                                                const ReproductionOptions& options, Progress& progress);
+/// The same against outlines already cleaned (clean_outlines of the object, as the tiler used).
+struct SectionOutlines;
+ContourReproduction check_contour_reproduction(const SurfaceMesh& mesh, const Series& series,
+                                               const SectionOutlines& outlines,
+                                               const ReproductionOptions& options, Progress& progress);
 
 }  // namespace um

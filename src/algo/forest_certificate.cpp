@@ -81,7 +81,7 @@ ForestCertificate certify_forest(const std::vector<const SurfaceMesh*>& meshes, 
   });
   std::sort(candidates.begin(), candidates.end());  // deterministic order of the report
   out.neighbouring_pairs = candidates.size();
-  const double threshold = delta * 0.99;
+  const double threshold = delta * 0.99;  // issue 4 allows a measured gap within 1 % of delta
   progress.begin_stage("Checking pairs of objects");
   // Pairs are independent: each result goes to its own slot and the report is assembled in
   // pair order, so it does not depend on the number of threads.
@@ -94,7 +94,6 @@ ForestCertificate certify_forest(const std::vector<const SurfaceMesh*>& meshes, 
     ForestPair& pr = results[c];
     pr.a = a;
     pr.b = b;
-    pr.threshold = threshold;
     double min2 = std::numeric_limits<double>::infinity();
     std::size_t calls = 0;
     CGAL::box_intersection_d(ba.begin(), ba.end(), bb.begin(), bb.end(), [&](const Box& x, const Box& y) {
@@ -117,7 +116,7 @@ ForestCertificate certify_forest(const std::vector<const SurfaceMesh*>& meshes, 
       ++out.intersecting_object_pairs;
       out.intersecting_triangle_pairs += pr.intersecting_pairs;
     }
-    if (pr.below_delta()) {
+    if (pr.intersecting_pairs > 0 || pr.min_gap < threshold) {
       ++out.pairs_below_delta;
       out.failing.push_back(pr);
     }

@@ -17,9 +17,7 @@ namespace um {
 struct ForestPair {
   std::size_t a = 0, b = 0;             ///< object positions in the input
   std::size_t intersecting_pairs = 0;   ///< triangle pairs of a and b that meet
-  double min_gap = 0;                   ///< 0 when they meet; the gap when below delta
-  bool below_delta() const { return intersecting_pairs > 0 || min_gap < threshold; }
-  double threshold = 0;                 ///< delta less the 1 % tolerance issue 4 allows
+  double min_gap = 0;                   ///< 0 when they meet; infinity when no triangles come within delta
 };
 
 struct ForestCertificate {

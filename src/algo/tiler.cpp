@@ -1023,17 +1023,21 @@ SectionOutlines clean_outlines(const Series& series, const std::string& name) {
 
 TiledObject tile_object(const Series& series, const std::string& name, const TilerOptions& options,
                         Progress& progress) {
+  return tile_object(series, name, clean_outlines(series, name), options, progress);
+}
+
+TiledObject tile_object(const Series& series, const std::string& name, const SectionOutlines& cleaned,
+                        const TilerOptions& options, Progress& progress) {
   TiledObject result;
   result.name = name;
   const std::size_t n = series.sections.size();
 
-  // 1. Clean and check each section's contours of the object.
-  SectionOutlines cleaned = clean_outlines(series, name);
-  result.warnings = std::move(cleaned.warnings);
+  // 1. The section's contours of the object, cleaned and checked (clean_outlines).
+  result.warnings = cleaned.warnings;
   result.failed = cleaned.failed;
-  result.failure = std::move(cleaned.failure);
+  result.failure = cleaned.failure;
   if (result.failed) return result;
-  std::vector<std::vector<Ring>> rings = std::move(cleaned.rings);
+  std::vector<std::vector<Ring>> rings = cleaned.rings;
 
   // Vertices within the snap tolerance of the section below's become equal to them.
   for (std::size_t s = 1; s < n; ++s) {
@@ -1087,9 +1091,11 @@ TiledObject tile_object(const Series& series, const std::string& name, const Til
   // the whole stack), so pairs are re-checked until none changes; sweeps alternate direction so
   // points travel both ways within two sweeps.
   {
-    std::vector<std::size_t> version(n, 1), checked(n, 0);  // checked[s]: versions seen by pair (s, s+1)
+    // checked[s]: the versions of sections s and s+1 that pair (s, s+1) was last checked at.
+    std::vector<std::size_t> version(n, 1);
+    std::vector<std::pair<std::size_t, std::size_t>> checked(n, {0, 0});
     auto check_pair = [&](std::size_t s) -> bool {
-      const std::size_t seen = version[s] * 1000003u + version[s + 1];
+      const std::pair<std::size_t, std::size_t> seen{version[s], version[s + 1]};
       if (checked[s] == seen || rings[s].empty() || rings[s + 1].empty()) return false;
       Splits lo(rings[s].size()), hi(rings[s + 1].size());
       for (std::size_t r = 0; r < rings[s].size(); ++r) lo[r].resize(rings[s][r].size());

@@ -58,5 +58,8 @@ SectionOutlines clean_outlines(const Series& series, const std::string& name);
 /// Cancelled when cancelled.
 TiledObject tile_object(const Series& series, const std::string& name, const TilerOptions& options,
                         Progress& progress);
+/// The same from outlines already cleaned: clean_outlines(series, name).
+TiledObject tile_object(const Series& series, const std::string& name, const SectionOutlines& outlines,
+                        const TilerOptions& options, Progress& progress);
 
 }  // namespace um

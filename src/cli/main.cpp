@@ -272,6 +272,7 @@ int main(int argc, char** argv) {
         for (const Contour& c : sec.contours)
           if (c.closed) series_objects.insert(c.name);
     }
+    std::vector<NamedMesh> forest;  // every mesh object read, for --delta
     for (const auto& path : verify_paths) {
       std::vector<NamedMesh> meshes;
       try {
@@ -288,17 +289,13 @@ int main(int argc, char** argv) {
         try {
           c = certify_mesh(nm.mesh, progress);
           if (series) {
-            // Mesh formats lose leading and trailing blanks of names ("d19rh14 total "): match
-            // on the trimmed name when the exact one is absent and the trimmed one is unique.
-            auto trim = [](const std::string& t) {
-              const auto b = t.find_first_not_of(" \t"), e = t.find_last_not_of(" \t");
-              return b == std::string::npos ? std::string() : t.substr(b, e - b + 1);
-            };
+            // Other tools lose leading and trailing blanks of names ("d19rh14 total "): match on
+            // the trimmed name when the exact one is absent and the trimmed one is unique.
             std::string object = nm.name;
             if (!series_objects.count(object)) {
               std::vector<std::string> same;
               for (const std::string& o : series_objects)
-                if (trim(o) == trim(nm.name)) same.push_back(o);
+                if (ops::trim_blanks(o) == ops::trim_blanks(nm.name)) same.push_back(o);
               if (same.size() == 1) object = same.front();
             }
             if (!series_objects.count(object)) {
@@ -316,6 +313,7 @@ int main(int argc, char** argv) {
           return 130;
         }
         all_ok = all_ok && c.ok() && (!rep || rep->ok());
+        const MeshQuality q = measure_quality(nm.mesh);
         if (verify_json) {
           arr.push_back({{"file", path}, {"object", nm.name}, {"ok", c.ok()},
                          {"vertices", c.vertices}, {"triangles", c.triangles},
@@ -332,13 +330,7 @@ int main(int argc, char** argv) {
                          {"area", c.area}, {"volume", c.volume},
                          {"min_angle_deg", c.min_angle_deg}, {"max_angle_deg", c.max_angle_deg},
                          {"problems", c.problems}});
-          {
-            const MeshQuality q = measure_quality(nm.mesh);
-            arr.back()["quality"] = {{"min_angle_deg", q.min_angle_deg}, {"mean_min_angle_deg", q.mean_min_angle_deg},
-                                     {"max_angle_deg", q.max_angle_deg}, {"mean_max_angle_deg", q.mean_max_angle_deg},
-                                     {"q_min", q.q_min}, {"q_mean", q.q_mean}, {"ratio_max", q.ratio_max},
-                                     {"ratio_mean", q.ratio_mean}, {"ratio_median", q.ratio_median}};
-          }
+          arr.back()["quality"] = nlohmann::json::parse(ops::quality_json(q));
           if (rep) {
             arr.back()["ok"] = c.ok() && rep->ok();
             arr.back()["contours_reproduced"] = rep->ok();
@@ -359,11 +351,8 @@ int main(int argc, char** argv) {
                << " genus=" << (c.closed && c.manifold ? std::to_string(c.genus) : std::string("n/a"))
                << " components=" << c.components << " area=" << c.area << " volume=" << c.volume
                << " min-angle=" << c.min_angle_deg;
-          {
-            const MeshQuality q = measure_quality(nm.mesh);
-            line << " mean-min-angle=" << q.mean_min_angle_deg << " Q-mean=" << q.q_mean
-                 << " ratio-median=" << q.ratio_median;
-          }
+          line << " mean-min-angle=" << q.mean_min_angle_deg << " Q-mean=" << q.q_mean
+               << " ratio-median=" << q.ratio_median;
           if (rep)
             line << " contours=" << (rep->ok() ? "reproduced" : "NOT reproduced") << " deviation=" << rep->max_deviation
                  << " (section " << rep->worst_section << ", " << rep->sections_checked << " sections checked)";
@@ -373,11 +362,10 @@ int main(int argc, char** argv) {
             for (const auto& p : rep->problems) std::cout << "  problem: " << p << "\n";
         }
       }
+      if (verify_delta >= 0)
+        for (auto& nm : meshes) forest.push_back(std::move(nm));
     }
     if (verify_delta >= 0 && !unreadable) {
-      std::vector<NamedMesh> forest;
-      for (const auto& path : verify_paths)
-        for (auto& nm : read_meshes(path)) forest.push_back(std::move(nm));
       std::vector<const SurfaceMesh*> ms;
       std::vector<std::string> names;
       for (const auto& nm : forest) {

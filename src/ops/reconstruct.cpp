@@ -56,33 +56,6 @@ Series select(const Series& series, const ReconstructOptions& options) {
   return out;
 }
 
-namespace {
-nlohmann::ordered_json quality_json(const MeshQuality& q) {
-  nlohmann::ordered_json j;
-  j["min_angle_deg"] = q.min_angle_deg;
-  j["mean_min_angle_deg"] = q.mean_min_angle_deg;
-  j["max_angle_deg"] = q.max_angle_deg;
-  j["mean_max_angle_deg"] = q.mean_max_angle_deg;
-  j["q_min"] = q.q_min;
-  j["q_mean"] = q.q_mean;
-  j["ratio_max"] = q.ratio_max;
-  j["ratio_mean"] = q.ratio_mean;
-  j["ratio_median"] = q.ratio_median;
-  for (std::size_t k = 0; k < MeshQuality::kRatioMarks.size(); ++k) {
-    char key[48];
-    std::snprintf(key, sizeof key, "fraction_ratio_at_most_%g", MeshQuality::kRatioMarks[k]);
-    j[key] = q.fraction_ratio_at_most[k];
-  }
-  j["degenerate"] = q.degenerate;
-  return j;
-}
-
-std::string trim_blanks(const std::string& t) {
-  const auto b = t.find_first_not_of(" \t"), e = t.find_last_not_of(" \t");
-  return b == std::string::npos ? std::string() : t.substr(b, e - b + 1);
-}
-}  // namespace
-
 ReconstructResult reconstruct(const Series& series, const ReconstructOptions& options, Progress& progress) {
   ReconstructResult result;
   auto t0 = std::chrono::steady_clock::now();
@@ -112,7 +85,8 @@ ReconstructResult reconstruct(const Series& series, const ReconstructOptions& op
     Progress inner;  // per-object stages are not shown; cancelling the run cancels them
     inner.follow_cancellation_of(&progress);
     auto t1 = std::chrono::steady_clock::now();
-    r.tiled = tile_object(chosen, name, options.tiler, inner);
+    const SectionOutlines outlines = clean_outlines(chosen, name);  // for the tiler and the check
+    r.tiled = tile_object(chosen, name, outlines, options.tiler, inner);
     for (const std::string& other : by_trimmed[trim_blanks(name)])
       if (other != name)
         r.tiled.warnings.push_back("another object, '" + other +
@@ -122,7 +96,7 @@ ReconstructResult reconstruct(const Series& series, const ReconstructOptions& op
     if (options.certify && !r.tiled.failed) {
       auto t2 = std::chrono::steady_clock::now();
       r.certificate = certify_mesh(r.tiled.mesh, inner);
-      r.reproduction = check_contour_reproduction(r.tiled.mesh, chosen, name, {}, inner);
+      r.reproduction = check_contour_reproduction(r.tiled.mesh, chosen, outlines, {}, inner);
       r.quality = measure_quality(r.tiled.mesh);
       r.certify_seconds = seconds_since(t2);
     }
@@ -165,7 +139,7 @@ std::string report_json(const Series& series, const ReconstructResult& result) {
     o["oriented"] = c.oriented_outward;
     o["self_intersection_free"] = c.self_intersection_free;
     o["min_angle_deg"] = c.min_angle_deg;
-    o["quality"] = quality_json(r.quality);
+    o["quality"] = json::parse(quality_json(r.quality));
     o["contours_reproduced"] = !r.tiled.failed && r.reproduction.ok();
     o["contour_deviation"] = r.reproduction.max_deviation;
     o["contour_deviation_section"] = r.reproduction.worst_section;
@@ -225,19 +199,45 @@ std::string forest_summary(const ForestCertificate& c) {
   return o.str();
 }
 
+std::string quality_json(const MeshQuality& q) {
+  nlohmann::ordered_json j;
+  j["min_angle_deg"] = q.min_angle_deg;
+  j["mean_min_angle_deg"] = q.mean_min_angle_deg;
+  j["max_angle_deg"] = q.max_angle_deg;
+  j["mean_max_angle_deg"] = q.mean_max_angle_deg;
+  j["q_min"] = q.q_min;
+  j["q_mean"] = q.q_mean;
+  j["ratio_max"] = q.ratio_max;
+  j["ratio_mean"] = q.ratio_mean;
+  j["ratio_median"] = q.ratio_median;
+  for (std::size_t k = 0; k < MeshQuality::kRatioMarks.size(); ++k) {
+    char key[48];
+    std::snprintf(key, sizeof key, "fraction_ratio_at_most_%g", MeshQuality::kRatioMarks[k]);
+    j[key] = q.fraction_ratio_at_most[k];
+  }
+  j["degenerate"] = q.degenerate;
+  return j.dump(2, ' ', false, nlohmann::ordered_json::error_handler_t::replace);
+}
+
+std::string trim_blanks(const std::string& t) {
+  const auto b = t.find_first_not_of(" \t"), e = t.find_last_not_of(" \t");
+  return b == std::string::npos ? std::string() : t.substr(b, e - b + 1);
+}
+
+std::string csv_field(const std::string& text) {
+  if (text.find_first_of(",\"") == std::string::npos) return text;
+  std::string q = "\"";
+  for (char ch : text) q += ch == '"' ? std::string("\"\"") : std::string(1, ch);
+  return q + "\"";
+}
+
 std::string report_csv(const ReconstructResult& result) {
   std::ostringstream o;
   o.precision(12);
   o << "name,ok,failed,triangles,area,volume,genus,components,closed,manifold,oriented,self_intersection_free,contours_reproduced,contour_deviation,min_angle_deg,mean_min_angle_deg,q_min,q_mean,ratio_median,warnings\n";
   for (const ObjectReport& r : result.objects) {
     const MeshCertificate& c = r.certificate;
-    std::string name = r.name;
-    if (name.find_first_of(",\"") != std::string::npos) {
-      std::string q = "\"";
-      for (char ch : name) q += ch == '"' ? std::string("\"\"") : std::string(1, ch);
-      name = q + "\"";
-    }
-    o << name << ',' << r.certified() << ',' << r.tiled.failed << ',' << r.tiled.mesh.num_triangles()
+    o << csv_field(r.name) << ',' << r.certified() << ',' << r.tiled.failed << ',' << r.tiled.mesh.num_triangles()
       << ',' << r.tiled.mesh.area() << ',' << r.tiled.mesh.signed_volume() << ',' << c.genus << ','
       << c.components << ',' << c.closed << ',' << c.manifold << ',' << c.oriented_outward << ','
       << c.self_intersection_free << ',' << r.reproduction.ok() << ',' << r.reproduction.max_deviation << ','

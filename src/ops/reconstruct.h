@@ -67,6 +67,13 @@ std::string forest_json(const ForestCertificate& c, const std::vector<std::strin
 /// One line: the verdict and the counts.
 std::string forest_summary(const ForestCertificate& c);
 
+/// The triangle-quality figures as a JSON object (the "quality" of report.json and verify --json).
+std::string quality_json(const MeshQuality& q);
+/// A CSV field: quoted (with quotes doubled) when it holds a comma or a quote.
+std::string csv_field(const std::string& text);
+/// The text without leading and trailing blanks (spaces and tabs).
+std::string trim_blanks(const std::string& text);
+
 /// report.csv: one row per object with the same figures.
 std::string report_csv(const ReconstructResult& result);
 
