@@ -42,13 +42,17 @@ add_library(um_algo STATIC
   algo/forest_certificate.cpp
   algo/contour_validity.cpp
   algo/tiler.cpp
+  algo/curation.cpp
 )
-target_link_libraries(um_algo PUBLIC um_core PRIVATE CGAL::CGAL)
+# Clipper (libpolyclipping-dev): integer polygon Booleans and offsets for the 2-D curation.
+find_library(POLYCLIPPING_LIBRARY polyclipping REQUIRED)
+target_link_libraries(um_algo PUBLIC um_core PRIVATE CGAL::CGAL ${POLYCLIPPING_LIBRARY})
 
 # um_ops: operations described once for the CLI and the GUI.
 add_library(um_ops STATIC
   ops/info.cpp
   ops/reconstruct.cpp
+  ops/curate.cpp
 )
 target_link_libraries(um_ops PUBLIC um_core um_algo PRIVATE nlohmann_json::nlohmann_json)
 

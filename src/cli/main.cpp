@@ -22,6 +22,7 @@
 #include "core/errors.h"
 #include "io/mesh_io.h"
 #include "io/readers.h"
+#include "ops/curate.h"
 #include "ops/info.h"
 #include "ops/reconstruct.h"
 
@@ -47,6 +48,14 @@ void add_input_options(CLI::App* cmd, Common& c) {
   cmd->add_option("--voxel-size", c.voxel_size,
                   "Voxel size x y z in microns, for label volumes whose file states none")
       ->expected(3);
+}
+
+/// "FIRST:LAST" (inclusive section numbers) into the options' section range.
+void parse_sections(const std::string& text, ops::ReconstructOptions& o) {
+  const auto colon = text.find(':');
+  if (colon == std::string::npos) throw InvalidInput("", 0, "--sections must be FIRST:LAST", "e.g. --sections 10:40");
+  o.first_section = std::stoi(text.substr(0, colon));
+  o.last_section = std::stoi(text.substr(colon + 1));
 }
 
 void write_file(const fs::path& p, const std::string& text) {
@@ -150,7 +159,32 @@ int main(int argc, char** argv) {
                           "Also certify the objects together as a forest: no intersections between objects and a "
                           "gap of at least D (series units) between them; writes certificate.json. (Removing the "
                           "intersections is issue 4's next step: real tracings fail this today.)");
+  bool rec_curate = false;
+  reconstruct->add_flag("--curate", rec_curate,
+                        "Curate the contours first (needs --delta): on every section, contours of different objects "
+                        "end at least D apart; curation.json and curation.csv list every change");
   add_input_options(reconstruct, common);
+
+  // curate
+  std::string cur_in, cur_out, cur_name;
+  double cur_delta = 0;
+  CurationOptions cur_opts;
+  auto* curate_cmd = app.add_subcommand("curate",
+      "2-D curation: on every section, contours of different objects end at least DELTA apart (symmetric, "
+      "order-independent; overlapping contours of one object merged); writes a RECONSTRUCT series and "
+      "curation.json/curation.csv beside it");
+  curate_cmd->add_option("SERIES", cur_in, "Series to read")->required();
+  curate_cmd->add_option("--delta", cur_delta, "Minimum gap between objects, series units (e.g. 0.01 microns)")->required();
+  curate_cmd->add_option("-o,--output", cur_out, "Output: a folder, or a path ending in .ser")->required();
+  curate_cmd->add_option("--nested-fraction", cur_opts.nested_fraction,
+                         "An object whose overlap with another covers more than this share of its area is nested "
+                         "in it: it keeps its area and the container gets a hole")->capture_default_str();
+  std::string cur_objects, cur_sections;
+  curate_cmd->add_option("--objects", cur_objects, "Only objects whose name matches this regular expression (the others are left out of the output)");
+  curate_cmd->add_option("--sections", cur_sections, "Only section numbers FIRST:LAST (inclusive)");
+  curate_cmd->add_option("--threads", cur_opts.threads, "Sections curated at once (0: one per core; same output)")
+      ->capture_default_str();
+  add_input_options(curate_cmd, common);
 
   // verify
   std::vector<std::string> verify_paths;
@@ -176,14 +210,41 @@ int main(int argc, char** argv) {
 
   cli::ConsoleProgress progress(common.quiet);
   progress.cancel_on_interrupt();
+  if (*curate_cmd) {
+    return guarded([&]() -> int {
+      Series s = read_any(cur_in, progress, common.label_options());
+      if (!cur_objects.empty() || !cur_sections.empty()) {
+        ops::ReconstructOptions sel;
+        sel.objects_regex = cur_objects;
+        if (!cur_sections.empty()) parse_sections(cur_sections, sel);
+        s = ops::select(s, sel);
+      }
+      cur_opts.delta = cur_delta;
+      const CurationResult r = curate(s, cur_opts, progress);
+      fs::path dir = cur_out, name = s.name.empty() ? "curated" : s.name;
+      if (fs::path(cur_out).extension() == ".ser") {
+        dir = fs::path(cur_out).parent_path();
+        name = fs::path(cur_out).stem();
+        if (dir.empty()) dir = ".";
+      }
+      for (const std::string& w : write_reconstruct(r.series, dir, name.string(), progress)) std::cerr << "warning: " << w << "\n";
+      write_file(dir / "curation.json", ops::curation_json(r, cur_delta));
+      write_file(dir / "curation.csv", ops::curation_csv(r));
+      std::cout << ops::curation_summary(r, cur_delta) << "\n"
+                << "wrote " << (dir / (name.string() + ".ser")).string() << "; changes in "
+                << (dir / "curation.json").string() << " and curation.csv\n";
+      return r.remaining.empty() ? 0 : 1;
+    });
+  }
   if (*reconstruct) {
     return guarded([&]() -> int {
-      if (!rec_sections.empty()) {
-        const auto colon = rec_sections.find(':');
-        if (colon == std::string::npos) throw InvalidInput("", 0, "--sections must be FIRST:LAST", "e.g. --sections 10:40");
-        ro.first_section = std::stoi(rec_sections.substr(0, colon));
-        ro.last_section = std::stoi(rec_sections.substr(colon + 1));
+      if (rec_curate) {
+        if (rec_delta <= 0) throw InvalidInput("", 0, "--curate needs --delta D", "e.g. --curate --delta 0.01");
+        CurationOptions co;
+        co.delta = rec_delta;
+        ro.curation = co;
       }
+      if (!rec_sections.empty()) parse_sections(rec_sections, ro);
       if (!rec_window.empty()) {
         std::vector<double> v;
         std::stringstream ss(rec_window);
@@ -223,6 +284,11 @@ int main(int argc, char** argv) {
       }
       write_file(fs::path(rec_out) / "report.json", ops::report_json(s, r));
       write_file(fs::path(rec_out) / "report.csv", ops::report_csv(r));
+      if (r.curation) {
+        write_file(fs::path(rec_out) / "curation.json", ops::curation_json(*r.curation, rec_delta));
+        write_file(fs::path(rec_out) / "curation.csv", ops::curation_csv(*r.curation));
+        std::cout << ops::curation_summary(*r.curation, rec_delta) << "\n";
+      }
       std::size_t ok = 0, failed = 0, tris = 0;
       for (const auto& o : r.objects) {
         const bool good = ro.certify ? o.certified() : !o.tiled.failed;

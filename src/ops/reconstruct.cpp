@@ -59,8 +59,20 @@ Series select(const Series& series, const ReconstructOptions& options) {
 ReconstructResult reconstruct(const Series& series, const ReconstructOptions& options, Progress& progress) {
   ReconstructResult result;
   auto t0 = std::chrono::steady_clock::now();
-  const Series chosen = select(series, options);
+  progress.set_total_weight(options.curation ? 1.2 : 1.0);
+  Series chosen = select(series, options);
   result.sections_used = chosen.sections.size();
+  if (options.curation) {
+    auto tc = std::chrono::steady_clock::now();
+    CurationOptions co = *options.curation;
+    co.threads = options.threads;
+    Progress inner;
+    inner.follow_cancellation_of(&progress);
+    progress.begin_stage("Curating contours", 0.2);
+    result.curation = curate(chosen, co, inner);
+    chosen = result.curation->series;
+    result.curate_seconds = seconds_since(tc);
+  }
   std::vector<std::string> names;
   {
     std::set<std::string> seen;
@@ -120,6 +132,17 @@ std::string report_json(const Series& series, const ReconstructResult& result) {
   j["units"] = series.units;
   j["z_rule"] = series.z_rule;
   j["sections"] = result.sections_used;
+  if (result.curation) {
+    const CurationResult& c = *result.curation;
+    j["curation"] = {{"close_pairs_before", c.close_pairs},
+                     {"overlapping_pairs_before", c.overlapping_pairs},
+                     {"nested_pairs", c.nested_pairs},
+                     {"objects_changed_on_sections", c.changes.size()},
+                     {"area_removed", c.area_removed},
+                     {"close_pairs_after", c.remaining.size()},
+                     {"ok", c.remaining.empty()},
+                     {"details", "curation.json"}};
+  }
   json objs = json::array();
   std::size_t ok = 0, failed = 0, triangles = 0;
   for (const ObjectReport& r : result.objects) {
@@ -156,7 +179,8 @@ std::string report_json(const Series& series, const ReconstructResult& result) {
     objs.push_back(o);
   }
   j["summary"] = {{"objects", result.objects.size()}, {"ok", ok}, {"failed", failed}, {"triangles", triangles}};
-  j["seconds"] = {{"select", result.select_seconds}, {"tile", result.tile_seconds}, {"certify", result.certify_seconds},
+  j["seconds"] = {{"select", result.select_seconds}, {"curation", result.curate_seconds},
+                  {"tile", result.tile_seconds}, {"certify", result.certify_seconds},
                   {"wall", result.wall_seconds}};
   j["threads"] = result.threads;
   j["objects"] = objs;

@@ -6,6 +6,7 @@
 #include <vector>
 
 #include "algo/contour_reproduction.h"
+#include "algo/curation.h"
 #include "algo/forest_certificate.h"
 #include "algo/mesh_quality.h"
 #include "algo/tiler.h"
@@ -23,6 +24,9 @@ struct ReconstructOptions {
   /// Objects reconstructed at once (0: one per core). The output does not depend on it.
   std::size_t threads = 0;
   TilerOptions tiler;
+  /// When set, the selected sections are curated first (2-D, every pair of objects at least
+  /// delta apart on each section) and the objects are tiled from the curated contours.
+  std::optional<CurationOptions> curation;
 };
 
 struct ObjectReport {
@@ -51,6 +55,8 @@ struct ReconstructResult {
   /// tile and certify: summed over objects (core-seconds); wall: the whole run.
   double select_seconds = 0, tile_seconds = 0, certify_seconds = 0, wall_seconds = 0;
   std::size_t threads = 1;
+  std::optional<CurationResult> curation;  ///< when ReconstructOptions::curation was set
+  double curate_seconds = 0;
 };
 
 /// Restricts the series to the selected sections (their contours only) and objects.

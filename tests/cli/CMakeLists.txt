@@ -129,3 +129,21 @@ if(SYSTEM_SH)
   set_tests_properties(cli.forest_certificate_sample PROPERTIES LABELS cli
     PASS_REGULAR_EXPRESSION "forest \\(delta 0.01\\): FAIL; 10 objects, [0-9]+ neighbouring pairs, 3 intersecting.*exit status 1")
 endif()
+
+# 2-D curation (issue 4): real series with hundreds of overlapping traces end with every pair of
+# objects at least delta apart on every section (curate exits 1 otherwise), written back as a
+# RECONSTRUCT series that reads again.
+if(SYSTEM_SH)
+  foreach(entry IN ITEMS
+      "excel|reconstruct/pyrecon_test_series/excelTool/excel.ser"
+      "calibration|reconstruct/pyrecon_test_series/calibrationTool/calibration.ser"
+      "mito9|reconstruct/mesh_tools_misc/Mito9_series/mito9.ser"
+      "jser_class|pyreconstruct_jser/class_series.jser")
+    string(REPLACE "|" ";" parts "${entry}")
+    list(POP_FRONT parts label path)
+    add_test(NAME cli.curate_real.${label}
+             COMMAND ${SYSTEM_SH} -c "test -e '${DATA}/${path}' || { echo 'shared data absent: skipped'; exit 77; }; rm -rf '${CMAKE_CURRENT_BINARY_DIR}/curated_${label}' && '${CLI}' -q curate '${DATA}/${path}' --delta 0.01 -o '${CMAKE_CURRENT_BINARY_DIR}/curated_${label}/out.ser' && '${CLI}' -q info '${CMAKE_CURRENT_BINARY_DIR}/curated_${label}/out.ser' > /dev/null && echo curated-and-reread")
+    set_tests_properties(cli.curate_real.${label} PROPERTIES LABELS cli TIMEOUT 300 SKIP_RETURN_CODE 77
+                         PASS_REGULAR_EXPRESSION "after: 0 pairs closer than delta.*curated-and-reread")
+  endforeach()
+endif()
