@@ -860,6 +860,18 @@ CurationResult curate(const Series& series, const CurationOptions& options, Prog
     sec.contours = std::move(kept);
   }
 
+  {
+    std::set<std::string> after;
+    for (const Section& sec : result.series.sections)
+      for (const Contour& c : sec.contours)
+        if (c.closed && c.points.size() >= 3) after.insert(c.name);
+    for (const std::string& n : names)
+      if (!after.count(n)) {
+        result.objects_removed.push_back(n);
+        result.warnings.push_back("'" + n + "' has no contour left after curation: every trace of it lay inside "
+                                  "or within delta of other objects (a duplicate or a part traced twice?)");
+      }
+  }
   NullProgress quiet;
   quiet.follow_cancellation_of(&progress);
   double min_gap = kInf;

@@ -68,7 +68,10 @@ struct CurationResult {
   std::size_t nested_pairs = 0;
   std::size_t clusters = 0;
   std::size_t sections_changed = 0;
-  double area_removed = 0;         ///< total area taken from objects
+  double area_removed = 0;         ///< total area taken from objects (most of it holes for nested ones)
+  /// Objects that had closed contours before and have none after (duplicate or nested traces
+  /// of other objects on every section they were on); each is also a warning.
+  std::vector<std::string> objects_removed;
   double seconds = 0;
   /// After curation (check_section_gaps): pairs still closer than δ (none when curation worked).
   std::vector<CloseContourPair> remaining;

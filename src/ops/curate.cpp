@@ -20,6 +20,7 @@ std::string curation_json(const CurationResult& r, double delta) {
   j["sections_changed"] = r.sections_changed;
   j["objects_changed_on_sections"] = r.changes.size();
   j["area_removed"] = r.area_removed;
+  j["objects_removed"] = r.objects_removed;
   j["close_pairs_after"] = r.remaining.size();
   j["min_gap_after"] = std::isfinite(r.min_gap_after) ? json(r.min_gap_after) : json(nullptr);
   j["ok"] = r.remaining.empty();
@@ -72,6 +73,7 @@ std::string curation_summary(const CurationResult& r, double delta) {
   out << "curation (delta " << delta << "): " << r.close_pairs << " object pairs closer than delta on a section ("
       << r.overlapping_pairs << " overlapping, " << r.nested_pairs << " nested); " << r.changes.size()
       << " object-sections changed on " << r.sections_changed << " sections, area removed " << r.area_removed
+      << ", " << r.objects_removed.size() << " objects left with no contour"
       << "; after: " << r.remaining.size() << " pairs closer than delta";
   if (std::isfinite(r.min_gap_after)) out << ", smallest gap " << r.min_gap_after;
   out << " (" << r.seconds << " s)";

@@ -139,6 +139,7 @@ std::string report_json(const Series& series, const ReconstructResult& result) {
                      {"nested_pairs", c.nested_pairs},
                      {"objects_changed_on_sections", c.changes.size()},
                      {"area_removed", c.area_removed},
+                     {"objects_removed", c.objects_removed},
                      {"close_pairs_after", c.remaining.size()},
                      {"ok", c.remaining.empty()},
                      {"details", "curation.json"}};

@@ -251,6 +251,8 @@ TEST(Curation, DuplicateTraceGoesToTheFirstName) {
   expect_separated(r, "duplicate");
   EXPECT_NEAR(object_area(r.series, "a"), 1.0, 1e-12);
   EXPECT_EQ(contour_count(r.series, "z_copy"), 0u);
+  ASSERT_EQ(r.objects_removed.size(), 1u);
+  EXPECT_EQ(r.objects_removed.front(), "z_copy");
   bool reported = false;
   for (const std::string& w : r.warnings) reported = reported || w.find("z_copy") != std::string::npos;
   EXPECT_TRUE(reported) << "a removed trace must be reported";
