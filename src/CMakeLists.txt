@@ -43,6 +43,7 @@ add_library(um_algo STATIC
   algo/contour_validity.cpp
   algo/tiler.cpp
   algo/curation.cpp
+  algo/forest_separation.cpp
 )
 # Clipper (libpolyclipping-dev): integer polygon Booleans and offsets for the 2-D curation.
 find_library(POLYCLIPPING_LIBRARY polyclipping REQUIRED)

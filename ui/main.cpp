@@ -24,6 +24,8 @@ int main(int argc, char** argv) {
   QCommandLineOption screenshot("screenshot", "Open the series, go to section N (see --section), save a PNG of the window and quit.", "png");
   QCommandLineOption section("section", "Section position to show first (0-based).", "n", "0");
   QCommandLineOption reconstruct("reconstruct", "Reconstruct the surfaces after opening.");
+  QCommandLineOption curate_opt("curate", "Curate the contours after opening (before --reconstruct): every pair of objects at least D apart on each section.", "D");
+  parser.addOption(curate_opt);
   QCommandLineOption select("select", "Select this object after opening (and reconstructing).", "name");
   parser.addOption(select);
   QCommandLineOption csv("measurements-csv", "With --screenshot: also write the Measurements panel as CSV.", "csv");
@@ -40,9 +42,10 @@ int main(int argc, char** argv) {
   const QString shot = parser.value(screenshot);
   if (!args.isEmpty()) {
     const bool rec = parser.isSet(reconstruct);
+    const double curate_delta = parser.isSet(curate_opt) ? parser.value(curate_opt).toDouble() : 0.0;
     const QString chosen = parser.value(select);
     const QString csv_path = parser.value(csv);
-    window.open_path(args.front(), [&window, first, shot, rec, chosen, csv_path] {
+    window.open_path(args.front(), [&window, first, shot, rec, chosen, csv_path, curate_delta] {
       window.go_to_section(first);
       auto finish = [&window, shot, chosen, csv_path] {
         if (!chosen.isEmpty()) window.select_object(chosen);
@@ -61,8 +64,12 @@ int main(int argc, char** argv) {
             QApplication::exit(ok ? 0 : 1);
           });
       };
-      if (rec) window.reconstruct_surfaces(finish);
-      else finish();
+      auto after_curation = [&window, rec, finish] {
+        if (rec) window.reconstruct_surfaces(finish);
+        else finish();
+      };
+      if (curate_delta > 0) window.curate_contours(curate_delta, after_curation);
+      else after_curation();
     });
   } else if (!shot.isEmpty()) {
     std::fprintf(stderr, "--screenshot needs a series to open\n");

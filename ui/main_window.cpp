@@ -13,6 +13,7 @@
 #include <QFontDatabase>
 #include <QHBoxLayout>
 #include <QHeaderView>
+#include <QInputDialog>
 #include <QLabel>
 #include <QLineEdit>
 #include <QMenuBar>
@@ -29,8 +30,12 @@
 #include <QTreeWidget>
 
 #include <cmath>
+#include <cstdio>
+#include <map>
+#include <set>
 
 #include "io/readers.h"
+#include "ops/curate.h"
 #include "ops/info.h"
 #include "ops/reconstruct.h"
 #include "section_view.h"
@@ -222,6 +227,17 @@ void MainWindow::build_menus() {
   QAction* show = objects->addAction(tr("&Show selected"), this, [this] { set_visibility_of_selected(true); });
   show->setShortcut(QKeySequence(Qt::CTRL | Qt::SHIFT | Qt::Key_H));
 
+  QMenu* contours = menuBar()->addMenu(tr("&Contours"));
+  contours->addAction(tr("&Curate (keep objects apart)..."), this, [this] {
+    bool ok = false;
+    const double delta = QInputDialog::getDouble(
+        this, tr("Curate contours"),
+        tr("On every section, contours of different objects end at least this far apart\n"
+           "(series units; an object mostly inside another keeps its trace):"),
+        0.01, 1e-6, 100.0, 4, &ok);
+    if (ok) curate_contours(delta);
+  });
+
   QMenu* surfaces = menuBar()->addMenu(tr("&Surfaces"));
   surfaces->addAction(tr("&Reconstruct all objects"), this, [this] { reconstruct_surfaces(); },
                       QKeySequence(Qt::CTRL | Qt::Key_R));
@@ -312,6 +328,60 @@ void MainWindow::reconstruct_surfaces(std::function<void()> then) {
                 doc_.commit(std::move(next), kChangeMeshes, "reconstruct surfaces");
                 status_->setText(tr("Reconstructed %1 objects: %2 certified, %3 not certified (Edit > Undo removes them)")
                                      .arg(result->objects.size()).arg(certified).arg(failed));
+                if (then) then();
+              });
+}
+
+void MainWindow::curate_contours(double delta, std::function<void()> then) {
+  auto snapshot = doc_.snapshot();
+  auto result = std::make_shared<CurationResult>();
+  tasks_->run(tr("Curating contours"),
+              [snapshot, result, delta](Progress& progress) {
+                CurationOptions o;
+                o.delta = delta;
+                *result = curate(*snapshot->series, o, progress);
+              },
+              [this, result, delta, then](const QString& error) {
+                if (error == "cancelled") {
+                  status_->setText(tr("Curation cancelled; nothing changed"));
+                  return;
+                }
+                if (!error.isEmpty()) {
+                  QMessageBox::warning(this, tr("Curation failed"), error);
+                  return;
+                }
+                // Objects keep their id, colour and visibility by name; the surfaces of objects
+                // whose contours changed no longer match them and are dropped.
+                std::set<std::string> changed;
+                for (const CurationChange& c : result->changes) changed.insert(c.object);
+                std::map<std::string, std::shared_ptr<const Object>> before;
+                ObjectId last_id = 0;
+                for (const auto& [id, o] : doc_.state().objects) {
+                  before[o->name] = o;
+                  last_id = std::max(last_id, id);
+                }
+                DocumentState next;
+                next.series = std::make_shared<const Series>(result->series);
+                for (Object& o : collect_objects(*next.series)) {
+                  const auto it = before.find(o.name);
+                  if (it != before.end()) {
+                    o.id = it->second->id;
+                    o.color = it->second->color;
+                    o.visible = it->second->visible;
+                    if (!changed.count(o.name)) {
+                      o.mesh = it->second->mesh;
+                      o.figures = it->second->figures;
+                    }
+                  } else {
+                    o.id = ++last_id;
+                  }
+                  const ObjectId id = o.id;
+                  next.objects[id] = std::make_shared<const Object>(std::move(o));
+                }
+                doc_.commit(std::move(next), kChangeAll, "curate contours");
+                const std::string summary = ops::curation_summary(*result, delta);
+                std::fprintf(stderr, "%s\n", summary.c_str());
+                status_->setText(QString::fromStdString(summary) + tr(" (Edit > Undo restores the contours)"));
                 if (then) then();
               });
 }

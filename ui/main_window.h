@@ -32,6 +32,9 @@ class MainWindow : public QMainWindow {
   void go_to_section(int position);
   /// Reconstructs every object in the background (undoable); `then` runs after success.
   void reconstruct_surfaces(std::function<void()> then = {});
+  /// Curates the contours (2-D, every pair of objects at least delta apart on each section) in
+  /// the background, as one undoable step; `then` runs after success.
+  void curate_contours(double delta, std::function<void()> then = {});
   const Document& document() const { return doc_; }
   /// Selects the object of that name in the list (its measurements appear in their panel).
   void select_object(const QString& name);

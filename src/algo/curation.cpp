@@ -509,8 +509,6 @@ SectionOutcome curate_section(const Section& section, const std::vector<std::str
     }
     if (!nested_in_container.empty()) {
       // Objects emptied by their holes leave the rest of the work.
-      std::vector<ObjectOnSection> rest;
-      for (const ObjectOnSection& o : objs) rest.push_back(o);
       pairs.clear();
       std::vector<std::size_t> keep;
       std::vector<ObjectOnSection> nonempty;
@@ -602,17 +600,11 @@ SectionOutcome curate_section(const Section& section, const std::vector<std::str
       frame.origin = Vec2{0.5 * (b.lo.x + b.hi.x), 0.5 * (b.lo.y + b.hi.y)};
     }
     std::vector<cl::Paths> R(M);
-    std::vector<double> areaR(M);
-    for (std::size_t m = 0; m < M; ++m) {
-      R[m] = region_of(objs[members[m]].rings, frame);
-      areaR[m] = area(R[m]);
-    }
+    for (std::size_t m = 0; m < M; ++m) R[m] = region_of(objs[members[m]].rings, frame);
     std::map<std::size_t, std::size_t> local;  // objs index -> member index
     for (std::size_t m = 0; m < M; ++m) local[members[m]] = m;
     std::vector<std::vector<std::size_t>> neighbours(M);
-    std::vector<double> min_d2(M, kInf);
     std::vector<std::vector<bool>> overlap(M, std::vector<bool>(M, false));
-    std::vector<std::vector<bool>> nested(M, std::vector<bool>(M, false));  // [a][b]: a inside b
     std::vector<cl::Path> window_rects;
     const cl::cInt pad = static_cast<cl::cInt>(dunits);
     double overlap_reach = 0;  // half the smallest side of the largest overlap box, units
@@ -621,8 +613,6 @@ SectionOutcome curate_section(const Section& section, const std::vector<std::str
       const std::size_t a = local.at(pq.first), b = local.at(pq.second);
       neighbours[a].push_back(b);
       neighbours[b].push_back(a);
-      min_d2[a] = std::min(min_d2[a], info.d2);
-      min_d2[b] = std::min(min_d2[b], info.d2);
       for (const Box2& r : info.rects) {
         const cl::IntPoint lo = frame.to_int(r.lo), hi = frame.to_int(r.hi);
         window_rects.push_back(rectangle(lo.X - pad, lo.Y - pad, hi.X + pad, hi.Y + pad));
@@ -637,15 +627,14 @@ SectionOutcome curate_section(const Section& section, const std::vector<std::str
       window_rects.push_back(rectangle(ib.x0 - pad, ib.y0 - pad, ib.x1 + pad, ib.y1 + pad));
       overlap_reach = std::max(overlap_reach, 0.5 * static_cast<double>(std::min(ib.x1 - ib.x0, ib.y1 - ib.y0)));
     }
-    // Exclusive parts: each region minus the others', but a nested object keeps its overlap.
-    auto exclusive = [&](std::size_t m) {
+    // Exclusive parts: each region minus the others' (nesting was settled before).
+    std::vector<cl::Paths> E(M);
+    for (std::size_t m = 0; m < M; ++m) {
       std::vector<const cl::Paths*> others;
       for (std::size_t p : neighbours[m])
-        if (overlap[m][p] && !nested[m][p]) others.push_back(&R[p]);
-      return others.empty() ? R[m] : boolean(cl::ctDifference, R[m], unite(others));
-    };
-    std::vector<cl::Paths> E(M);
-    for (std::size_t m = 0; m < M; ++m) E[m] = exclusive(m);
+        if (overlap[m][p]) others.push_back(&R[p]);
+      E[m] = others.empty() ? R[m] : boolean(cl::ctDifference, R[m], unite(others));
+    }
 
     // The window where cells matter, and a wider one from which fronts may come.
     cl::Paths window;

@@ -163,6 +163,10 @@ int main(int argc, char** argv) {
   reconstruct->add_flag("--curate", rec_curate,
                         "Curate the contours first (needs --delta): on every section, contours of different objects "
                         "end at least D apart; curation.json and curation.csv list every change");
+  bool rec_separate = false;
+  reconstruct->add_flag("--separate", rec_separate,
+                        "After tiling, move the objects apart along z where one's region on a section overlaps "
+                        "another's on the next (needs --delta; use with --curate); then certify");
   add_input_options(reconstruct, common);
 
   // curate
@@ -244,6 +248,10 @@ int main(int argc, char** argv) {
         co.delta = rec_delta;
         ro.curation = co;
       }
+      if (rec_separate) {
+        if (rec_delta <= 0) throw InvalidInput("", 0, "--separate needs --delta D", "e.g. --curate --separate --delta 0.01");
+        ro.separation_delta = rec_delta;
+      }
       if (!rec_sections.empty()) parse_sections(rec_sections, ro);
       if (!rec_window.empty()) {
         std::vector<double> v;
@@ -288,6 +296,14 @@ int main(int argc, char** argv) {
         write_file(fs::path(rec_out) / "curation.json", ops::curation_json(*r.curation, rec_delta));
         write_file(fs::path(rec_out) / "curation.csv", ops::curation_csv(*r.curation));
         std::cout << ops::curation_summary(*r.curation, rec_delta) << "\n";
+      }
+      if (r.separation) {
+        const SeparationReport& sp = *r.separation;
+        std::cout << "separation (delta " << rec_delta << "): " << sp.zone_pairs
+                  << " triangle pairs of facing surfaces within delta in xy; " << sp.vertices_lowered << " vertices lowered, "
+                  << sp.vertices_raised << " raised (largest move " << sp.largest_move << "), " << sp.edges_split
+                  << " edges split, " << sp.held_triangles << " triangles held by contour vertices ("
+                  << sp.seconds << " s)\n";
       }
       std::size_t ok = 0, failed = 0, tris = 0;
       for (const auto& o : r.objects) {

@@ -59,7 +59,7 @@ Series select(const Series& series, const ReconstructOptions& options) {
 ReconstructResult reconstruct(const Series& series, const ReconstructOptions& options, Progress& progress) {
   ReconstructResult result;
   auto t0 = std::chrono::steady_clock::now();
-  progress.set_total_weight(options.curation ? 1.2 : 1.0);
+  progress.set_total_weight((options.curation ? 1.2 : 1.0) + (options.separation_delta > 0 ? 0.6 : 0.0));
   Series chosen = select(series, options);
   result.sections_used = chosen.sections.size();
   if (options.curation) {
@@ -90,6 +90,18 @@ ReconstructResult reconstruct(const Series& series, const ReconstructOptions& op
   std::vector<ObjectReport> reports(names.size());
   const std::size_t threads = parallel_threads(names.size(), options.threads);
   progress.begin_stage("Reconstructing " + std::to_string(names.size()) + " objects", 1.0);
+  const bool separate = options.separation_delta > 0;
+  auto certify_one = [&](std::size_t k, const SectionOutlines& outlines) {
+    ObjectReport& r = reports[k];
+    if (!options.certify || r.tiled.failed) return;
+    Progress inner;
+    inner.follow_cancellation_of(&progress);
+    auto t2 = std::chrono::steady_clock::now();
+    r.certificate = certify_mesh(r.tiled.mesh, inner);
+    r.reproduction = check_contour_reproduction(r.tiled.mesh, chosen, outlines, {}, inner);
+    r.quality = measure_quality(r.tiled.mesh);
+    r.certify_seconds = seconds_since(t2);
+  };
   auto reconstruct_one = [&](std::size_t k) {
     const std::string& name = names[k];
     ObjectReport& r = reports[k];
@@ -105,16 +117,31 @@ ReconstructResult reconstruct(const Series& series, const ReconstructOptions& op
                                    "', has the same name but for blanks; the two are reconstructed "
                                    "separately (rename one to merge them)");
     r.tile_seconds = seconds_since(t1);
-    if (options.certify && !r.tiled.failed) {
-      auto t2 = std::chrono::steady_clock::now();
-      r.certificate = certify_mesh(r.tiled.mesh, inner);
-      r.reproduction = check_contour_reproduction(r.tiled.mesh, chosen, outlines, {}, inner);
-      r.quality = measure_quality(r.tiled.mesh);
-      r.certify_seconds = seconds_since(t2);
-    }
+    if (!separate) certify_one(k, outlines);
   };
   parallel_for(names.size(), threads, reconstruct_one, progress);
   progress.throw_if_cancelled();
+  if (separate) {
+    // All objects together: moved apart along z, then each certified.
+    std::vector<SurfaceMesh> meshes;
+    std::vector<std::size_t> slot;
+    for (std::size_t k = 0; k < reports.size(); ++k)
+      if (!reports[k].tiled.failed) {
+        meshes.push_back(std::move(reports[k].tiled.mesh));
+        slot.push_back(k);
+      }
+    SeparationOptions so;
+    so.delta = options.separation_delta;
+    for (const Section& s : chosen.sections) so.planes.push_back(s.z);
+    Progress inner;
+    inner.follow_cancellation_of(&progress);
+    progress.begin_stage("Separating objects along z", 0.3);
+    result.separation = separate_forest(meshes, so, inner);
+    for (std::size_t i = 0; i < slot.size(); ++i) reports[slot[i]].tiled.mesh = std::move(meshes[i]);
+    progress.begin_stage("Certifying " + std::to_string(names.size()) + " objects", 0.3);
+    parallel_for(names.size(), threads, [&](std::size_t k) { certify_one(k, clean_outlines(chosen, names[k])); }, progress);
+    progress.throw_if_cancelled();
+  }
   for (ObjectReport& r : reports) {
     result.tile_seconds += r.tile_seconds;
     result.certify_seconds += r.certify_seconds;
@@ -143,6 +170,18 @@ std::string report_json(const Series& series, const ReconstructResult& result) {
                      {"close_pairs_after", c.remaining.size()},
                      {"ok", c.remaining.empty()},
                      {"details", "curation.json"}};
+  }
+  if (result.separation) {
+    const SeparationReport& sp = *result.separation;
+    j["separation"] = {{"zone_triangle_pairs", sp.zone_pairs},
+                       {"vertices_lowered", sp.vertices_lowered},
+                       {"vertices_raised", sp.vertices_raised},
+                       {"edges_split", sp.edges_split},
+                       {"held_triangles", sp.held_triangles},
+                       {"thin_slabs", sp.thin_slabs},
+                       {"largest_move", sp.largest_move},
+                       {"seconds", sp.seconds},
+                       {"warnings", sp.warnings}};
   }
   json objs = json::array();
   std::size_t ok = 0, failed = 0, triangles = 0;
@@ -181,6 +220,7 @@ std::string report_json(const Series& series, const ReconstructResult& result) {
   }
   j["summary"] = {{"objects", result.objects.size()}, {"ok", ok}, {"failed", failed}, {"triangles", triangles}};
   j["seconds"] = {{"select", result.select_seconds}, {"curation", result.curate_seconds},
+                  {"separation", result.separation ? result.separation->seconds : 0.0},
                   {"tile", result.tile_seconds}, {"certify", result.certify_seconds},
                   {"wall", result.wall_seconds}};
   j["threads"] = result.threads;

@@ -7,6 +7,7 @@
 
 #include "algo/contour_reproduction.h"
 #include "algo/curation.h"
+#include "algo/forest_separation.h"
 #include "algo/forest_certificate.h"
 #include "algo/mesh_quality.h"
 #include "algo/tiler.h"
@@ -27,6 +28,9 @@ struct ReconstructOptions {
   /// When set, the selected sections are curated first (2-D, every pair of objects at least
   /// delta apart on each section) and the objects are tiled from the curated contours.
   std::optional<CurationOptions> curation;
+  /// When > 0, all objects are tiled first and then moved apart along z (forest_separation.h)
+  /// so that no two intersect within a slab and they keep this gap there, before certification.
+  double separation_delta = 0;
 };
 
 struct ObjectReport {
@@ -57,6 +61,7 @@ struct ReconstructResult {
   std::size_t threads = 1;
   std::optional<CurationResult> curation;  ///< when ReconstructOptions::curation was set
   double curate_seconds = 0;
+  std::optional<SeparationReport> separation;  ///< when ReconstructOptions::separation_delta > 0
 };
 
 /// Restricts the series to the selected sections (their contours only) and objects.

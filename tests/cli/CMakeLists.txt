@@ -147,3 +147,12 @@ if(SYSTEM_SH)
                          PASS_REGULAR_EXPRESSION "after: 0 pairs closer than delta.*curated-and-reread")
   endforeach()
 endif()
+
+# The app's curation is the CLI's: same summary on a phantom with deliberate overlaps.
+if(TARGET ultramesh AND XVFB_RUN AND SYSTEM_SH)
+  add_test(NAME gui.curate_matches_cli
+           COMMAND ${SYSTEM_SH} ${CMAKE_CURRENT_SOURCE_DIR}/gui_curate.sh ${XVFB_RUN} $<TARGET_FILE:ultramesh> ${CLI}
+                   ${CMAKE_CURRENT_BINARY_DIR}/gui_curate)
+  set_tests_properties(gui.curate_matches_cli PROPERTIES LABELS gui TIMEOUT 180
+                       PASS_REGULAR_EXPRESSION "curation matches")
+endif()

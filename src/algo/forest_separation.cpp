@@ -1,0 +1,321 @@
+// The sandwich separation of a forest: see forest_separation.h.
+#include "algo/forest_separation.h"
+
+#include <CGAL/Box_intersection_d/Box_with_info_d.h>
+#include <CGAL/box_intersection_d.h>
+
+#include <algorithm>
+#include <chrono>
+#include <cmath>
+#include <limits>
+#include <set>
+#include <unordered_map>
+
+
+namespace um {
+namespace {
+
+using Box = CGAL::Box_intersection_d::Box_with_info_d<double, 3, std::size_t>;
+constexpr double kInf = std::numeric_limits<double>::infinity();
+
+struct Work {
+  std::vector<Vec3> pos;
+  std::vector<std::array<std::uint32_t, 3>> tri;
+  std::vector<bool> on_plane;
+  std::vector<double> ceiling, floor;
+  std::unordered_map<std::uint64_t, std::vector<std::uint32_t>> edges;  // edge -> triangles
+  std::vector<std::uint32_t> root;  // for triangles made this round: the triangle they came from
+  std::uint32_t round_start = 0;    // first triangle index made this round
+
+  static std::uint64_t key(std::uint32_t a, std::uint32_t b) {
+    return (static_cast<std::uint64_t>(std::min(a, b)) << 32) | std::max(a, b);
+  }
+  void build_edges() {
+    edges.clear();
+    for (std::uint32_t t = 0; t < tri.size(); ++t)
+      for (int i = 0; i < 3; ++i) edges[key(tri[t][i], tri[t][(i + 1) % 3])].push_back(t);
+  }
+  void drop(std::uint64_t k, std::uint32_t t) {
+    auto& v = edges[k];
+    v.erase(std::remove(v.begin(), v.end(), t), v.end());
+  }
+  // Splits edge ab at its midpoint in every triangle that has it.
+  void split(std::uint32_t a, std::uint32_t b, const std::vector<double>& planes) {
+    const auto it = edges.find(key(a, b));
+    if (it == edges.end() || it->second.empty()) return;
+    const std::vector<std::uint32_t> ts = it->second;
+    const auto m = static_cast<std::uint32_t>(pos.size());
+    pos.push_back(0.5 * (pos[a] + pos[b]));
+    on_plane.push_back(std::binary_search(planes.begin(), planes.end(), pos.back().z));
+    ceiling.push_back(kInf);
+    floor.push_back(-kInf);
+    edges.erase(key(a, b));
+    for (std::uint32_t t : ts) {
+      auto f = tri[t];
+      int i = 0;
+      while (!((f[i] == a && f[(i + 1) % 3] == b) || (f[i] == b && f[(i + 1) % 3] == a))) ++i;
+      const std::uint32_t x = f[i], y = f[(i + 1) % 3], c = f[(i + 2) % 3];
+      const auto t2 = static_cast<std::uint32_t>(tri.size());
+      tri[t] = {x, m, c};
+      tri.push_back({m, y, c});
+      root.push_back(t >= round_start ? root[t - round_start] : t);
+      drop(key(y, c), t);
+      edges[key(y, c)].push_back(t2);
+      edges[key(x, m)].push_back(t);
+      edges[key(m, y)].push_back(t2);
+      edges[key(m, c)].push_back(t);
+      edges[key(m, c)].push_back(t2);
+    }
+  }
+};
+
+double point_segment_2d(Vec2 p, Vec2 a, Vec2 b) { return std::sqrt(distance2_point_segment(p, a, b)); }
+
+// Distance between two triangles in the plane (0 when they overlap or touch), in doubles: the
+// zone it decides only needs to be right to a tolerance far below the certificate's 1 % (a pair
+// misjudged at about δ is about δ apart anyway), and exact predicates cost half the run.
+double cross2(Vec2 a, Vec2 b, Vec2 c) { return (b.x - a.x) * (c.y - a.y) - (b.y - a.y) * (c.x - a.x); }
+
+bool inside_footprint(Vec2 p, const std::array<Vec2, 3>& T) {
+  const double o0 = cross2(T[0], T[1], p), o1 = cross2(T[1], T[2], p), o2 = cross2(T[2], T[0], p);
+  return (o0 >= 0 && o1 >= 0 && o2 >= 0) || (o0 <= 0 && o1 <= 0 && o2 <= 0);
+}
+
+double footprint_distance(const std::array<Vec2, 3>& A, const std::array<Vec2, 3>& B) {
+  for (int i = 0; i < 3; ++i)
+    if (inside_footprint(A[i], B) || inside_footprint(B[i], A)) return 0;
+  double d2 = kInf;
+  for (int i = 0; i < 3; ++i)
+    for (int j = 0; j < 3; ++j) {
+      const Vec2 a = A[i], b = A[(i + 1) % 3], c = B[j], e = B[(j + 1) % 3];
+      const double o1 = cross2(a, b, c), o2 = cross2(a, b, e), o3 = cross2(c, e, a), o4 = cross2(c, e, b);
+      if (o1 * o2 < 0 && o3 * o4 < 0) return 0;
+      d2 = std::min({d2, distance2_point_segment(a, c, e), distance2_point_segment(b, c, e),
+                     distance2_point_segment(c, a, b), distance2_point_segment(e, a, b)});
+    }
+  return std::sqrt(d2);
+}
+
+double point_footprint_distance(Vec2 p, const std::array<Vec2, 3>& T) {
+  if (inside_footprint(p, T)) return 0;
+  return std::min({point_segment_2d(p, T[0], T[1]), point_segment_2d(p, T[1], T[2]), point_segment_2d(p, T[2], T[0])});
+}
+
+}  // namespace
+
+SeparationReport separate_forest(std::vector<SurfaceMesh>& meshes, const SeparationOptions& options,
+                                 Progress& progress) {
+  const auto start = std::chrono::steady_clock::now();
+  SeparationReport report;
+  const double delta = options.delta;
+  const double min_edge = options.min_edge > 0 ? options.min_edge : delta / 32;
+  std::vector<double> planes = options.planes;
+  std::sort(planes.begin(), planes.end());
+  planes.erase(std::unique(planes.begin(), planes.end()), planes.end());
+  std::vector<bool> thin(planes.size(), false);  // slab s = [planes[s], planes[s+1]]
+  for (std::size_t s = 0; s + 1 < planes.size(); ++s)
+    if (planes[s + 1] - planes[s] <= 1.01 * delta) { thin[s] = true; ++report.thin_slabs; }
+  if (report.thin_slabs)
+    report.warnings.push_back(std::to_string(report.thin_slabs) +
+                              " slab(s) between sections closer than 1.01 delta were not treated");
+
+  std::vector<Work> work(meshes.size());
+  for (std::size_t m = 0; m < meshes.size(); ++m) {
+    Work& w = work[m];
+    w.pos = meshes[m].positions();
+    w.tri.assign(meshes[m].triangles().begin(), meshes[m].triangles().end());
+    for (const Vec3& p : w.pos) w.on_plane.push_back(std::binary_search(planes.begin(), planes.end(), p.z));
+    w.build_edges();
+  }
+
+  struct Tri {
+    std::uint32_t mesh, t;
+    int slab, facing;  // facing: +1 solid below (graph seen from above), -1 solid above
+  };
+  // One pass: the triangle pairs of different objects, opposite facing, in one slab, whose
+  // footprints come within δ.
+  auto find_zone = [&](std::vector<std::pair<Tri, Tri>>& zone) {
+    zone.clear();
+    std::vector<Tri> ups, downs;
+    std::vector<Box> ub, db;
+    for (std::uint32_t m = 0; m < work.size(); ++m) {
+      const Work& w = work[m];
+      for (std::uint32_t t = 0; t < w.tri.size(); ++t) {
+        const Vec3 a = w.pos[w.tri[t][0]], b = w.pos[w.tri[t][1]], c = w.pos[w.tri[t][2]];
+        const Vec3 n = cross(b - a, c - a);
+        if (std::abs(n.z) <= 1e-12 * norm(n)) continue;  // wall
+        const double cz = (a.z + b.z + c.z) / 3;
+        const auto above = std::upper_bound(planes.begin(), planes.end(), cz);
+        if (above == planes.begin() || above == planes.end()) continue;  // end caps
+        const int slab = static_cast<int>(above - planes.begin()) - 1;
+        if (thin[static_cast<std::size_t>(slab)]) continue;
+        const Tri x{m, t, slab, n.z > 0 ? +1 : -1};
+        double lo[3] = {std::min({a.x, b.x, c.x}) - delta / 2, std::min({a.y, b.y, c.y}) - delta / 2, slab - 0.25};
+        double hi[3] = {std::max({a.x, b.x, c.x}) + delta / 2, std::max({a.y, b.y, c.y}) + delta / 2, slab + 0.25};
+        if (x.facing > 0) { ub.emplace_back(lo, hi, ups.size()); ups.push_back(x); }
+        else { db.emplace_back(lo, hi, downs.size()); downs.push_back(x); }
+      }
+    }
+    std::size_t calls = 0;
+    CGAL::box_intersection_d(ub.begin(), ub.end(), db.begin(), db.end(), [&](const Box& x, const Box& y) {
+      if (++calls % 65536 == 0) progress.throw_if_cancelled();
+      const Tri& u = ups[x.info()];
+      const Tri& d = downs[y.info()];
+      if (u.mesh == d.mesh) return;
+      auto foot = [&](const Tri& q) {
+        const Work& w = work[q.mesh];
+        std::array<Vec2, 3> f;
+        for (int i = 0; i < 3; ++i) f[i] = {w.pos[w.tri[q.t][i]].x, w.pos[w.tri[q.t][i]].y};
+        return f;
+      };
+      if (footprint_distance(foot(u), foot(d)) < delta) zone.push_back({u, d});
+    });
+    std::sort(zone.begin(), zone.end(), [](const auto& p, const auto& q) {
+      return std::tie(p.first.mesh, p.first.t, p.second.mesh, p.second.t) <
+             std::tie(q.first.mesh, q.first.t, q.second.mesh, q.second.t);
+    });
+  };
+
+  // The contour vertex on the far section that holds a zone triangle, if any.
+  auto holder = [&](const Tri& q) -> int {
+    const Work& w = work[q.mesh];
+    const double far = q.facing > 0 ? planes[static_cast<std::size_t>(q.slab) + 1] : planes[static_cast<std::size_t>(q.slab)];
+    for (int i = 0; i < 3; ++i) {
+      const std::uint32_t v = w.tri[q.t][i];
+      if (w.on_plane[v] && w.pos[v].z == far) return i;
+    }
+    return -1;
+  };
+
+  progress.begin_stage("Separating objects along z", 1.0);
+  std::vector<std::pair<Tri, Tri>> zone;
+  find_zone(zone);
+  report.zone_pairs = zone.size();
+  auto footprint_of = [&](const Tri& q) {
+    const Work& w = work[q.mesh];
+    std::array<Vec2, 3> f;
+    for (int i = 0; i < 3; ++i) f[i] = {w.pos[w.tri[q.t][i]].x, w.pos[w.tri[q.t][i]].y};
+    return f;
+  };
+  for (std::size_t round = 0;; ++round) {
+    progress.throw_if_cancelled();
+    if (round >= options.max_split_rounds) break;
+    for (Work& w : work) {
+      w.root.clear();
+      w.round_start = static_cast<std::uint32_t>(w.tri.size());
+    }
+    // Edges to split: from each holding contour vertex along the held triangles' other edges.
+    std::vector<std::set<std::pair<std::uint32_t, std::uint32_t>>> cut(work.size());
+    for (const auto& [u, d] : zone)
+      for (const Tri* q : {&u, &d}) {
+        const int h = holder(*q);
+        if (h < 0) continue;
+        const Work& w = work[q->mesh];
+        const std::uint32_t hv = w.tri[q->t][static_cast<std::size_t>(h)];
+        // A contour vertex itself within δ of the other footprint cannot be freed by splitting
+        // (contours δ apart on the section): leave it to the certificate.
+        const Tri& other = q == &u ? d : u;
+        const Work& wo = work[other.mesh];
+        std::array<Vec2, 3> of;
+        for (int i = 0; i < 3; ++i) of[i] = {wo.pos[wo.tri[other.t][i]].x, wo.pos[wo.tri[other.t][i]].y};
+        const Vec2 hp{w.pos[hv].x, w.pos[hv].y};
+        if (point_footprint_distance(hp, of) < delta) continue;
+        // Split only while the held triangle reaches within δ/2 of the other: beyond that the
+        // two cannot meet, and refining toward a contour about δ from the other's (which would
+        // need vertical walls at the section) does not end.
+        std::array<Vec2, 3> qf;
+        for (int i = 0; i < 3; ++i) qf[i] = {w.pos[w.tri[q->t][i]].x, w.pos[w.tri[q->t][i]].y};
+        if (footprint_distance(qf, of) >= delta / 2) continue;
+        for (int k = 1; k <= 2; ++k) {
+          const std::uint32_t o = w.tri[q->t][static_cast<std::size_t>((h + k) % 3)];
+          if (w.on_plane[o] && w.pos[o].z == w.pos[hv].z) continue;  // a contour edge: never split
+          if (norm(w.pos[o] - w.pos[hv]) < min_edge) continue;
+          cut[q->mesh].insert({std::min(hv, o), std::max(hv, o)});
+        }
+      }
+    std::size_t splits = 0;
+    for (std::size_t m = 0; m < work.size(); ++m)
+      for (const auto& [a, b] : cut[m]) {
+        work[m].split(a, b, planes);
+        ++splits;
+      }
+    report.edges_split += splits;
+    progress.advance(static_cast<double>(round + 1) / static_cast<double>(options.max_split_rounds + 1));
+    if (splits == 0) break;
+    // The zone again, from the pairs of last round: a split triangle's pieces can only be close
+    // to what the whole was close to.
+    std::vector<std::unordered_map<std::uint32_t, std::vector<std::uint32_t>>> family(work.size());
+    for (std::size_t m = 0; m < work.size(); ++m)
+      for (std::uint32_t k = 0; k < work[m].root.size(); ++k) {
+        auto& f = family[m][work[m].root[k]];
+        if (f.empty()) f.push_back(work[m].root[k]);
+        f.push_back(work[m].round_start + k);
+      }
+    std::vector<std::pair<Tri, Tri>> next;
+    for (const auto& [u, d] : zone) {
+      const auto fu = family[u.mesh].find(u.t), fd = family[d.mesh].find(d.t);
+      if (fu == family[u.mesh].end() && fd == family[d.mesh].end()) { next.push_back({u, d}); continue; }
+      const std::vector<std::uint32_t> us = fu == family[u.mesh].end() ? std::vector<std::uint32_t>{u.t} : fu->second;
+      const std::vector<std::uint32_t> ds = fd == family[d.mesh].end() ? std::vector<std::uint32_t>{d.t} : fd->second;
+      for (std::uint32_t a : us)
+        for (std::uint32_t b : ds) {
+          const Tri x{u.mesh, a, u.slab, u.facing}, y{d.mesh, b, d.slab, d.facing};
+          if (footprint_distance(footprint_of(x), footprint_of(y)) < delta) next.push_back({x, y});
+        }
+    }
+    std::sort(next.begin(), next.end(), [](const auto& p, const auto& q) {
+      return std::tie(p.first.mesh, p.first.t, p.second.mesh, p.second.t) <
+             std::tie(q.first.mesh, q.first.t, q.second.mesh, q.second.t);
+    });
+    next.erase(std::unique(next.begin(), next.end(), [](const auto& p, const auto& q) {
+      return p.first.mesh == q.first.mesh && p.first.t == q.first.t && p.second.mesh == q.second.mesh && p.second.t == q.second.t;
+    }), next.end());
+    zone = std::move(next);
+  }
+
+  // Clamps: below the mid-plane by δ/2 for graphs with solid below, above it for the others.
+  for (Work& w : work) {
+    w.ceiling.assign(w.pos.size(), kInf);
+    w.floor.assign(w.pos.size(), -kInf);
+  }
+  std::set<std::pair<std::uint32_t, std::uint32_t>> held;
+  for (const auto& [u, d] : zone)
+    for (const Tri* q : {&u, &d}) {
+      Work& w = work[q->mesh];
+      const double z0 = planes[static_cast<std::size_t>(q->slab)], z1 = planes[static_cast<std::size_t>(q->slab) + 1];
+      const double mid = 0.5 * (z0 + z1);
+      if (holder(*q) >= 0) held.insert({q->mesh, q->t});
+      for (std::uint32_t v : w.tri[q->t]) {
+        if (w.on_plane[v]) continue;
+        if (q->facing > 0) w.ceiling[v] = std::min(w.ceiling[v], mid - delta / 2 * (1 + 1e-6));
+        else w.floor[v] = std::max(w.floor[v], mid + delta / 2 * (1 + 1e-6));
+      }
+    }
+  report.held_triangles = held.size();
+  for (std::size_t m = 0; m < work.size(); ++m) {
+    Work& w = work[m];
+    for (std::size_t v = 0; v < w.pos.size(); ++v) {
+      if (w.ceiling[v] < kInf && w.floor[v] > -kInf) continue;  // both facings: leave it (not expected)
+      if (w.pos[v].z > w.ceiling[v]) {
+        report.largest_move = std::max(report.largest_move, w.pos[v].z - w.ceiling[v]);
+        w.pos[v].z = w.ceiling[v];
+        ++report.vertices_lowered;
+      } else if (w.pos[v].z < w.floor[v]) {
+        report.largest_move = std::max(report.largest_move, w.floor[v] - w.pos[v].z);
+        w.pos[v].z = w.floor[v];
+        ++report.vertices_raised;
+      }
+    }
+    SurfaceMesh out;
+    for (const Vec3& p : w.pos) out.add_vertex(p);
+    for (const auto& t : w.tri) out.add_triangle(t[0], t[1], t[2]);
+    meshes[m] = std::move(out);
+  }
+  if (report.held_triangles)
+    report.warnings.push_back(std::to_string(report.held_triangles) +
+                              " triangle(s) near another object stay held by a contour vertex on the far section");
+  report.seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
+  return report;
+}
+
+}  // namespace um

@@ -1,0 +1,104 @@
+// z-only separation of a forest: objects whose regions on adjacent sections overlap intersect
+// between the sections after tiling; separated, they must not, and each must stay a certified
+// mesh that reproduces its contours exactly.
+#include <cmath>
+
+#include "algo/contour_reproduction.h"
+#include "algo/forest_certificate.h"
+#include "algo/forest_separation.h"
+#include "algo/tiler.h"
+#include "algo/verify.h"
+#include "test_support.h"
+
+using namespace um;
+
+namespace {
+
+std::vector<Vec2> rect(double x0, double y0, double x1, double y1) {
+  return {{x0, y0}, {x1, y0}, {x1, y1}, {x0, y1}};
+}
+
+// g on sections 1-3, y on sections 3-5; on section 3 they are 2δ apart, but y's region on
+// section 4 reaches back over g's on section 3, so y's surface between 3 and 4 crosses g's cap.
+Series staircase(double delta) {
+  Series s;
+  for (int k = 1; k <= 5; ++k) {
+    Section sec;
+    sec.index = k;
+    sec.thickness = 0.05;
+    auto add = [&](const std::string& name, std::vector<Vec2> pts) {
+      Contour c;
+      c.name = name;
+      c.points = std::move(pts);
+      sec.contours.push_back(c);
+    };
+    if (k <= 3) add("g", rect(0, 0, 1, 1));
+    if (k == 3) add("y", rect(1 + 2 * delta, 0, 2, 1));
+    if (k >= 4) add("y", rect(0.05, 0.1, 1.5, 0.9));
+    s.sections.push_back(sec);
+  }
+  apply_reconstruct_z_rule(s);
+  return s;
+}
+
+}  // namespace
+
+TEST(Separation, OverlapOnAdjacentSectionsIsRemoved) {
+  const double delta = 0.01;
+  const Series s = staircase(delta);
+  Progress p;
+  std::vector<SurfaceMesh> meshes;
+  for (const char* name : {"g", "y"}) {
+    const TiledObject t = tile_object(s, name, {}, p);
+    ASSERT_FALSE(t.failed) << t.failure;
+    meshes.push_back(t.mesh);
+  }
+  const ForestCertificate before = certify_forest({&meshes[0], &meshes[1]}, delta, p);
+  ASSERT_GT(before.intersecting_triangle_pairs, 0u) << "the fixture must intersect before";
+
+  SeparationOptions o;
+  o.delta = delta;
+  for (const Section& sec : s.sections) o.planes.push_back(sec.z);
+  const SeparationReport r = separate_forest(meshes, o, p);
+  EXPECT_GT(r.zone_pairs, 0u);
+  EXPECT_GT(r.vertices_lowered + r.vertices_raised, 0u);
+
+  const ForestCertificate after = certify_forest({&meshes[0], &meshes[1]}, delta, p);
+  EXPECT_EQ(after.intersecting_triangle_pairs, 0u);
+  // Contours 2δ apart on the shared section leave room for the full gap (measured 0.019).
+  EXPECT_GE(after.min_gap, 0.99 * delta);
+  const char* names[] = {"g", "y"};
+  for (int i = 0; i < 2; ++i) {
+    const MeshCertificate c = certify_mesh(meshes[static_cast<std::size_t>(i)], p);
+    EXPECT_TRUE(c.ok()) << names[i] << ": " << (c.problems.empty() ? "" : c.problems.front());
+    const ContourReproduction rep = check_contour_reproduction(meshes[static_cast<std::size_t>(i)], s, names[i], {}, p);
+    EXPECT_TRUE(rep.ok()) << names[i] << ": " << (rep.problems.empty() ? "" : rep.problems.front());
+  }
+}
+
+TEST(Separation, ApartObjectsAreLeftAlone) {
+  const double delta = 0.01;
+  Series s;
+  for (int k = 1; k <= 3; ++k) {
+    Section sec;
+    sec.index = k;
+    for (const auto& [name, x] : {std::pair<const char*, double>{"a", 0.0}, {"b", 1.5}}) {
+      Contour c;
+      c.name = name;
+      c.points = rect(x, 0, x + 1, 1);
+      sec.contours.push_back(c);
+    }
+    s.sections.push_back(sec);
+  }
+  apply_reconstruct_z_rule(s);
+  Progress p;
+  std::vector<SurfaceMesh> meshes;
+  for (const char* name : {"a", "b"}) meshes.push_back(tile_object(s, name, {}, p).mesh);
+  const std::vector<Vec3> before = meshes[0].positions();
+  SeparationOptions o;
+  o.delta = delta;
+  for (const Section& sec : s.sections) o.planes.push_back(sec.z);
+  const SeparationReport r = separate_forest(meshes, o, p);
+  EXPECT_EQ(r.zone_pairs, 0u);
+  EXPECT_EQ(meshes[0].positions(), before);
+}
