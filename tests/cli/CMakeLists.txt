@@ -156,3 +156,12 @@ if(TARGET ultramesh AND XVFB_RUN AND SYSTEM_SH)
   set_tests_properties(gui.curate_matches_cli PROPERTIES LABELS gui TIMEOUT 180
                        PASS_REGULAR_EXPRESSION "curation matches")
 endif()
+
+# z-only separation on a real window of excel (103 objects, 31 sections).
+if(SYSTEM_SH)
+  add_test(NAME cli.separate_real_window
+           COMMAND ${SYSTEM_SH} ${CMAKE_CURRENT_SOURCE_DIR}/separate_window.sh ${CLI}
+                   ${DATA}/reconstruct/pyrecon_test_series/excelTool/excel.ser ${CMAKE_CURRENT_BINARY_DIR}/separate_window)
+  set_tests_properties(cli.separate_real_window PROPERTIES LABELS cli TIMEOUT 300 SKIP_RETURN_CODE 77
+                       PASS_REGULAR_EXPRESSION "separation works")
+endif()
