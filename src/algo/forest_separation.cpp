@@ -11,6 +11,8 @@
 #include <set>
 #include <unordered_map>
 
+#include "core/parallel.h"
+
 
 namespace um {
 namespace {
@@ -136,8 +138,10 @@ SeparationReport separate_forest(std::vector<SurfaceMesh>& meshes, const Separat
   // footprints come within δ.
   auto find_zone = [&](std::vector<std::pair<Tri, Tri>>& zone) {
     zone.clear();
-    std::vector<Tri> ups, downs;
-    std::vector<Box> ub, db;
+    // Slabs are independent: they are dealt out to groups searched on every core.
+    const std::size_t groups = 2 * parallel_threads(planes.size(), 0);
+    std::vector<std::vector<Tri>> ups(groups), downs(groups);
+    std::vector<std::vector<Box>> ub(groups), db(groups);
     for (std::uint32_t m = 0; m < work.size(); ++m) {
       const Work& w = work[m];
       for (std::uint32_t t = 0; t < w.tri.size(); ++t) {
@@ -152,24 +156,31 @@ SeparationReport separate_forest(std::vector<SurfaceMesh>& meshes, const Separat
         const Tri x{m, t, slab, n.z > 0 ? +1 : -1};
         double lo[3] = {std::min({a.x, b.x, c.x}) - delta / 2, std::min({a.y, b.y, c.y}) - delta / 2, slab - 0.25};
         double hi[3] = {std::max({a.x, b.x, c.x}) + delta / 2, std::max({a.y, b.y, c.y}) + delta / 2, slab + 0.25};
-        if (x.facing > 0) { ub.emplace_back(lo, hi, ups.size()); ups.push_back(x); }
-        else { db.emplace_back(lo, hi, downs.size()); downs.push_back(x); }
+        const std::size_t g = static_cast<std::size_t>(slab) % groups;
+        if (x.facing > 0) { ub[g].emplace_back(lo, hi, ups[g].size()); ups[g].push_back(x); }
+        else { db[g].emplace_back(lo, hi, downs[g].size()); downs[g].push_back(x); }
       }
     }
-    std::size_t calls = 0;
-    CGAL::box_intersection_d(ub.begin(), ub.end(), db.begin(), db.end(), [&](const Box& x, const Box& y) {
-      if (++calls % 65536 == 0) progress.throw_if_cancelled();
-      const Tri& u = ups[x.info()];
-      const Tri& d = downs[y.info()];
-      if (u.mesh == d.mesh) return;
-      auto foot = [&](const Tri& q) {
-        const Work& w = work[q.mesh];
-        std::array<Vec2, 3> f;
-        for (int i = 0; i < 3; ++i) f[i] = {w.pos[w.tri[q.t][i]].x, w.pos[w.tri[q.t][i]].y};
-        return f;
-      };
-      if (footprint_distance(foot(u), foot(d)) < delta) zone.push_back({u, d});
-    });
+    std::vector<std::vector<std::pair<Tri, Tri>>> found(groups);
+    Progress quiet;
+    quiet.follow_cancellation_of(&progress);
+    parallel_for(groups, 0, [&](std::size_t g) {
+      std::size_t calls = 0;
+      CGAL::box_intersection_d(ub[g].begin(), ub[g].end(), db[g].begin(), db[g].end(), [&](const Box& x, const Box& y) {
+        if (++calls % 65536 == 0) quiet.throw_if_cancelled();
+        const Tri& u = ups[g][x.info()];
+        const Tri& d = downs[g][y.info()];
+        if (u.mesh == d.mesh) return;
+        auto foot = [&](const Tri& q) {
+          const Work& w = work[q.mesh];
+          std::array<Vec2, 3> f;
+          for (int i = 0; i < 3; ++i) f[i] = {w.pos[w.tri[q.t][i]].x, w.pos[w.tri[q.t][i]].y};
+          return f;
+        };
+        if (footprint_distance(foot(u), foot(d)) < delta) found[g].push_back({u, d});
+      });
+    }, quiet);
+    for (auto& f : found) zone.insert(zone.end(), f.begin(), f.end());
     std::sort(zone.begin(), zone.end(), [](const auto& p, const auto& q) {
       return std::tie(p.first.mesh, p.first.t, p.second.mesh, p.second.t) <
              std::tie(q.first.mesh, q.first.t, q.second.mesh, q.second.t);
