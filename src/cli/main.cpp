@@ -535,7 +535,7 @@ int main(int argc, char** argv) {
         if (!o.certified())
           summary += "  not certified: " + o.name + ": " + o.first_problem() + "\n";
       summary += "wrote: info.json, series/" + s.name + ".ser (RECONSTRUCT copy), surfaces.obj, report.json, report.csv\n";
-      summary += "not yet in this release: intersection-free forests with a gap between objects, cable models, MCell export\n";
+      summary += "not yet in this release: a guaranteed gap between objects next to section planes (curate and reconstruct --curate --separate do the rest), cable models, MCell export\n";
       write_file(fs::path(pipe_out) / "summary.txt", summary);
       std::cout << summary;
     }
