@@ -21,6 +21,7 @@
 #include <limits>
 #include <map>
 #include <numeric>
+#include <tuple>
 #include <set>
 #include <sstream>
 #include <unordered_map>
@@ -123,16 +124,25 @@ PairMap close_pairs(const std::vector<ObjectOnSection>& objs, double delta) {
     r.extend(s.a); r.extend(s.b); r.extend(t.a); r.extend(t.b);
     p.rects.push_back(r);
   });
-  // Nesting with no outline close: one vertex of each decides (the outlines do not meet).
+  // Nesting with no outline close: one vertex of each ring decides (the outlines do not meet).
+  // Every ring counts: an object of many small pieces (microtubule dots) may have some inside
+  // another object and some outside.
+  auto ring_box = [](const Ring& r) {
+    Box2 b;
+    for (const Vec2& v : r) b.extend(v);
+    return b;
+  };
   for (std::size_t i = 0; i < objs.size(); ++i)
     for (std::size_t j = i + 1; j < objs.size(); ++j) {
       if (!objs[i].box.overlaps(objs[j].box) || pairs.count({i, j})) continue;
-      const bool i_in_j = inside_region(objs[i].rings.front().front(), objs[j].rings);
-      const bool j_in_i = !i_in_j && inside_region(objs[j].rings.front().front(), objs[i].rings);
-      if (!i_in_j && !j_in_i) continue;
+      std::vector<Box2> inner;
+      for (const auto& [x, y] : {std::pair<std::size_t, std::size_t>{i, j}, {j, i}})
+        for (const Ring& r : objs[x].rings)
+          if (ring_box(r).overlaps(objs[y].box) && inside_region(r.front(), objs[y].rings)) inner.push_back(ring_box(r));
+      if (inner.empty()) continue;
       PairInfo& p = pairs[{i, j}];
       p.d2 = 0;
-      p.rects.push_back(i_in_j ? objs[i].box : objs[j].box);
+      p.rects = std::move(inner);
     }
   return pairs;
 }
@@ -457,7 +467,28 @@ SectionOutcome curate_section(const Section& section, const std::vector<std::str
   // pairs are then δ apart and leave the symmetric split below.
   std::vector<std::vector<std::string>> holes_for(objs.size()), inside_of(objs.size());
   {
-    std::map<std::size_t, std::vector<std::size_t>> nested_in_container;  // container -> nested
+    // container -> (nested object, its nested piece); decided piece by piece (an object traced as
+    // many separate pieces may have some inside another object and some outside)
+    struct NestedPiece {
+      std::size_t object;
+      cl::Paths piece;
+      Vec2 origin;  // of the frame the piece is in
+    };
+    std::map<std::size_t, std::vector<NestedPiece>> nested_in_container;
+    auto pieces_of = [](const cl::Paths& region) {
+      cl::Clipper c;
+      c.AddPaths(region, cl::ptSubject, true);
+      cl::PolyTree tree;
+      c.Execute(cl::ctUnion, tree, cl::pftNonZero, cl::pftNonZero);
+      std::vector<cl::Paths> out;
+      for (cl::PolyNode* n = tree.GetFirst(); n; n = n->GetNext()) {
+        if (n->IsHole()) continue;
+        cl::Paths piece{n->Contour};
+        for (const cl::PolyNode* h : n->Childs) piece.push_back(h->Contour);
+        out.push_back(std::move(piece));
+      }
+      return out;
+    };
     for (const auto& [pq, info] : pairs) {
       const std::size_t a = pq.first, b = pq.second;
       if (!objs[a].box.overlaps(objs[b].box)) continue;
@@ -468,18 +499,41 @@ SectionOutcome curate_section(const Section& section, const std::vector<std::str
       if (A <= 0) continue;
       ++out.overlapping_pairs;
       const double aa = area(Ra), ab = area(Rb);
-      // the smaller is nested (on equal areas, a duplicate trace, the name that sorts first)
-      const bool a_small = aa < ab || (aa == ab && objs[a].object < objs[b].object);
-      const std::size_t small = a_small ? a : b, big = a_small ? b : a;
-      if (A > options.nested_fraction * std::min(aa, ab)) nested_in_container[big].push_back(small);
+      // Each piece of one object mostly inside the other, and smaller than it, is nested (on equal
+      // areas, a duplicate trace, the name that sorts first keeps it).
+      for (const auto& [x, y, ax, ay] : {std::tuple<std::size_t, std::size_t, const cl::Paths*, const cl::Paths*>{a, b, &Ra, &Rb},
+                                         {b, a, &Rb, &Ra}}) {
+        const double total_x = x == a ? aa : ab, total_y = x == a ? ab : aa;
+        for (cl::Paths& piece : pieces_of(*ax)) {
+          const double ap = area(piece);
+          if (ap <= 0) continue;
+          const bool smaller = ap < total_y || (ap == total_y && total_x == total_y && objs[x].object < objs[y].object);
+          if (!smaller) continue;
+          if (area(boolean(cl::ctIntersection, piece, *ay)) > options.nested_fraction * ap)
+            nested_in_container[y].push_back({x, std::move(piece), f.origin});
+        }
+      }
     }
     for (auto& [big, smalls] : nested_in_container) {
       Frame f = section_frame;
       f.origin = objs[big].box.lo;
       cl::Paths Rb = region_of(objs[big].rings, f);
+      // The pieces were found in the frame of the pair's first object: take them back to world
+      // coordinates and into this frame.
       std::vector<cl::Paths> holes;
       std::vector<const cl::Paths*> hp;
-      for (std::size_t sm : smalls) holes.push_back(dilate(region_of(objs[sm].rings, f), dunits + margin, true, arc, nullptr, 32));
+      for (const NestedPiece& np : smalls) {
+        const cl::Paths& piece = np.piece;
+        Frame g = section_frame;
+        g.origin = np.origin;
+        cl::Paths moved;
+        for (const cl::Path& path : piece) {
+          cl::Path q;
+          for (const cl::IntPoint& v : path) q.push_back(f.to_int(g.to_world(v)));
+          moved.push_back(std::move(q));
+        }
+        holes.push_back(dilate(moved, dunits + margin + 2, true, arc, nullptr, 32));
+      }
       for (const cl::Paths& h : holes) hp.push_back(&h);
       cl::Clipper c;
       c.PreserveCollinear(true);
@@ -496,7 +550,9 @@ SectionOutcome curate_section(const Section& section, const std::vector<std::str
       objs[big].box = Box2();
       for (const Ring& r : objs[big].rings)
         for (const Vec2& v : r) objs[big].box.extend(v);
-      for (std::size_t sm : smalls) {
+      std::set<std::size_t> nested_objects;
+      for (const NestedPiece& np : smalls) nested_objects.insert(np.object);
+      for (std::size_t sm : nested_objects) {
         ++out.nested_pairs;
         holes_for[big].push_back(name_of(sm));
         inside_of[sm].push_back(name_of(big));

@@ -304,3 +304,28 @@ TEST(Curation, RealSeriesEndSeparated) {
   EXPECT_GT(r.close_pairs, 100u) << "real tracings overlap";
   expect_separated(r, "excel");
 }
+
+TEST(Curation, EveryPieceOfAManyPieceObjectIsCheckedForNesting) {
+  // Microtubule dots traced as one object: the first dot lies outside the dendrite, the second
+  // inside it with its outline far from the dendrite's. Only the first ring was tested once, and
+  // the inner dot was left overlapping the dendrite (excel D07 / D07_MT_High, section 199).
+  OneSection in;
+  in.contours = {{"dendrite", circle(0, 0, 1, 80)}, {"dots", circle(1.5, 0, 0.05, 16)}, {"dots", circle(0.2, 0.1, 0.05, 16)}};
+  const CurationResult r = run(in.series());
+  expect_separated(r, "dots");
+  EXPECT_GE(r.close_pairs, 1u);
+  // The dendrite no longer covers the inner dot's centre.
+  const auto& cs = r.series.sections.front().contours;
+  bool inside = false;
+  for (const Contour& c : cs)
+    if (c.name == "dendrite") {
+      const Vec2 p{0.2, 0.1};
+      bool in_ring = false;
+      const auto& q = c.points;
+      for (std::size_t k = 0, l = q.size() - 1; k < q.size(); l = k++)
+        if ((q[k].y > p.y) != (q[l].y > p.y) && p.x < (q[l].x - q[k].x) * (p.y - q[k].y) / (q[l].y - q[k].y) + q[k].x)
+          in_ring = !in_ring;
+      inside = inside != in_ring;
+    }
+  EXPECT_FALSE(inside);
+}
