@@ -1,8 +1,8 @@
 // 2-D curation: see curation.h for the construction and its guarantee.
 //
-// Polygon Booleans and offsets run in Clipper's integer coordinates (δ is 10^6 units), which are
-// exact and fast; offsets are made conservative by a margin of a few units beyond Clipper's arc
-// tolerance, and vertices of the input are mapped back to their original doubles, so untouched
+// Polygon Booleans run in Clipper's integer coordinates (δ is 10^6 units), which are exact and
+// fast; dilations are unions of convex polygonal stadiums made conservative by a margin of a few
+// units, and vertices of the input are mapped back to their original doubles, so untouched
 // stretches of a contour keep their points exactly. Distances are decided by CGAL (filtered
 // doubles, exact arithmetic within 1e-9 of δ).
 #include "algo/curation.h"
@@ -15,15 +15,12 @@
 
 #include <algorithm>
 #include <chrono>
-#include <cstdio>
-#include <cstdlib>
 #include <cmath>
 #include <limits>
 #include <map>
 #include <numeric>
 #include <tuple>
 #include <set>
-#include <sstream>
 #include <unordered_map>
 
 #include "algo/predicates.h"
@@ -278,15 +275,16 @@ cl::Path simplified(const cl::Path& p, double tolerance) {
 }
 
 // The region X dilated by r (units): X together with the stadium of every boundary edge, each
-// stadium the Minkowski sum of the edge with a regular 12-gon that circumscribes the disc of
-// radius r (superset = true: the result contains X ⊕ r) or is inscribed in it (superset = false:
-// the result lies inside X ⊕ r). Boundaries are first simplified within `simplify` units, which
-// the radius absorbs. Built from convex pieces and one union, so holes of X can never cancel
+// stadium the Minkowski sum of the edge with a regular polygon of `sides` sides that
+// circumscribes the disc of radius r (superset = true: the result contains X ⊕ r) or is
+// inscribed in it (superset = false: the result lies inside X ⊕ r). Boundaries are first
+// simplified within `simplify` units, which the radius absorbs. only_near: the result needs to
+// be right only within these boxes (edges whose stadium cannot reach them are left out). Built from convex pieces and one union, so holes of X can never cancel
 // coverage. (Clipper's own offsetting is not used: on real traces it left false holes in the
 // dilation of regions with many small holes, even one component at a time, which let two
 // objects end 0.6 % closer than δ on excel section 69.)
-cl::Paths dilate_stadiums(const cl::Paths& X, double r, bool superset, double simplify,
-                          const std::vector<IBox>* only_near, int kSides) {
+cl::Paths dilate(const cl::Paths& X, double r, bool superset, double simplify,
+                 const std::vector<IBox>* only_near = nullptr, int kSides = 12) {
   if (X.empty() || r <= 0) return X;
   constexpr double pi = 3.14159265358979323846;
   double radius = superset ? (r + simplify) / std::cos(pi / kSides) + 2 : r - simplify - 2;
@@ -347,15 +345,6 @@ cl::Paths dilate_stadiums(const cl::Paths& X, double r, bool superset, double si
   cl::Paths out;
   c.Execute(cl::ctUnion, out, cl::pftNonZero, cl::pftNonZero);
   return out;
-}
-
-// X dilated by r (units), a superset or a subset of X ⊕ r as asked; only_near: the result needs
-// to be right only within these boxes (edges whose stadium cannot reach them are left out).
-// Boundaries are simplified within `tolerance`, which the radius absorbs; the discs are regular
-// polygons of `sides` sides.
-cl::Paths dilate(const cl::Paths& X, double r, bool superset, double tolerance,
-                 const std::vector<IBox>* only_near = nullptr, int sides = 12) {
-  return dilate_stadiums(X, r, superset, tolerance, only_near, sides);
 }
 
 double area(const cl::Paths& p) {
@@ -421,6 +410,20 @@ std::vector<Ring> rings_of(const cl::PolyTree& tree, const Frame& frame, double 
   return out;
 }
 
+// The strictly simple rings of `subject` minus `cut` (of `subject` alone when `cut` is empty),
+// pieces smaller than min_area dropped (counted in `dropped`).
+std::vector<Ring> simple_rings(const cl::Paths& subject, const cl::Paths& cut, const Frame& frame,
+                               double min_area_units, std::size_t& dropped) {
+  cl::Clipper c;
+  c.PreserveCollinear(true);
+  c.StrictlySimple(true);
+  c.AddPaths(subject, cl::ptSubject, true);
+  if (!cut.empty()) c.AddPaths(cut, cl::ptClip, true);
+  cl::PolyTree tree;
+  c.Execute(cut.empty() ? cl::ctUnion : cl::ctDifference, tree, cl::pftNonZero, cl::pftNonZero);
+  return rings_of(tree, frame, min_area_units, dropped);
+}
+
 bool same_rings(const std::vector<Ring>& cleaned, const std::vector<const Contour*>& originals) {
   if (cleaned.size() != originals.size()) return false;
   std::vector<bool> used(originals.size(), false);
@@ -469,10 +472,16 @@ SectionOutcome curate_section(const Section& section, const std::vector<std::str
   {
     // container -> (nested object, its nested piece); decided piece by piece (an object traced as
     // many separate pieces may have some inside another object and some outside)
+    // One frame for the whole pass, so that pieces can go from pair to container as they are.
+    Frame frame = section_frame;
+    {
+      Box2 b;
+      for (const ObjectOnSection& o : objs) b.extend(o.box);
+      if (!b.empty()) frame.origin = Vec2{0.5 * (b.lo.x + b.hi.x), 0.5 * (b.lo.y + b.hi.y)};
+    }
     struct NestedPiece {
       std::size_t object;
       cl::Paths piece;
-      Vec2 origin;  // of the frame the piece is in
     };
     std::map<std::size_t, std::vector<NestedPiece>> nested_in_container;
     auto pieces_of = [](const cl::Paths& region) {
@@ -492,9 +501,7 @@ SectionOutcome curate_section(const Section& section, const std::vector<std::str
     for (const auto& [pq, info] : pairs) {
       const std::size_t a = pq.first, b = pq.second;
       if (!objs[a].box.overlaps(objs[b].box)) continue;
-      Frame f = section_frame;
-      f.origin = objs[a].box.lo;
-      const cl::Paths Ra = region_of(objs[a].rings, f), Rb = region_of(objs[b].rings, f);
+      const cl::Paths Ra = region_of(objs[a].rings, frame), Rb = region_of(objs[b].rings, frame);
       const double A = area(boolean(cl::ctIntersection, Ra, Rb));
       if (A <= 0) continue;
       ++out.overlapping_pairs;
@@ -510,40 +517,18 @@ SectionOutcome curate_section(const Section& section, const std::vector<std::str
           const bool smaller = ap < total_y || (ap == total_y && total_x == total_y && objs[x].object < objs[y].object);
           if (!smaller) continue;
           if (area(boolean(cl::ctIntersection, piece, *ay)) > options.nested_fraction * ap)
-            nested_in_container[y].push_back({x, std::move(piece), f.origin});
+            nested_in_container[y].push_back({x, std::move(piece)});
         }
       }
     }
     for (auto& [big, smalls] : nested_in_container) {
-      Frame f = section_frame;
-      f.origin = objs[big].box.lo;
-      cl::Paths Rb = region_of(objs[big].rings, f);
-      // The pieces were found in the frame of the pair's first object: take them back to world
-      // coordinates and into this frame.
+      const cl::Paths Rb = region_of(objs[big].rings, frame);
       std::vector<cl::Paths> holes;
       std::vector<const cl::Paths*> hp;
-      for (const NestedPiece& np : smalls) {
-        const cl::Paths& piece = np.piece;
-        Frame g = section_frame;
-        g.origin = np.origin;
-        cl::Paths moved;
-        for (const cl::Path& path : piece) {
-          cl::Path q;
-          for (const cl::IntPoint& v : path) q.push_back(f.to_int(g.to_world(v)));
-          moved.push_back(std::move(q));
-        }
-        holes.push_back(dilate(moved, dunits + margin + 2, true, arc, nullptr, 32));
-      }
+      for (const NestedPiece& np : smalls) holes.push_back(dilate(np.piece, dunits + margin + 2, true, arc, nullptr, 32));
       for (const cl::Paths& h : holes) hp.push_back(&h);
-      cl::Clipper c;
-      c.PreserveCollinear(true);
-      c.StrictlySimple(true);
-      c.AddPaths(Rb, cl::ptSubject, true);
-      c.AddPaths(unite(hp), cl::ptClip, true);
-      cl::PolyTree tree;
-      c.Execute(cl::ctDifference, tree, cl::pftNonZero, cl::pftNonZero);
       std::size_t dropped = 0;
-      objs[big].rings = rings_of(tree, f, min_piece, dropped);
+      objs[big].rings = simple_rings(Rb, unite(hp), frame, min_piece, dropped);
       if (dropped)
         out.warnings.push_back(where + ": '" + name_of(big) + "' lost " + std::to_string(dropped) +
                                " piece(s) smaller than the minimum piece area around the objects nested in it");
@@ -637,14 +622,8 @@ SectionOutcome curate_section(const Section& section, const std::vector<std::str
     // Rewritten as cleaned: normalised through Clipper so holes are clockwise.
     Frame f = section_frame;
     f.origin = objs[i].box.lo;
-    cl::Clipper c;
-    c.PreserveCollinear(true);
-    c.StrictlySimple(true);
-    c.AddPaths(region_of(objs[i].rings, f), cl::ptSubject, true);
-    cl::PolyTree tree;
-    c.Execute(cl::ctUnion, tree, cl::pftNonZero, cl::pftNonZero);
     std::size_t dropped = 0;
-    record(i, rings_of(tree, f, 0, dropped), false, 0);
+    record(i, simple_rings(region_of(objs[i].rings, f), {}, f, 0, dropped), false, 0);
   }
 
   for (const auto& [r0, members] : clusters) {
@@ -661,7 +640,7 @@ SectionOutcome curate_section(const Section& section, const std::vector<std::str
     for (std::size_t m = 0; m < M; ++m) local[members[m]] = m;
     std::vector<std::vector<std::size_t>> neighbours(M);
     std::vector<std::vector<bool>> overlap(M, std::vector<bool>(M, false));
-    std::vector<cl::Path> window_rects;
+    cl::Paths window_rects;
     const cl::cInt pad = static_cast<cl::cInt>(dunits);
     double overlap_reach = 0;  // half the smallest side of the largest overlap box, units
     for (const auto& [pq, info] : pairs) {
@@ -693,24 +672,14 @@ SectionOutcome curate_section(const Section& section, const std::vector<std::str
     }
 
     // The window where cells matter, and a wider one from which fronts may come.
-    cl::Paths window;
-    {
-      cl::Clipper c;
-      c.AddPaths(window_rects, cl::ptSubject, true);
-      c.Execute(cl::ctUnion, window, cl::pftNonZero, cl::pftNonZero);
-    }
+    const cl::Paths window = unite({&window_rects});
     const double reach = 3 * dunits + overlap_reach;
-    std::vector<cl::Path> wide_rects;
+    cl::Paths wide_rects;
     for (const cl::Path& r : window_rects) {
       const auto w = static_cast<cl::cInt>(reach);
       wide_rects.push_back(rectangle(r[0].X - w, r[0].Y - w, r[2].X + w, r[2].Y + w));
     }
-    cl::Paths wide;
-    {
-      cl::Clipper c;
-      c.AddPaths(wide_rects, cl::ptSubject, true);
-      c.Execute(cl::ctUnion, wide, cl::pftNonZero, cl::pftNonZero);
-    }
+    const cl::Paths wide = unite({&wide_rects});
     std::vector<cl::Paths> Ew(M);
     for (std::size_t m = 0; m < M; ++m) Ew[m] = boolean(cl::ctIntersection, E[m], wide);
     std::vector<const cl::Paths*> all_R;
@@ -779,15 +748,8 @@ SectionOutcome curate_section(const Section& section, const std::vector<std::str
       const bool trimmed = !boolean(cl::ctIntersection, R[m], cut).empty();
       const std::size_t i = members[m];
       if (!trimmed && !holed[i] && same_rings(cleaned_objs[i].rings, originals[i])) continue;
-      cl::Clipper c;
-      c.PreserveCollinear(true);
-      c.StrictlySimple(true);
-      c.AddPaths(R[m], cl::ptSubject, true);
-      if (trimmed) c.AddPaths(cut, cl::ptClip, true);
-      cl::PolyTree tree;
-      c.Execute(trimmed ? cl::ctDifference : cl::ctUnion, tree, cl::pftNonZero, cl::pftNonZero);
       std::size_t dropped = 0;
-      std::vector<Ring> rings = rings_of(tree, frame, min_piece, dropped);
+      std::vector<Ring> rings = simple_rings(R[m], trimmed ? cut : cl::Paths{}, frame, min_piece, dropped);
       record(i, std::move(rings), trimmed, dropped);
     }
   }
