@@ -62,6 +62,7 @@ ReconstructResult reconstruct(const Series& series, const ReconstructOptions& op
   progress.set_total_weight((options.curation ? 1.2 : 1.0) + (options.separation_delta > 0 ? 0.6 : 0.0));
   Series chosen = select(series, options);
   result.sections_used = chosen.sections.size();
+  result.select_seconds = seconds_since(t0);
   if (options.curation) {
     auto tc = std::chrono::steady_clock::now();
     CurationOptions co = *options.curation;
@@ -80,7 +81,6 @@ ReconstructResult reconstruct(const Series& series, const ReconstructOptions& op
       for (const Contour& c : s.contours)
         if (seen.insert(c.name).second) names.push_back(c.name);
   }
-  result.select_seconds = seconds_since(t0);
   // Names that differ only by blanks, found once (not per pair of objects).
   std::map<std::string, std::vector<std::string>> by_trimmed;
   for (const std::string& n : names) by_trimmed[trim_blanks(n)].push_back(n);
@@ -91,6 +91,7 @@ ReconstructResult reconstruct(const Series& series, const ReconstructOptions& op
   const std::size_t threads = parallel_threads(names.size(), options.threads);
   progress.begin_stage("Reconstructing " + std::to_string(names.size()) + " objects", 1.0);
   const bool separate = options.separation_delta > 0;
+  std::vector<SectionOutlines> kept_outlines(separate ? names.size() : 0);
   auto certify_one = [&](std::size_t k, const SectionOutlines& outlines) {
     ObjectReport& r = reports[k];
     if (!options.certify || r.tiled.failed) return;
@@ -109,7 +110,7 @@ ReconstructResult reconstruct(const Series& series, const ReconstructOptions& op
     Progress inner;  // per-object stages are not shown; cancelling the run cancels them
     inner.follow_cancellation_of(&progress);
     auto t1 = std::chrono::steady_clock::now();
-    const SectionOutlines outlines = clean_outlines(chosen, name);  // for the tiler and the check
+    SectionOutlines outlines = clean_outlines(chosen, name);  // for the tiler and the check
     r.tiled = tile_object(chosen, name, outlines, options.tiler, inner);
     for (const std::string& other : by_trimmed[trim_blanks(name)])
       if (other != name)
@@ -117,7 +118,8 @@ ReconstructResult reconstruct(const Series& series, const ReconstructOptions& op
                                    "', has the same name but for blanks; the two are reconstructed "
                                    "separately (rename one to merge them)");
     r.tile_seconds = seconds_since(t1);
-    if (!separate) certify_one(k, outlines);
+    if (separate) kept_outlines[k] = std::move(outlines);  // certified after the separation
+    else certify_one(k, outlines);
   };
   parallel_for(names.size(), threads, reconstruct_one, progress);
   progress.throw_if_cancelled();
@@ -139,7 +141,7 @@ ReconstructResult reconstruct(const Series& series, const ReconstructOptions& op
     result.separation = separate_forest(meshes, so, inner);
     for (std::size_t i = 0; i < slot.size(); ++i) reports[slot[i]].tiled.mesh = std::move(meshes[i]);
     progress.begin_stage("Certifying " + std::to_string(names.size()) + " objects", 0.3);
-    parallel_for(names.size(), threads, [&](std::size_t k) { certify_one(k, clean_outlines(chosen, names[k])); }, progress);
+    parallel_for(names.size(), threads, [&](std::size_t k) { certify_one(k, kept_outlines[k]); }, progress);
     progress.throw_if_cancelled();
   }
   for (ObjectReport& r : reports) {
