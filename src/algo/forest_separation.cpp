@@ -24,7 +24,7 @@ struct Work {
   std::vector<Vec3> pos;
   std::vector<std::array<std::uint32_t, 3>> tri;
   std::vector<bool> on_plane;
-  std::vector<double> ceiling, floor;
+  std::vector<double> ceiling, floor;  // clamps, sized once the splits are done
   std::unordered_map<std::uint64_t, std::vector<std::uint32_t>> edges;  // edge -> triangles
   std::vector<std::uint32_t> root;  // for triangles made this round: the triangle they came from
   std::uint32_t round_start = 0;    // first triangle index made this round
@@ -49,8 +49,6 @@ struct Work {
     const auto m = static_cast<std::uint32_t>(pos.size());
     pos.push_back(0.5 * (pos[a] + pos[b]));
     on_plane.push_back(std::binary_search(planes.begin(), planes.end(), pos.back().z));
-    ceiling.push_back(kInf);
-    floor.push_back(-kInf);
     edges.erase(key(a, b));
     for (std::uint32_t t : ts) {
       auto f = tri[t];
