@@ -260,14 +260,7 @@ void MainWindow::open_path(const QString& path, std::function<void()> then) {
   tasks_->run(tr("Opening %1").arg(QFileInfo(path).fileName()),
               [result, p](Progress& progress) { *result = read_any(p, progress); },
               [this, result, path, then](const QString& error) {
-                if (error == "cancelled") {
-                  status_->setText(tr("Opening cancelled; nothing changed"));
-                  return;
-                }
-                if (!error.isEmpty()) {
-                  QMessageBox::warning(this, tr("Cannot open"), error);
-                  return;
-                }
+                if (ended_without_result(error, tr("Opening cancelled; nothing changed"), tr("Cannot open"))) return;
                 doc_.reset(std::move(*result));
                 QSettings settings;
                 QStringList recent = settings.value("recent").toStringList();
@@ -292,14 +285,7 @@ void MainWindow::reconstruct_surfaces(std::function<void()> then) {
                 *result = ops::reconstruct(*snapshot->series, ops::ReconstructOptions{}, progress);
               },
               [this, result, then](const QString& error) {
-                if (error == "cancelled") {
-                  status_->setText(tr("Reconstruction cancelled; nothing changed"));
-                  return;
-                }
-                if (!error.isEmpty()) {
-                  QMessageBox::warning(this, tr("Reconstruction failed"), error);
-                  return;
-                }
+                if (ended_without_result(error, tr("Reconstruction cancelled; nothing changed"), tr("Reconstruction failed"))) return;
                 DocumentState next = doc_.state();
                 std::map<std::string, const ops::ObjectReport*> by_name;
                 for (const auto& r : result->objects) by_name[r.name] = &r;
@@ -342,14 +328,7 @@ void MainWindow::curate_contours(double delta, std::function<void()> then) {
                 *result = curate(*snapshot->series, o, progress);
               },
               [this, result, delta, then](const QString& error) {
-                if (error == "cancelled") {
-                  status_->setText(tr("Curation cancelled; nothing changed"));
-                  return;
-                }
-                if (!error.isEmpty()) {
-                  QMessageBox::warning(this, tr("Curation failed"), error);
-                  return;
-                }
+                if (ended_without_result(error, tr("Curation cancelled; nothing changed"), tr("Curation failed"))) return;
                 // Objects keep their id, colour and visibility by name; the surfaces of objects
                 // whose contours changed no longer match them and are dropped.
                 std::set<std::string> changed;
@@ -384,6 +363,19 @@ void MainWindow::curate_contours(double delta, std::function<void()> then) {
                 status_->setText(QString::fromStdString(summary) + tr(" (Edit > Undo restores the contours)"));
                 if (then) then();
               });
+}
+
+bool MainWindow::ended_without_result(const QString& error, const QString& when_cancelled,
+                                      const QString& failure_title) {
+  if (error == "cancelled") {
+    status_->setText(when_cancelled);
+    return true;
+  }
+  if (!error.isEmpty()) {
+    QMessageBox::warning(this, failure_title, error);
+    return true;
+  }
+  return false;
 }
 
 void MainWindow::refresh_recent_menu() {

@@ -47,6 +47,9 @@ class MainWindow : public QMainWindow {
 
  private:
   void build_menus();
+  /// After a background task: a cancellation goes to the status bar, an error to a message box;
+  /// true when either happened (the task left no result).
+  bool ended_without_result(const QString& error, const QString& when_cancelled, const QString& failure_title);
   void on_document_changed(std::uint32_t mask);
   void refresh_object_list();
   void refresh_recent_menu();
