@@ -25,6 +25,7 @@ add_library(um_io STATIC
   io/label_polygons.cpp
   io/read_any.cpp
   io/mesh_io.cpp
+  io/mdl_io.cpp
 )
 target_link_libraries(um_io PUBLIC um_core
   PRIVATE pugixml::pugixml nlohmann_json::nlohmann_json ZLIB::ZLIB TIFF::TIFF
@@ -44,6 +45,7 @@ add_library(um_algo STATIC
   algo/tiler.cpp
   algo/curation.cpp
   algo/forest_separation.cpp
+  algo/contact_regions.cpp
 )
 # Clipper (libpolyclipping-dev): integer polygon Booleans and offsets for the 2-D curation.
 find_library(POLYCLIPPING_LIBRARY polyclipping REQUIRED)
@@ -54,6 +56,7 @@ add_library(um_ops STATIC
   ops/info.cpp
   ops/reconstruct.cpp
   ops/curate.cpp
+  ops/export.cpp
 )
 target_link_libraries(um_ops PUBLIC um_core um_algo PRIVATE nlohmann_json::nlohmann_json)
 

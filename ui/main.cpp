@@ -31,6 +31,12 @@ int main(int argc, char** argv) {
   QCommandLineOption csv("measurements-csv", "With --screenshot: also write the Measurements panel as CSV.", "csv");
   parser.addOption(csv);
   parser.addOption(reconstruct);
+  QCommandLineOption export_dir("export", "After --reconstruct: export the surfaces into this folder (as File > Export surfaces).", "dir");
+  QCommandLineOption export_format("export-format", "Format for --export: mdl, obj, obj1 (one file), off, ply, stl.", "format", "mdl");
+  QCommandLineOption contact("contact-distance", "Contact distance for --export mdl, series units.", "d", "0.03");
+  parser.addOption(export_dir);
+  parser.addOption(export_format);
+  parser.addOption(contact);
   parser.addOption(screenshot);
   parser.addOption(section);
   parser.process(app);
@@ -45,7 +51,10 @@ int main(int argc, char** argv) {
     const double curate_delta = parser.isSet(curate_opt) ? parser.value(curate_opt).toDouble() : 0.0;
     const QString chosen = parser.value(select);
     const QString csv_path = parser.value(csv);
-    window.open_path(args.front(), [&window, first, shot, rec, chosen, csv_path, curate_delta] {
+    const QString exp_dir = parser.value(export_dir), exp_format = parser.value(export_format);
+    const double contact_distance = parser.value(contact).toDouble();
+    window.open_path(args.front(), [&window, first, shot, rec, chosen, csv_path, curate_delta, exp_dir, exp_format,
+                                    contact_distance] {
       window.go_to_section(first);
       auto finish = [&window, shot, chosen, csv_path] {
         if (!chosen.isEmpty()) window.select_object(chosen);
@@ -64,8 +73,12 @@ int main(int argc, char** argv) {
             QApplication::exit(ok ? 0 : 1);
           });
       };
-      auto after_curation = [&window, rec, finish] {
-        if (rec) window.reconstruct_surfaces(finish);
+      auto after_reconstruction = [&window, finish, exp_dir, exp_format, contact_distance] {
+        if (!exp_dir.isEmpty()) window.export_surfaces(exp_dir, exp_format, contact_distance, finish);
+        else finish();
+      };
+      auto after_curation = [&window, rec, finish, after_reconstruction] {
+        if (rec) window.reconstruct_surfaces(after_reconstruction);
         else finish();
       };
       if (curate_delta > 0) window.curate_contours(curate_delta, after_curation);

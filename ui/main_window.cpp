@@ -1,6 +1,11 @@
 #include "main_window.h"
 
 #include <QAction>
+#include <QComboBox>
+#include <QDialog>
+#include <QDialogButtonBox>
+#include <QDoubleSpinBox>
+#include <QFormLayout>
 #include <QVBoxLayout>
 #include <QPushButton>
 #include <QFile>
@@ -35,7 +40,10 @@
 #include <set>
 
 #include "io/readers.h"
+#include "io/mdl_io.h"
+#include "io/text_scan.h"
 #include "ops/curate.h"
+#include "ops/export.h"
 #include "ops/info.h"
 #include "ops/reconstruct.h"
 #include "section_view.h"
@@ -209,6 +217,8 @@ void MainWindow::build_menus() {
   open->setShortcut(QKeySequence::Open);
   recent_menu_ = file->addMenu(tr("Open &Recent"));
   refresh_recent_menu();
+  file->addAction(tr("&Export surfaces..."), this, [this] { ask_and_export(); },
+                  QKeySequence(Qt::CTRL | Qt::Key_E));
   file->addSeparator();
   QAction* quit = file->addAction(tr("&Quit"), qApp, &QApplication::closeAllWindows);
   quit->setShortcut(QKeySequence::Quit);
@@ -361,6 +371,86 @@ void MainWindow::curate_contours(double delta, std::function<void()> then) {
                 const std::string summary = ops::curation_summary(*result, delta);
                 std::fprintf(stderr, "%s\n", summary.c_str());
                 status_->setText(QString::fromStdString(summary) + tr(" (Edit > Undo restores the contours)"));
+                if (then) then();
+              });
+}
+
+void MainWindow::ask_and_export() {
+  std::size_t with_mesh = 0;
+  for (const auto& [id, o] : doc_.state().objects)
+    if (o->mesh) ++with_mesh;
+  if (with_mesh == 0) {
+    QMessageBox::information(this, tr("Export surfaces"), tr("No object has a surface yet: use Surfaces > Reconstruct first."));
+    return;
+  }
+  const double scale = microns_per_unit(doc_.series().units);
+  QDialog dialog(this);
+  dialog.setWindowTitle(tr("Export surfaces"));
+  auto* form = new QFormLayout(&dialog);
+  auto* format = new QComboBox(&dialog);
+  format->addItem(tr("MCell model (MDL) with contact regions"), "mdl");
+  format->addItem(tr("OBJ, one file per object"), "obj");
+  format->addItem(tr("OBJ, all objects in one file"), "obj1");
+  format->addItem(tr("OFF, one file per object"), "off");
+  format->addItem(tr("PLY (binary), one file per object"), "ply");
+  format->addItem(tr("STL (binary), one file per object"), "stl");
+  form->addRow(tr("Format:"), format);
+  auto* contact = new QDoubleSpinBox(&dialog);
+  contact->setDecimals(4);
+  contact->setRange(0, 100);
+  contact->setSingleStep(0.005);
+  contact->setValue(scale > 0 ? 0.03 / scale : 0.03);
+  contact->setSuffix(" " + QString::fromStdString(doc_.series().units));
+  contact->setToolTip(tr("Triangles of each object within this distance of another become a region contact_A_B on both (0: none)"));
+  form->addRow(tr("Contact distance:"), contact);
+  QObject::connect(format, QOverload<int>::of(&QComboBox::currentIndexChanged), contact,
+                   [format, contact] { contact->setEnabled(format->currentData().toString() == "mdl"); });
+  auto* buttons = new QDialogButtonBox(QDialogButtonBox::Ok | QDialogButtonBox::Cancel, &dialog);
+  form->addRow(buttons);
+  QObject::connect(buttons, &QDialogButtonBox::accepted, &dialog, &QDialog::accept);
+  QObject::connect(buttons, &QDialogButtonBox::rejected, &dialog, &QDialog::reject);
+  if (dialog.exec() != QDialog::Accepted) return;
+  const QString dir = QFileDialog::getExistingDirectory(this, tr("Folder to export %1 surfaces into").arg(with_mesh));
+  if (dir.isEmpty()) return;
+  export_surfaces(dir, format->currentData().toString(), contact->value());
+}
+
+void MainWindow::export_surfaces(const QString& dir, const QString& format, double contact_distance,
+                                 std::function<void()> then) {
+  auto meshes = std::make_shared<std::vector<NamedMesh>>();
+  for (const auto& [id, o] : doc_.state().objects)
+    if (o->mesh) meshes->push_back({o->name, *o->mesh});
+  ops::ExportOptions eo;
+  eo.format = format == "obj1" ? "obj" : format.toStdString();
+  eo.single_file = format == "obj1";
+  if (eo.format == "mdl") {
+    const double scale = microns_per_unit(doc_.series().units);
+    if (scale <= 0) {
+      QMessageBox::warning(this, tr("Export surfaces"),
+                           tr("The series unit '%1' cannot be converted to the microns MCell uses.")
+                               .arg(QString::fromStdString(doc_.series().units)));
+      return;
+    }
+    eo.microns_per_unit = scale;
+    eo.contact_distance = contact_distance;
+    std::string d;
+    io::append_number(d, contact_distance * scale);
+    eo.header = "Written by the Ultramesh app from " + doc_.series().name + "\nLengths in microns. Regions contact_A_B: the "
+                "triangles of A within " + d + " microns of B, and of B within it of A.";
+  }
+  const std::string base = doc_.series().name.empty() ? "surfaces" : doc_.series().name;
+  auto result = std::make_shared<ops::ExportResult>();
+  const std::string out = dir.toStdString();
+  tasks_->run(tr("Exporting %1 surfaces").arg(meshes->size()),
+              [meshes, result, eo, out, base](Progress& progress) { *result = ops::export_meshes(*meshes, out, base, eo, progress); },
+              [this, result, meshes, dir, eo, then](const QString& error) {
+                if (ended_without_result(error, tr("Export cancelled"), tr("Export failed"))) return;
+                QString text = tr("Exported %1 surfaces to %2").arg(meshes->size()).arg(dir);
+                if (eo.format == "mdl") text += tr(" (MCell model, %1 contact regions)").arg(result->contacts.size());
+                if (!result->renamed.empty()) text += tr("; %1 names changed for the format").arg(result->renamed.size());
+                for (const std::string& r : result->renamed) std::fprintf(stderr, "note: renamed: %s\n", r.c_str());
+                std::fprintf(stderr, "%s\n", qPrintable(text));
+                status_->setText(text);
                 if (then) then();
               });
 }

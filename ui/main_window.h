@@ -35,6 +35,10 @@ class MainWindow : public QMainWindow {
   /// Curates the contours (2-D, every pair of objects at least delta apart on each section) in
   /// the background, as one undoable step; `then` runs after success.
   void curate_contours(double delta, std::function<void()> then = {});
+  /// Writes every object that has a surface into `dir` (ops::export_meshes: obj, off, ply,
+  /// stl, or an MCell model with contact regions) in the background; `then` runs after success.
+  void export_surfaces(const QString& dir, const QString& format, double contact_distance,
+                       std::function<void()> then = {});
   const Document& document() const { return doc_; }
   /// Selects the object of that name in the list (its measurements appear in their panel).
   void select_object(const QString& name);
@@ -47,6 +51,8 @@ class MainWindow : public QMainWindow {
 
  private:
   void build_menus();
+  /// File > Export surfaces: the format, the contact distance and the folder, then the export.
+  void ask_and_export();
   /// After a background task: a cancellation goes to the status bar, an error to a message box;
   /// true when either happened (the task left no result).
   bool ended_without_result(const QString& error, const QString& when_cancelled, const QString& failure_title);

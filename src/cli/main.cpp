@@ -20,9 +20,12 @@
 #include "algo/verify.h"
 #include "cli/console_progress.h"
 #include "core/errors.h"
+#include "io/mdl_io.h"
 #include "io/mesh_io.h"
+#include "io/text_scan.h"
 #include "io/readers.h"
 #include "ops/curate.h"
+#include "ops/export.h"
 #include "ops/info.h"
 #include "ops/reconstruct.h"
 
@@ -58,11 +61,42 @@ void parse_sections(const std::string& text, ops::ReconstructOptions& o) {
   o.last_section = std::stoi(text.substr(colon + 1));
 }
 
-void write_file(const fs::path& p, const std::string& text) {
-  std::ofstream f(p, std::ios::binary);
-  if (!f) throw IoError(p.string() + ": cannot create the file");
-  f << text;
-  if (!f) throw IoError(p.string() + ": write failed");
+
+std::string command_line(int argc, char** argv) {
+  std::string c = "ultramesh-cli";
+  for (int i = 1; i < argc; ++i) c += std::string(" ") + argv[i];
+  return c;
+}
+
+/// MDL options from the command line: the contact distance (default 0.03 microns in series
+/// units), the scale to microns from the series units, and a provenance header.
+void set_mdl_options(ops::ExportOptions& eo, double contact_distance, const std::string& units,
+                     double scale_override, const std::string& command) {
+  if (eo.format != "mdl") {
+    if (contact_distance >= 0) throw InvalidInput("", 0, "--contact-distance needs --format mdl");
+    if (scale_override > 0) throw InvalidInput("", 0, "--microns-per-unit needs --format mdl");
+    return;
+  }
+  const double scale = scale_override > 0 ? scale_override : units.empty() ? 1.0 : microns_per_unit(units);
+  if (scale <= 0)
+    throw InvalidInput("", 0, "the series unit '" + units + "' is not one MCell's microns can be derived from",
+                       "use --microns-per-unit S");
+  eo.microns_per_unit = scale;
+  eo.contact_distance = contact_distance >= 0 ? contact_distance : 0.03 / scale;
+  std::string d;
+  io::append_number(d, eo.contact_distance * scale);
+  eo.header = "Written by " + command + "\nLengths in microns. Regions contact_A_B: the triangles of A within " + d +
+              " microns of B, and of B within it of A.";
+}
+
+void print_export(const ops::ExportResult& w, const ops::ExportOptions& eo, const fs::path& dir) {
+  for (const std::string& r : w.renamed) std::cerr << "note: renamed for " << eo.format << ": " << r << "\n";
+  if (eo.format == "mdl") {
+    std::cout << "MCell model in " << (dir / "Scene.main.mdl").string() << " (" << w.contacts.size()
+              << " contact regions";
+    if (eo.contact_distance > 0) std::cout << " within " << eo.contact_distance << ", listed in contacts.csv";
+    std::cout << ")\n";
+  }
 }
 
 /// Runs a command, turning errors into messages and exit codes: 0 ok, 1 bad input or a failed
@@ -149,7 +183,18 @@ int main(int argc, char** argv) {
   reconstruct->add_option("--objects", ro.objects_regex, "Only objects whose name matches this regular expression");
   reconstruct->add_option("--sections", rec_sections, "Section numbers FIRST:LAST (inclusive)");
   reconstruct->add_option("--window", rec_window, "Only objects with a contour meeting X0,Y0,X1,Y1 (series units)");
-  reconstruct->add_option("--format", rec_format, "Mesh format: obj, off, ply or stl")->check(CLI::IsMember({"obj", "off", "ply", "stl"}))->capture_default_str();
+  reconstruct->add_option("--format", rec_format,
+                          "Mesh format: obj, off, ply, stl, or mdl (an MCell model folder: Scene.main.mdl, "
+                          "Scene.geometry.mdl with contact regions, Scene.instantiation.mdl, contacts.csv)")
+      ->check(CLI::IsMember(ops::export_formats()))
+      ->capture_default_str();
+  double rec_contact = -1;
+  reconstruct->add_option("--contact-distance", rec_contact,
+                          "mdl: name the triangles of each object within this distance of another as a region "
+                          "contact_A_B on both (series units; default 0.03 microns; 0: none)");
+  double rec_scale = -1;
+  reconstruct->add_option("--microns-per-unit", rec_scale,
+                          "mdl: microns per series unit (default: from the series' units)");
   reconstruct->add_flag("--single-file", rec_single, "All objects in one OBJ file (one 'o' group each)");
   reconstruct->add_flag("--no-certify", rec_no_certify, "Skip the certificate (faster; report has no verdicts)");
   reconstruct->add_option("--threads", ro.threads, "Objects reconstructed at once (0: one per core; the output is the same)")
@@ -190,10 +235,29 @@ int main(int argc, char** argv) {
       ->capture_default_str();
   add_input_options(curate_cmd, common);
 
+  // export
+  std::vector<std::string> exp_in;
+  std::string exp_out, exp_format = "mdl";
+  double exp_contact = -1, exp_scale = -1;
+  bool exp_single = false;
+  auto* export_cmd = app.add_subcommand(
+      "export", "Write mesh files (.obj .off .ply .stl .mesh .mdl) in another format; mdl: an MCell model with "
+                "contact regions between the objects");
+  export_cmd->add_option("MESH", exp_in, "Mesh files; every object of each")->required();
+  export_cmd->add_option("-o,--output", exp_out, "Output folder")->required();
+  export_cmd->add_option("--format", exp_format, "obj, off, ply, stl or mdl")
+      ->check(CLI::IsMember(ops::export_formats()))
+      ->capture_default_str();
+  export_cmd->add_option("--contact-distance", exp_contact,
+                         "mdl: name the triangles of each object within this distance of another as a region "
+                         "contact_A_B on both (mesh units; default 0.03 microns; 0: none)");
+  export_cmd->add_option("--microns-per-unit", exp_scale, "mdl: microns per mesh unit (default 1: meshes in microns)");
+  export_cmd->add_flag("--single-file", exp_single, "obj: all objects in one file");
+
   // verify
   std::vector<std::string> verify_paths;
   bool verify_json = false;
-  auto* verify = app.add_subcommand("verify", "Certify surface meshes (.obj .off .ply .stl .mesh): closed, manifold, outward, no self-intersections; exit 0 all pass, 1 some fail, 2 unreadable");
+  auto* verify = app.add_subcommand("verify", "Certify surface meshes (.obj .off .ply .stl .mesh .mdl): closed, manifold, outward, no self-intersections; exit 0 all pass, 1 some fail, 2 unreadable");
   verify->add_option("MESH", verify_paths, "Mesh files")->required();
   verify->add_flag("--json", verify_json, "Print a JSON array, one object per mesh object");
   std::string verify_series;
@@ -232,8 +296,8 @@ int main(int argc, char** argv) {
         if (dir.empty()) dir = ".";
       }
       for (const std::string& w : write_reconstruct(r.series, dir, name.string(), progress)) std::cerr << "warning: " << w << "\n";
-      write_file(dir / "curation.json", ops::curation_json(r, cur_delta));
-      write_file(dir / "curation.csv", ops::curation_csv(r));
+      io::write_file(dir / "curation.json", ops::curation_json(r, cur_delta));
+      io::write_file(dir / "curation.csv", ops::curation_csv(r));
       std::cout << ops::curation_summary(r, cur_delta) << "\n"
                 << "wrote " << (dir / (name.string() + ".ser")).string() << "; changes in "
                 << (dir / "curation.json").string() << " and curation.csv\n";
@@ -268,33 +332,19 @@ int main(int argc, char** argv) {
       if (rec_single && rec_format != "obj") throw InvalidInput("", 0, "--single-file needs --format obj");
       const Series s = read_any(rec_in, progress, common.label_options());
       const ops::ReconstructResult r = ops::reconstruct(s, ro, progress);
-      fs::create_directories(rec_out);
       std::vector<NamedMesh> meshes;
       for (const auto& o : r.objects)
         if (!o.tiled.failed) meshes.push_back({o.name, o.tiled.mesh});
-      auto safe = [](std::string n) {
-        for (char& c : n)
-          if (!(std::isalnum(static_cast<unsigned char>(c)) || c == '-' || c == '_' || c == '.')) c = '_';
-        return n;
-      };
-      if (rec_single) {
-        std::vector<const NamedMesh*> all;
-        for (const auto& m : meshes) all.push_back(&m);
-        write_obj(all, fs::path(rec_out) / (safe(s.name) + ".obj"));
-      } else {
-        for (const auto& m : meshes) {
-          const fs::path p = fs::path(rec_out) / (safe(m.name) + "." + rec_format);
-          if (rec_format == "obj") write_obj({&m}, p);
-          else if (rec_format == "off") write_off(m, p);
-          else if (rec_format == "ply") write_ply(m, p);
-          else write_stl(m, p);
-        }
-      }
-      write_file(fs::path(rec_out) / "report.json", ops::report_json(s, r));
-      write_file(fs::path(rec_out) / "report.csv", ops::report_csv(r));
+      ops::ExportOptions eo;
+      eo.format = rec_format;
+      eo.single_file = rec_single;
+      set_mdl_options(eo, rec_contact, s.units, rec_scale, command_line(argc, argv));
+      print_export(ops::export_meshes(meshes, rec_out, s.name.empty() ? "series" : s.name, eo, progress), eo, rec_out);
+      io::write_file(fs::path(rec_out) / "report.json", ops::report_json(s, r));
+      io::write_file(fs::path(rec_out) / "report.csv", ops::report_csv(r));
       if (r.curation) {
-        write_file(fs::path(rec_out) / "curation.json", ops::curation_json(*r.curation, rec_delta));
-        write_file(fs::path(rec_out) / "curation.csv", ops::curation_csv(*r.curation));
+        io::write_file(fs::path(rec_out) / "curation.json", ops::curation_json(*r.curation, rec_delta));
+        io::write_file(fs::path(rec_out) / "curation.csv", ops::curation_csv(*r.curation));
         std::cout << ops::curation_summary(*r.curation, rec_delta) << "\n";
       }
       if (r.separation) {
@@ -329,13 +379,29 @@ int main(int argc, char** argv) {
         }
         const auto t0 = std::chrono::steady_clock::now();
         const ForestCertificate fc = certify_forest(ms, rec_delta, progress);
-        write_file(fs::path(rec_out) / "certificate.json", ops::forest_json(fc, names));
+        io::write_file(fs::path(rec_out) / "certificate.json", ops::forest_json(fc, names));
         std::cout << ops::forest_summary(fc) << " ("
                   << std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count()
                   << " s); pairs in " << (fs::path(rec_out) / "certificate.json").string() << "\n";
         forest_ok = fc.ok();
       }
       return failed || !forest_ok ? 1 : 0;
+    });
+  }
+  if (*export_cmd) {
+    return guarded([&]() -> int {
+      std::vector<NamedMesh> meshes;
+      for (const std::string& p : exp_in)
+        for (NamedMesh& m : read_meshes(p)) meshes.push_back(std::move(m));
+      ops::ExportOptions eo;
+      eo.format = exp_format;
+      eo.single_file = exp_single;
+      set_mdl_options(eo, exp_contact, "", exp_scale, command_line(argc, argv));
+      const ops::ExportResult w = ops::export_meshes(meshes, exp_out, fs::path(exp_in.front()).stem().string(), eo, progress);
+      print_export(w, eo, exp_out);
+      std::cout << meshes.size() << " objects written to " << exp_out << " (" << w.files.size() << " files, " << w.seconds
+                << " s)\n";
+      return 0;
     });
   }
   if (*verify) {
@@ -507,7 +573,7 @@ int main(int argc, char** argv) {
       const double read_s = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
       fs::create_directories(pipe_out);
       ContourValidityReport validity = check_contours(s, progress);
-      write_file(fs::path(pipe_out) / "info.json", ops::info_json(s, 0, &validity));
+      io::write_file(fs::path(pipe_out) / "info.json", ops::info_json(s, 0, &validity));
       write_reconstruct(s, fs::path(pipe_out) / "series", s.name, progress);
       const auto t1 = std::chrono::steady_clock::now();
       const ops::ReconstructResult rec = ops::reconstruct(s, ops::ReconstructOptions{}, progress);
@@ -523,8 +589,8 @@ int main(int argc, char** argv) {
       std::vector<const NamedMesh*> all;
       for (const auto& m : meshes) all.push_back(&m);
       write_obj(all, fs::path(pipe_out) / "surfaces.obj");
-      write_file(fs::path(pipe_out) / "report.json", ops::report_json(s, rec));
-      write_file(fs::path(pipe_out) / "report.csv", ops::report_csv(rec));
+      io::write_file(fs::path(pipe_out) / "report.json", ops::report_json(s, rec));
+      io::write_file(fs::path(pipe_out) / "report.csv", ops::report_csv(rec));
       std::string summary = "Ultramesh pipeline summary\n==========================\n";
       summary += ops::info_text(s, 50, &validity);
       summary += "\nread in " + std::to_string(read_s) + " s\n";
@@ -535,8 +601,8 @@ int main(int argc, char** argv) {
         if (!o.certified())
           summary += "  not certified: " + o.name + ": " + o.first_problem() + "\n";
       summary += "wrote: info.json, series/" + s.name + ".ser (RECONSTRUCT copy), surfaces.obj, report.json, report.csv\n";
-      summary += "not yet in this release: a guaranteed gap between objects next to section planes (curate and reconstruct --curate --separate do the rest), cable models, MCell export\n";
-      write_file(fs::path(pipe_out) / "summary.txt", summary);
+      summary += "not yet in this release: a guaranteed gap between objects next to section planes (curate and reconstruct --curate --separate do the rest), cable models\n";
+      io::write_file(fs::path(pipe_out) / "summary.txt", summary);
       std::cout << summary;
     }
     return 0;

@@ -9,6 +9,7 @@
 #include <unordered_map>
 
 #include "core/errors.h"
+#include "io/mdl_io.h"
 #include "io/text_scan.h"
 
 namespace um {
@@ -781,13 +782,6 @@ void append_le(std::string& out, T v) {
   out.append(reinterpret_cast<const char*>(b), sizeof(T));
 }
 
-void save(const fs::path& path, const std::string& data) {
-  std::ofstream f(path, std::ios::binary | std::ios::trunc);
-  if (!f) throw IoError(path.string() + ": cannot create the file");
-  f.write(data.data(), static_cast<std::streamsize>(data.size()));
-  f.close();
-  if (!f) throw IoError(path.string() + ": write failed");
-}
 
 std::string one_line(const std::string& s) {
   std::string r = s;
@@ -800,8 +794,13 @@ std::string one_line(const std::string& s) {
 
 std::vector<NamedMesh> read_meshes(const fs::path& path) {
   const std::string file = path.string();
-  const std::string text = io::read_file(path);
   const std::string ext = lower(path.extension().string());
+  if (ext == ".mdl") {
+    std::vector<NamedMesh> out;
+    for (MdlObject& o : read_mdl(path)) out.push_back({std::move(o.name), std::move(o.mesh)});
+    return out;
+  }
+  const std::string text = io::read_file(path);
   const std::string stem = path.stem().string();
   if (ext == ".obj") return read_obj(file, text, stem);
   if (ext == ".off") return read_off(file, text, stem);
@@ -809,7 +808,7 @@ std::vector<NamedMesh> read_meshes(const fs::path& path) {
   if (ext == ".stl") return read_stl(file, text, stem);
   if (ext == ".mesh") return read_kinney(file, text, stem);
   throw InvalidInput(file, 0, "unknown mesh format '" + ext + "'",
-                     "use .obj, .off, .ply, .stl or .mesh");
+                     "use .obj, .off, .ply, .stl, .mesh or .mdl");
 }
 
 void write_obj(const std::vector<const NamedMesh*>& meshes, const fs::path& path) {
@@ -827,7 +826,7 @@ void write_obj(const std::vector<const NamedMesh*>& meshes, const fs::path& path
              std::to_string(t[2] + base) + "\n";
     base += nm->mesh.num_vertices();
   }
-  save(path, out);
+  io::write_file(path, out);
 }
 
 void write_off(const NamedMesh& nm, const fs::path& path) {
@@ -841,7 +840,7 @@ void write_off(const NamedMesh& nm, const fs::path& path) {
   for (const auto& t : m.triangles())
     out += "3 " + std::to_string(t[0]) + " " + std::to_string(t[1]) + " " + std::to_string(t[2]) +
            "\n";
-  save(path, out);
+  io::write_file(path, out);
 }
 
 void write_ply(const NamedMesh& nm, const fs::path& path) {
@@ -863,7 +862,7 @@ void write_ply(const NamedMesh& nm, const fs::path& path) {
     out += static_cast<char>(3);
     for (std::uint32_t i : t) append_le(out, static_cast<std::int32_t>(i));
   }
-  save(path, out);
+  io::write_file(path, out);
 }
 
 void write_stl(const NamedMesh& nm, const fs::path& path) {
@@ -885,7 +884,7 @@ void write_stl(const NamedMesh& nm, const fs::path& path) {
       for (double c : {P[i].x, P[i].y, P[i].z}) append_le(out, static_cast<float>(c));
     append_le(out, static_cast<std::uint16_t>(0));
   }
-  save(path, out);
+  io::write_file(path, out);
 }
 
 }  // namespace um

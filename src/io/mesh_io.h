@@ -1,6 +1,7 @@
 #pragma once
 // Surface-mesh files: OBJ, OFF, PLY, STL readers and writers, and a reader for the Kinney
-// `.mesh` format of the MCell mesh tools ("Vertex <id> x y z" / "Face <id> a b c", ids 1-based).
+// `.mesh` format of the MCell mesh tools ("Vertex <id> x y z" / "Face <id> a b c", ids 1-based),
+// and MCell MDL (.mdl: every POLYGON_LIST, see io/mdl_io.h; regions are not kept here).
 //
 // Reading: the format is chosen by the file extension (case-insensitive). Every malformed
 // input throws um::InvalidInput naming the file and the 1-based line (text formats) or, for
@@ -40,7 +41,7 @@ struct NamedMesh {
   SurfaceMesh mesh;
 };
 
-/// Reads every object of a mesh file (.obj, .off, .ply, .stl, .mesh).
+/// Reads every object of a mesh file (.obj, .off, .ply, .stl, .mesh, .mdl).
 std::vector<NamedMesh> read_meshes(const std::filesystem::path& path);
 
 /// One `o NAME` group per object, 1-based indices, shortest round-trip numbers.

@@ -70,12 +70,6 @@ void put_contour(std::string& out, const Contour& c, const std::vector<Vec2>& st
   out += "\"/>\n";
 }
 
-void write_text(const fs::path& path, const std::string& text) {
-  std::ofstream f(path, std::ios::binary);
-  if (!f) throw IoError(path.string() + ": cannot create the file");
-  f.write(text.data(), static_cast<std::streamsize>(text.size()));
-  if (!f) throw IoError(path.string() + ": write failed (disk full?)");
-}
 
 }  // namespace
 
@@ -112,7 +106,7 @@ std::vector<std::string> write_reconstruct(const Series& series, const fs::path&
   ser += ">\n";
   for (const Contour& p : series.palette) put_contour(ser, p, p.points, &warnings);
   ser += "</Series>\n";
-  write_text(dir / (name + ".ser"), ser);
+  io::write_file(dir / (name + ".ser"), ser);
 
   std::size_t done = 0;
   for (const Section& s : series.sections) {
@@ -163,7 +157,7 @@ std::vector<std::string> write_reconstruct(const Series& series, const fs::path&
       out += "</Transform>\n\n";
     }
     out += "</Section>\n";
-    write_text(dir / (name + "." + std::to_string(s.index)), out);
+    io::write_file(dir / (name + "." + std::to_string(s.index)), out);
     progress.advance(static_cast<double>(++done) / static_cast<double>(series.sections.size()));
   }
   return warnings;

@@ -10,6 +10,29 @@
 
 namespace um::io {
 
+void write_file(const std::filesystem::path& path, const std::string& data) {
+  std::filesystem::path tmp = path;
+  tmp += ".partial";
+  {
+    std::ofstream f(tmp, std::ios::binary | std::ios::trunc);
+    if (!f) throw IoError(path.string() + ": cannot create the file (" + std::strerror(errno) + ")");
+    f.write(data.data(), static_cast<std::streamsize>(data.size()));
+    f.close();
+    if (!f) {
+      std::error_code ignored;
+      std::filesystem::remove(tmp, ignored);
+      throw IoError(path.string() + ": write failed (disk full?)");
+    }
+  }
+  std::error_code ec;
+  std::filesystem::rename(tmp, path, ec);
+  if (ec) {
+    std::error_code ignored;
+    std::filesystem::remove(tmp, ignored);
+    throw IoError(path.string() + ": cannot replace the file (" + ec.message() + ")");
+  }
+}
+
 std::string read_file(const std::filesystem::path& path) {
   std::ifstream in(path, std::ios::binary);
   if (!in) throw IoError(path.string() + ": cannot open the file (" + std::strerror(errno) + ")");

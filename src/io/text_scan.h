@@ -14,6 +14,11 @@ namespace um::io {
 /// Reads a whole file. Throws IoError naming the file when it cannot be opened or read.
 std::string read_file(const std::filesystem::path& path);
 
+/// Writes `data` to `path` whole: into a temporary file beside it, renamed over `path` once
+/// complete, so that a crash or a full disk never leaves a half-written file under the real
+/// name. Throws IoError naming the file.
+void write_file(const std::filesystem::path& path, const std::string& data);
+
 /// 1-based line number of byte `offset` in `text` (a linear scan: for one-off messages).
 int line_of_offset(std::string_view text, std::size_t offset);
 

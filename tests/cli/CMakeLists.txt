@@ -155,6 +155,11 @@ if(TARGET ultramesh AND XVFB_RUN AND SYSTEM_SH)
                    ${CMAKE_CURRENT_BINARY_DIR}/gui_curate)
   set_tests_properties(gui.curate_matches_cli PROPERTIES LABELS gui TIMEOUT 180
                        PASS_REGULAR_EXPRESSION "curation matches")
+  add_test(NAME gui.export_matches_cli
+           COMMAND ${SYSTEM_SH} ${CMAKE_CURRENT_SOURCE_DIR}/gui_export.sh ${XVFB_RUN} $<TARGET_FILE:ultramesh> ${CLI}
+                   ${PROJECT_SOURCE_DIR}/sample_data/phantom/phantom.ser ${CMAKE_CURRENT_BINARY_DIR}/gui_export)
+  set_tests_properties(gui.export_matches_cli PROPERTIES LABELS gui TIMEOUT 180
+                       PASS_REGULAR_EXPRESSION "export matches")
 endif()
 
 # z-only separation on a real window of excel (103 objects, 31 sections).
@@ -164,4 +169,19 @@ if(SYSTEM_SH)
                    ${DATA}/reconstruct/pyrecon_test_series/excelTool/excel.ser ${CMAKE_CURRENT_BINARY_DIR}/separate_window)
   set_tests_properties(cli.separate_real_window PROPERTIES LABELS cli TIMEOUT 300 SKIP_RETURN_CODE 77
                        PASS_REGULAR_EXPRESSION "separation works")
+endif()
+
+# MCell MDL export: the model holds every object, instantiated, with contact regions on both
+# sides, and reads back as the same forest (same certificate) as the meshes it was written from.
+if(SYSTEM_SH)
+  add_test(NAME cli.mdl_export_sample
+           COMMAND ${SYSTEM_SH} ${CMAKE_CURRENT_SOURCE_DIR}/mdl_export.sh ${CLI}
+                   ${PROJECT_SOURCE_DIR}/sample_data/phantom/phantom.ser ${CMAKE_CURRENT_BINARY_DIR}/mdl_sample)
+  set_tests_properties(cli.mdl_export_sample PROPERTIES LABELS cli PASS_REGULAR_EXPRESSION "MCell model checked")
+  add_test(NAME cli.mdl_export_real_window
+           COMMAND ${SYSTEM_SH} ${CMAKE_CURRENT_SOURCE_DIR}/mdl_export.sh ${CLI}
+                   ${DATA}/reconstruct/pyrecon_test_series/excelTool/excel.ser ${CMAKE_CURRENT_BINARY_DIR}/mdl_window
+                   --window 8,4,10,6 --sections 50:80 --curate --separate)
+  set_tests_properties(cli.mdl_export_real_window PROPERTIES LABELS cli TIMEOUT 300 SKIP_RETURN_CODE 77
+                       PASS_REGULAR_EXPRESSION "MCell model checked")
 endif()

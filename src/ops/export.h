@@ -1,0 +1,61 @@
+#pragma once
+// Writing a set of surfaces in a chosen format, shared by `ultramesh-cli reconstruct`,
+// `ultramesh-cli export` and the app's File > Export.
+//
+// Formats: obj, off, ply, stl (one file per object, or one OBJ with an `o` group each), and mdl
+// (an MCell model folder, io/mdl_io.h) whose objects carry contact regions: for each pair of
+// objects that come within `contact_distance`, the triangles of each within that distance of
+// the other, as a region named `contact_<A>_<B>` on both (A and B the two objects' MDL names in
+// input order), listed with their areas in contacts.csv.
+#include <cstddef>
+#include <filesystem>
+#include <string>
+#include <vector>
+
+#include "core/progress.h"
+#include "io/mesh_io.h"
+
+namespace um::ops {
+
+struct ExportOptions {
+  std::string format = "obj";      ///< obj, off, ply, stl or mdl
+  bool single_file = false;        ///< obj only: every object in `<base_name>.obj`
+  /// mdl: contact regions for objects closer than this (series units); 0 writes none.
+  double contact_distance = 0;
+  double microns_per_unit = 1.0;   ///< mdl: scale to MCell's microns
+  std::string header;              ///< mdl: provenance comment at the top of each file
+  std::size_t threads = 0;         ///< contact search (0: one per core; same output)
+};
+
+struct ContactSummary {
+  std::string a, b;                ///< object names as written
+  std::string region;              ///< the region name on both objects
+  std::size_t triangles_a = 0, triangles_b = 0;
+  double area_a = 0, area_b = 0;   ///< series units squared
+  double min_distance = 0;         ///< series units
+};
+
+struct ExportResult {
+  std::vector<std::filesystem::path> files;
+  std::vector<std::string> renamed;      ///< names that had to change for the format
+  std::vector<ContactSummary> contacts;  ///< mdl with contact_distance > 0
+  double seconds = 0;
+};
+
+/// The formats export_meshes writes.
+const std::vector<std::string>& export_formats();
+
+/// Writes the meshes into `dir` (created if missing). `base_name` names the single OBJ file.
+/// File names are the object names with characters other than letters, digits, '-', '_' and
+/// '.' replaced by '_'. Throws InvalidInput for an unknown format or a bad option, IoError,
+/// Cancelled.
+ExportResult export_meshes(const std::vector<NamedMesh>& meshes, const std::filesystem::path& dir,
+                           const std::string& base_name, const ExportOptions& options, Progress& progress);
+
+/// contacts.csv: object_a, object_b, region, triangles and areas of each side, min distance.
+std::string contacts_csv(const std::vector<ContactSummary>& contacts);
+
+/// A file name for an object: unsafe characters replaced by '_'.
+std::string safe_file_name(std::string name);
+
+}  // namespace um::ops
