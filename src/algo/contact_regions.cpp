@@ -26,29 +26,40 @@ std::vector<ContactRegion> find_contact_regions(const std::vector<const SurfaceM
     const auto [a, b] = candidates[c];
     const SurfaceMesh& A = *meshes[a];
     const SurfaceMesh& B = *meshes[b];
-    auto ba = detail::triangle_boxes(A, pad), bb = detail::triangle_boxes(B, pad);
+    auto [ba, bb] = detail::facing_triangle_boxes(A, B, pad);
     ContactRegion& r = found[c];
     r.a = a;
     r.b = b;
-    double min2 = std::numeric_limits<double>::infinity();
+    // Membership is all that is asked: once both triangles of a candidate pair are in, the
+    // pair cannot add anything, and a pair with two corners within the distance is in without
+    // the triangle-to-triangle distance. In a wide contact most pairs end at one of the two.
+    std::vector<char> in_a(A.num_triangles(), 0), in_b(B.num_triangles(), 0);
+    const auto& PA = A.positions();
+    const auto& PB = B.positions();
     std::size_t calls = 0;
     CGAL::box_intersection_d(ba.begin(), ba.end(), bb.begin(), bb.end(),
                              [&](const detail::IndexBox3& x, const detail::IndexBox3& y) {
                                if (++calls % 65536 == 0) progress.throw_if_cancelled();
-                               const auto ta = detail::epick_triangle(A, x.info());
-                               const auto tb = detail::epick_triangle(B, y.info());
-                               double d2 = 0;
-                               if (!CGAL::do_intersect(ta, tb)) d2 = CGAL::to_double(CGAL::squared_distance(ta, tb));
-                               if (d2 > limit2) return;
-                               min2 = std::min(min2, d2);
-                               r.triangles_a.push_back(static_cast<std::uint32_t>(x.info()));
-                               r.triangles_b.push_back(static_cast<std::uint32_t>(y.info()));
+                               const std::size_t i = x.info(), j = y.info();
+                               if (in_a[i] && in_b[j]) return;
+                               bool within = false;
+                               for (std::uint32_t u : A.triangles()[i])
+                                 for (std::uint32_t v : B.triangles()[j]) {
+                                   const Vec3 d = PA[u] - PB[v];
+                                   within = within || dot(d, d) <= limit2;
+                                 }
+                               if (!within) {
+                                 const auto ta = detail::epick_triangle(A, i);
+                                 const auto tb = detail::epick_triangle(B, j);
+                                 within = CGAL::do_intersect(ta, tb) ||
+                                          CGAL::to_double(CGAL::squared_distance(ta, tb)) <= limit2;
+                               }
+                               if (within) in_a[i] = in_b[j] = 1;
                              });
-    for (auto* v : {&r.triangles_a, &r.triangles_b}) {
-      std::sort(v->begin(), v->end());
-      v->erase(std::unique(v->begin(), v->end()), v->end());
-    }
-    r.min_distance = std::sqrt(min2);
+    for (std::size_t t = 0; t < in_a.size(); ++t)
+      if (in_a[t]) r.triangles_a.push_back(static_cast<std::uint32_t>(t));
+    for (std::size_t t = 0; t < in_b.size(); ++t)
+      if (in_b[t]) r.triangles_b.push_back(static_cast<std::uint32_t>(t));
   };
   parallel_for(candidates.size(), threads, one_pair, progress);
   progress.throw_if_cancelled();

@@ -16,13 +16,12 @@ struct ContactRegion {
   std::size_t a = 0, b = 0;                ///< object positions in the input, a < b
   std::vector<std::uint32_t> triangles_a;  ///< triangles of a within the distance of b, ascending
   std::vector<std::uint32_t> triangles_b;  ///< triangles of b within the distance of a, ascending
-  double min_distance = 0;                 ///< smallest triangle-to-triangle distance (0: they meet)
 };
 
 /// For every pair of objects that come within `distance` (series units, > 0) of each other, the
 /// triangles of each that lie within `distance` of some triangle of the other (the distance
 /// between two triangles is the smallest distance between their points, in double precision;
-/// triangles that meet count). Pairs are in ascending (a, b) order and the result does not
+/// triangles that meet count). The gap itself is the forest certificate's to measure. Pairs are in ascending (a, b) order and the result does not
 /// depend on the number of threads (0: one per core). Throws Cancelled when cancelled.
 std::vector<ContactRegion> find_contact_regions(const std::vector<const SurfaceMesh*>& meshes, double distance,
                                                 Progress& progress, std::size_t threads = 0);

@@ -14,7 +14,6 @@ namespace {
 
 using K = detail::EpickKernel;
 using Box = detail::IndexBox3;
-using detail::triangle_boxes;
 
 }  // namespace
 
@@ -35,7 +34,7 @@ ForestCertificate certify_forest(const std::vector<const SurfaceMesh*>& meshes, 
     const auto [a, b] = candidates[c];
     const SurfaceMesh& A = *meshes[a];
     const SurfaceMesh& B = *meshes[b];
-    std::vector<Box> ba = triangle_boxes(A, pad), bb = triangle_boxes(B, pad);
+    auto [ba, bb] = detail::facing_triangle_boxes(A, B, pad);
     ForestPair& pr = results[c];
     pr.a = a;
     pr.b = b;

@@ -3,6 +3,8 @@
 #include <algorithm>
 #include <cctype>
 #include <cmath>
+#include <deque>
+#include <string_view>
 #include <set>
 #include <stdexcept>
 
@@ -71,140 +73,148 @@ enum class Tok { Ident, Number, String, Punct, End };
 
 struct Token {
   Tok kind = Tok::End;
-  std::string text;
+  std::string_view text;  ///< into the file's text, which the parser keeps
   int line = 0;
 };
 
 /// MDL's lexical rules (mdllex.l): nested /* */ comments, // to the end of the line,
 /// identifiers [A-Za-z_][A-Za-z0-9_.]*, unsigned numbers (a sign is its own token), strings.
-std::vector<Token> tokenize(const std::string& text, const std::string& file) {
-  std::vector<Token> out;
-  int line = 1;
-  std::size_t i = 0;
-  const std::size_t n = text.size();
-  auto is_ident_char = [](char c) { return std::isalnum(static_cast<unsigned char>(c)) || c == '_' || c == '.'; };
-  while (i < n) {
-    const char c = text[i];
-    if (c == '\n') {
-      ++line;
-      ++i;
-      continue;
-    }
-    if (c == ' ' || c == '\t' || c == '\r' || c == '\f' || c == '\v') {
-      ++i;
-      continue;
-    }
-    if (c == '/' && i + 1 < n && text[i + 1] == '*') {
-      const int start = line;
-      int depth = 1;
-      i += 2;
-      while (i < n && depth > 0) {
-        if (text[i] == '\n') ++line;
-        if (text[i] == '*' && i + 1 < n && text[i + 1] == '/') {
-          --depth;
-          i += 2;
-        } else if (text[i] == '/' && i + 1 < n && text[i + 1] == '*') {
-          ++depth;
-          i += 2;
-        } else {
-          ++i;
+/// Tokens are produced on demand: a model of millions of triangles is a hundred million tokens.
+class Lexer {
+ public:
+  Lexer(std::string_view text, std::string file) : text_(text), file_(std::move(file)) {}
+
+  Token next() {
+    const std::string_view& text = text_;
+    const std::size_t n = text.size();
+    std::size_t& i = i_;
+    while (i < n) {
+      const char c = text[i];
+      if (c == '\n') {
+        ++line_;
+        ++i;
+      } else if (c == ' ' || c == '\t' || c == '\r' || c == '\f' || c == '\v') {
+        ++i;
+      } else if (c == '/' && i + 1 < n && text[i + 1] == '*') {
+        const int start = line_;
+        int depth = 1;
+        i += 2;
+        while (i < n && depth > 0) {
+          if (text[i] == '\n') ++line_;
+          if (text[i] == '*' && i + 1 < n && text[i + 1] == '/') {
+            --depth;
+            i += 2;
+          } else if (text[i] == '/' && i + 1 < n && text[i + 1] == '*') {
+            ++depth;
+            i += 2;
+          } else {
+            ++i;
+          }
         }
+        if (depth > 0) throw InvalidInput(file_, start, "unterminated comment", "close it with */");
+      } else if (c == '/' && i + 1 < n && text[i + 1] == '/') {
+        while (i < n && text[i] != '\n') ++i;
+      } else {
+        break;
       }
-      if (depth > 0) throw InvalidInput(file, start, "unterminated comment", "close it with */");
-      continue;
-    }
-    if (c == '/' && i + 1 < n && text[i + 1] == '/') {
-      while (i < n && text[i] != '\n') ++i;
-      continue;
     }
     Token t;
-    t.line = line;
+    t.line = line_;
+    if (i >= n) return t;
+    const char c = text[i];
+    auto digit = [&](std::size_t k) { return k < n && std::isdigit(static_cast<unsigned char>(text[k])); };
+    std::size_t j = i;
     if (std::isalpha(static_cast<unsigned char>(c)) || c == '_') {
-      std::size_t j = i;
-      while (j < n && is_ident_char(text[j])) ++j;
+      while (j < n && (std::isalnum(static_cast<unsigned char>(text[j])) || text[j] == '_' || text[j] == '.')) ++j;
       t.kind = Tok::Ident;
       t.text = text.substr(i, j - i);
-      i = j;
-    } else if (std::isdigit(static_cast<unsigned char>(c)) ||
-               (c == '.' && i + 1 < n && std::isdigit(static_cast<unsigned char>(text[i + 1])))) {
-      std::size_t j = i;
-      while (j < n && std::isdigit(static_cast<unsigned char>(text[j]))) ++j;
+    } else if (digit(i) || (c == '.' && digit(i + 1))) {
+      while (digit(j)) ++j;
       if (j < n && text[j] == '.') {
         ++j;
-        while (j < n && std::isdigit(static_cast<unsigned char>(text[j]))) ++j;
+        while (digit(j)) ++j;
       }
       if (j < n && (text[j] == 'e' || text[j] == 'E')) {
         std::size_t k = j + 1;
         if (k < n && (text[k] == '+' || text[k] == '-')) ++k;
-        if (k < n && std::isdigit(static_cast<unsigned char>(text[k]))) {
-          while (k < n && std::isdigit(static_cast<unsigned char>(text[k]))) ++k;
+        if (digit(k)) {
+          while (digit(k)) ++k;
           j = k;
         }
       }
       t.kind = Tok::Number;
       t.text = text.substr(i, j - i);
-      i = j;
     } else if (c == '"') {
-      std::size_t j = i + 1;
+      ++j;
       while (j < n && text[j] != '"') {
         if (text[j] == '\\' && j + 1 < n) ++j;
-        if (text[j] == '\n') ++line;
+        if (text[j] == '\n') ++line_;
         ++j;
       }
-      if (j >= n) throw InvalidInput(file, t.line, "unterminated string", "close it with \"");
+      if (j >= n) throw InvalidInput(file_, t.line, "unterminated string", "close it with \"");
       t.kind = Tok::String;
       t.text = text.substr(i + 1, j - i - 1);
-      i = j + 1;
+      ++j;
     } else {
       t.kind = Tok::Punct;
-      t.text = std::string(1, c);
-      ++i;
+      t.text = text.substr(i, 1);
+      ++j;
     }
-    out.push_back(std::move(t));
+    i = j;
+    return t;
   }
-  Token end;
-  end.line = line;
-  out.push_back(end);
-  return out;
-}
+
+ private:
+  std::string_view text_;
+  std::string file_;
+  std::size_t i_ = 0;
+  int line_ = 1;
+};
 
 // ------------------------------------------------------------------------------ parser
 
 class Parser {
  public:
-  Parser(std::vector<Token> tokens, fs::path file, std::vector<MdlObject>& out, std::vector<fs::path>& stack)
-      : t_(std::move(tokens)), file_(std::move(file)), name_(file_.string()), out_(out), stack_(stack) {}
+  Parser(fs::path file, std::vector<MdlObject>& out, std::vector<fs::path>& stack)
+      : text_(io::read_file(file)), lexer_(text_, file.string()), file_(std::move(file)), name_(file_.string()),
+        out_(out), stack_(stack) {}
 
   void parse_file() {
     while (peek().kind != Tok::End) {
       const Token& a = peek();
       if (a.kind == Tok::Ident && a.text == "INCLUDE_FILE" && peek(1).text == "=" && peek(2).kind == Tok::String) {
         const int line = a.line;
-        pos_ += 2;
-        include(next().text, line);
+        next();
+        next();
+        include(std::string(next().text), line);
       } else if (a.kind == Tok::Ident && peek(1).kind == Tok::Ident && peek(1).text == "POLYGON_LIST") {
         MdlObject o;
-        o.name = a.text;
+        o.name = std::string(a.text);
         o.file = file_;
         o.line = a.line;
-        pos_ += 2;
+        next();
+        next();
         parse_polygon_list(o);
         out_.push_back(std::move(o));
       } else if (a.kind == Tok::Ident && (a.text == "TRANSLATE" || a.text == "SCALE" || a.text == "ROTATE") &&
                  peek(1).text == "=") {
-        fail(a.line, a.text + " is not supported: the objects would be read without their transformation",
+        fail(a.line, std::string(a.text) + " is not supported: the objects would be read without their transformation",
              "export the model with the transformation applied to the vertices (CellBlender does)");
       } else {
-        ++pos_;
+        next();
       }
     }
   }
 
  private:
-  const Token& peek(std::size_t k = 0) const { return t_[std::min(pos_ + k, t_.size() - 1)]; }
-  const Token& next() {
-    const Token& t = peek();
-    if (pos_ < t_.size() - 1) ++pos_;
+  /// The k-th token ahead (k < 3). Tokens are returned by value: they are small views.
+  Token peek(std::size_t k = 0) {
+    while (ahead_.size() <= k) ahead_.push_back(ahead_.empty() || ahead_.back().kind != Tok::End ? lexer_.next() : ahead_.back());
+    return ahead_[k];
+  }
+  Token next() {
+    const Token t = peek();
+    if (t.kind != Tok::End) ahead_.pop_front();
     return t;
   }
   [[noreturn]] void fail(int line, const std::string& what, const std::string& todo = {}) const {
@@ -212,8 +222,8 @@ class Parser {
   }
   std::string describe(const Token& t) const {
     if (t.kind == Tok::End) return "the end of the file";
-    if (t.kind == Tok::String) return "the string \"" + t.text + "\"";
-    return "'" + t.text + "'";
+    if (t.kind == Tok::String) return "the string \"" + std::string(t.text) + "\"";
+    return "'" + std::string(t.text) + "'";
   }
   void expect(const std::string& s) {
     const Token& t = next();
@@ -230,7 +240,7 @@ class Parser {
     if (stack_.size() > 64) fail(line, "INCLUDE_FILE nested more than 64 deep");
     if (!fs::exists(p)) fail(line, "INCLUDE_FILE \"" + relative + "\": no such file (" + p.string() + ")");
     stack_.push_back(p);
-    Parser inner(tokenize(io::read_file(p), p.string()), p, out_, stack_);
+    Parser inner(p, out_, stack_);
     inner.parse_file();
     stack_.pop_back();
   }
@@ -245,7 +255,7 @@ class Parser {
       fail(t.line, "expected a number, found " + describe(t),
            "only plain numbers are read in VERTEX_LIST; evaluate expressions before export");
     double v = 0;
-    if (!io::parse_double(t.text, v) || !std::isfinite(v)) fail(t.line, "bad number '" + t.text + "'");
+    if (!io::parse_double(t.text, v) || !std::isfinite(v)) fail(t.line, "bad number '" + std::string(t.text) + "'");
     return sign * v;
   }
 
@@ -288,7 +298,8 @@ class Parser {
       while (peek().kind == Tok::Punct && (peek().text == "'" || peek().text == ",") && peek(1).kind != Tok::Number &&
              peek(1).text != "[")
         next();  // orientation marks after a molecule name
-      const std::string& op = peek().text;
+      const Token opt = peek();
+      const std::string_view op = opt.text;
       if (peek().kind == Tok::Punct && (op == "+" || op == "-" || op == "*" || op == "/" || op == "^")) {
         next();
         continue;
@@ -297,7 +308,7 @@ class Parser {
     }
   }
 
-  bool at(const char* s) const { return peek().kind == Tok::Punct && peek().text == s; }
+  bool at(const char* s) { return peek().kind == Tok::Punct && peek().text == s; }
 
   /// `[ a, b TO c, ALL_ELEMENTS ]` → sorted, unique indices (checked against the count).
   std::vector<std::uint32_t> element_list(std::size_t triangles, const std::string& object) {
@@ -364,10 +375,10 @@ class Parser {
         if (r.kind != Tok::Ident) fail(r.line, "expected a region name, found " + describe(r));
         auto it = std::find_if(o.regions.begin(), o.regions.end(), [&](const MdlRegion& x) { return x.name == r.text; });
         if (it == o.regions.end())
-          fail(line, "region '" + r.text + "' of '" + o.name + "' is not defined before this point");
+          fail(line, "region '" + std::string(r.text) + "' of '" + o.name + "' is not defined before this point");
         set = inc_region ? unite(std::move(set), it->triangles) : subtract(set, it->triangles);
       } else if (k.kind == Tok::Ident && (k.text == "INCLUDE_PATCH" || k.text == "EXCLUDE_PATCH")) {
-        fail(k.line, k.text + " is not supported", "list the elements with ELEMENT_LIST");
+        fail(k.line, std::string(k.text) + " is not supported", "list the elements with ELEMENT_LIST");
       } else {
         skip_statement();
       }
@@ -441,7 +452,7 @@ class Parser {
         next();
         removed = unite(std::move(removed), element_specs(o, elements.size()));
       } else if (k.kind == Tok::Ident && (k.text == "TRANSLATE" || k.text == "SCALE" || k.text == "ROTATE")) {
-        fail(k.line, k.text + " in POLYGON_LIST '" + o.name + "' is not supported",
+        fail(k.line, std::string(k.text) + " in POLYGON_LIST '" + o.name + "' is not supported",
              "export the model with the transformation applied to the vertices");
       } else {
         skip_statement();
@@ -481,8 +492,9 @@ class Parser {
       }
   }
 
-  std::vector<Token> t_;
-  std::size_t pos_ = 0;
+  std::string text_;
+  Lexer lexer_;
+  std::deque<Token> ahead_;
   fs::path file_;
   std::string name_;
   std::vector<MdlObject>& out_;
@@ -610,7 +622,7 @@ MdlWriteResult write_mdl(const std::vector<MdlObjectView>& objects, const fs::pa
 std::vector<MdlObject> read_mdl(const fs::path& path) {
   std::vector<MdlObject> out;
   std::vector<fs::path> stack{path.lexically_normal()};
-  Parser p(tokenize(io::read_file(path), path.string()), path, out, stack);
+  Parser p(path, out, stack);
   p.parse_file();
   return out;
 }

@@ -78,7 +78,6 @@ ExportResult export_meshes(const std::vector<NamedMesh>& meshes, const fs::path&
       s.triangles_b = c.triangles_b.size();
       s.area_a = triangles_area(meshes[c.a].mesh, c.triangles_a);
       s.area_b = triangles_area(meshes[c.b].mesh, c.triangles_b);
-      s.min_distance = c.min_distance;
       out.contacts.push_back(std::move(s));
     }
     progress.begin_stage("Writing the MCell model");
@@ -133,15 +132,13 @@ std::string contacts_csv(const std::vector<ContactSummary>& contacts) {
     for (char c : s) r += c == '"' ? std::string("\"\"") : std::string(1, c);
     return r + "\"";
   };
-  std::string out = "object_a,object_b,region,triangles_a,triangles_b,area_a,area_b,min_distance\n";
+  std::string out = "object_a,object_b,region,triangles_a,triangles_b,area_a,area_b\n";
   for (const ContactSummary& c : contacts) {
     out += q(c.a) + "," + q(c.b) + "," + q(c.region) + "," + std::to_string(c.triangles_a) + "," +
            std::to_string(c.triangles_b) + ",";
     io::append_number(out, c.area_a);
     out += ",";
     io::append_number(out, c.area_b);
-    out += ",";
-    io::append_number(out, c.min_distance);
     out += "\n";
   }
   return out;

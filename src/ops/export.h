@@ -32,7 +32,6 @@ struct ContactSummary {
   std::string region;              ///< the region name on both objects
   std::size_t triangles_a = 0, triangles_b = 0;
   double area_a = 0, area_b = 0;   ///< series units squared
-  double min_distance = 0;         ///< series units
 };
 
 struct ExportResult {
@@ -52,7 +51,7 @@ const std::vector<std::string>& export_formats();
 ExportResult export_meshes(const std::vector<NamedMesh>& meshes, const std::filesystem::path& dir,
                            const std::string& base_name, const ExportOptions& options, Progress& progress);
 
-/// contacts.csv: object_a, object_b, region, triangles and areas of each side, min distance.
+/// contacts.csv: object_a, object_b, region, and the triangles and area of each side.
 std::string contacts_csv(const std::vector<ContactSummary>& contacts);
 
 /// A file name for an object: unsafe characters replaced by '_'.

@@ -195,7 +195,6 @@ TEST(ContactRegions, FacingWallsWithinTheDistanceOnly) {
   ASSERT_EQ(found.size(), 1u);
   EXPECT_EQ(found[0].a, 0u);
   EXPECT_EQ(found[0].b, 1u);
-  EXPECT_NEAR(found[0].min_distance, 0.02, 1e-12);
   // a's +x face (triangles 10, 11) faces b's -x face (triangles 8, 9); the side faces of a meet
   // the +x face at its edges, which are also within 0.03 of b.
   for (std::uint32_t t : {10u, 11u})

@@ -8,6 +8,7 @@
 #include <CGAL/box_intersection_d.h>
 
 #include <algorithm>
+#include <array>
 #include <limits>
 #include <utility>
 #include <vector>
@@ -26,10 +27,29 @@ inline EpickKernel::Triangle_3 epick_triangle(const SurfaceMesh& m, std::size_t 
   return {p(tri[0]), p(tri[1]), p(tri[2])};
 }
 
-/// One box per triangle, grown by `pad` on every side; info() is the triangle index.
-inline std::vector<IndexBox3> triangle_boxes(const SurfaceMesh& m, double pad) {
+/// The bounding box of a mesh's vertices grown by `pad` on every side: {lo x, y, z, hi x, y, z}.
+inline std::array<double, 6> padded_extent(const SurfaceMesh& m, double pad) {
+  std::array<double, 6> e = {std::numeric_limits<double>::infinity(), std::numeric_limits<double>::infinity(),
+                             std::numeric_limits<double>::infinity(), -std::numeric_limits<double>::infinity(),
+                             -std::numeric_limits<double>::infinity(), -std::numeric_limits<double>::infinity()};
+  for (const Vec3& p : m.positions()) {
+    const double c[3] = {p.x, p.y, p.z};
+    for (int k = 0; k < 3; ++k) {
+      e[k] = std::min(e[k], c[k] - pad);
+      e[k + 3] = std::max(e[k + 3], c[k] + pad);
+    }
+  }
+  return e;
+}
+
+/// One box per triangle, grown by `pad` on every side; info() is the triangle index. With
+/// `near`, only the boxes that meet it: for a pair of meshes, the other's padded extent, which
+/// every box that can meet one of the other's boxes meets (this spares sorting the whole of a
+/// large object for each of its many neighbours).
+inline std::vector<IndexBox3> triangle_boxes(const SurfaceMesh& m, double pad,
+                                             const std::array<double, 6>* near = nullptr) {
   std::vector<IndexBox3> out;
-  out.reserve(m.num_triangles());
+  if (!near) out.reserve(m.num_triangles());
   const auto& P = m.positions();
   for (std::size_t t = 0; t < m.num_triangles(); ++t) {
     const auto& tri = m.triangles()[t];
@@ -42,13 +62,23 @@ inline std::vector<IndexBox3> triangle_boxes(const SurfaceMesh& m, double pad) {
         hi[k] = std::max(hi[k], c[k]);
       }
     }
+    bool meets = true;
     for (int k = 0; k < 3; ++k) {
       lo[k] -= pad;
       hi[k] += pad;
+      if (near && (hi[k] < (*near)[k] || lo[k] > (*near)[k + 3])) meets = false;
     }
-    out.emplace_back(lo, hi, t);
+    if (meets) out.emplace_back(lo, hi, t);
   }
   return out;
+}
+
+/// The boxes of the triangles of `a` and of `b` that can meet the other's (both padded by pad).
+inline std::pair<std::vector<IndexBox3>, std::vector<IndexBox3>> facing_triangle_boxes(const SurfaceMesh& a,
+                                                                                     const SurfaceMesh& b,
+                                                                                     double pad) {
+  const auto ea = padded_extent(a, pad), eb = padded_extent(b, pad);
+  return {triangle_boxes(a, pad, &eb), triangle_boxes(b, pad, &ea)};
 }
 
 /// The pairs (i < j) of non-empty meshes whose bounding boxes come within 2·pad of each other,
@@ -58,16 +88,8 @@ inline std::vector<std::pair<std::size_t, std::size_t>> neighbouring_meshes(
   std::vector<IndexBox3> boxes;
   for (std::size_t i = 0; i < meshes.size(); ++i) {
     if (!meshes[i] || meshes[i]->num_triangles() == 0) continue;
-    double lo[3] = {std::numeric_limits<double>::infinity(), std::numeric_limits<double>::infinity(),
-                    std::numeric_limits<double>::infinity()};
-    double hi[3] = {-lo[0], -lo[1], -lo[2]};
-    for (const Vec3& p : meshes[i]->positions()) {
-      const double c[3] = {p.x, p.y, p.z};
-      for (int k = 0; k < 3; ++k) {
-        lo[k] = std::min(lo[k], c[k] - pad);
-        hi[k] = std::max(hi[k], c[k] + pad);
-      }
-    }
+    const auto e = padded_extent(*meshes[i], pad);
+    double lo[3] = {e[0], e[1], e[2]}, hi[3] = {e[3], e[4], e[5]};
     boxes.emplace_back(lo, hi, i);
   }
   std::vector<std::pair<std::size_t, std::size_t>> out;
