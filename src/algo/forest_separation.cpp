@@ -1,8 +1,9 @@
 // The sandwich separation of a forest: see forest_separation.h.
 #include "algo/forest_separation.h"
 
-#include <CGAL/Box_intersection_d/Box_with_info_d.h>
-#include <CGAL/box_intersection_d.h>
+#include <CGAL/squared_distance_3.h>
+
+#include "algo/detail/triangle_boxes.h"
 
 #include <algorithm>
 #include <chrono>
@@ -17,8 +18,11 @@
 namespace um {
 namespace {
 
-using Box = CGAL::Box_intersection_d::Box_with_info_d<double, 3, std::size_t>;
+using Box = detail::IndexBox3;
 constexpr double kInf = std::numeric_limits<double>::infinity();
+// Held triangles are split until they end this far (in units of δ) from the other object's:
+// a little above the certificate's 0.99, for the rounding of the clamps.
+constexpr double kSplitUntil = 1.0;
 
 struct Work {
   std::vector<Vec3> pos;
@@ -196,6 +200,28 @@ SeparationReport separate_forest(std::vector<SurfaceMesh>& meshes, const Separat
     return -1;
   };
 
+  // A zone triangle as the clamps will leave it: vertices off the planes at most δ/2 below the
+  // mid-plane (solid below) or at least δ/2 above it (solid above).
+  auto clamped = [&](const Tri& q) {
+    const Work& w = work[q.mesh];
+    const double mid = 0.5 * (planes[static_cast<std::size_t>(q.slab)] + planes[static_cast<std::size_t>(q.slab) + 1]);
+    std::array<Vec3, 3> c;
+    for (int i = 0; i < 3; ++i) {
+      const std::uint32_t v = w.tri[q.t][i];
+      c[i] = w.pos[v];
+      if (w.on_plane[v]) continue;
+      c[i].z = q.facing > 0 ? std::min(c[i].z, mid - delta / 2) : std::max(c[i].z, mid + delta / 2);
+    }
+    return c;
+  };
+  auto clamped_distance = [&](const Tri& a, const Tri& b) {
+    auto tri3 = [](const std::array<Vec3, 3>& c) {
+      auto p = [](Vec3 v) { return detail::EpickKernel::Point_3(v.x, v.y, v.z); };
+      return detail::EpickKernel::Triangle_3(p(c[0]), p(c[1]), p(c[2]));
+    };
+    return std::sqrt(CGAL::to_double(CGAL::squared_distance(tri3(clamped(a)), tri3(clamped(b)))));
+  };
+
   progress.begin_stage("Separating objects along z", 1.0);
   std::vector<std::pair<Tri, Tri>> zone;
   find_zone(zone);
@@ -229,12 +255,13 @@ SeparationReport separate_forest(std::vector<SurfaceMesh>& meshes, const Separat
         for (int i = 0; i < 3; ++i) of[i] = {wo.pos[wo.tri[other.t][i]].x, wo.pos[wo.tri[other.t][i]].y};
         const Vec2 hp{w.pos[hv].x, w.pos[hv].y};
         if (point_footprint_distance(hp, of) < delta) continue;
-        // Split only while the held triangle reaches within δ/2 of the other: beyond that the
-        // two cannot meet, and refining toward a contour about δ from the other's (which would
-        // need vertical walls at the section) does not end.
-        std::array<Vec2, 3> qf;
-        for (int i = 0; i < 3; ++i) qf[i] = {w.pos[w.tri[q->t][i]].x, w.pos[w.tri[q->t][i]].y};
-        if (footprint_distance(qf, of) >= delta / 2) continue;
+        // Split while the two triangles, as the clamps will leave them, are closer than δ. The
+        // pieces next to the holding vertex become steeper with each split, tending to a
+        // vertical wall at a contour vertex at least δ (in xy) from the other's footprint, so
+        // this ends, at the latest when the edges reach min_edge. (Stopping once the footprints
+        // were δ/2 apart left walls leaning toward the other near the section: gaps of
+        // 0.58-0.99 δ in 725 of excel's 729 pairs below δ.)
+        if (clamped_distance(*q, other) >= kSplitUntil * delta) continue;
         for (int k = 1; k <= 2; ++k) {
           const std::uint32_t o = w.tri[q->t][static_cast<std::size_t>((h + k) % 3)];
           if (w.on_plane[o] && w.pos[o].z == w.pos[hv].z) continue;  // a contour edge: never split

@@ -1,7 +1,8 @@
 #!/bin/sh
 # separate_window.sh CLI SERIES OUTDIR: on a real window, curate + tile leaves intersections
-# between objects; curate + tile + separate must leave far fewer (at most a tenth) and every
-# object must still certify on its own (closed, manifold, outward, contours reproduced).
+# between objects; curate + tile + separate must leave none, at most 1 % of the neighbouring
+# pairs closer than delta (43 of 358 before held triangles were refined to the full gap), and
+# every object must still certify on its own (closed, manifold, outward, contours reproduced).
 set -u
 CLI=$1 SERIES=$2 OUT=$3
 [ -e "$SERIES" ] || { echo "shared data absent: skipped"; exit 77; }
@@ -12,6 +13,9 @@ W="--window 8,4,10,6 --sections 50:80 --curate --delta 0.01 --single-file"
 cat "$OUT/plain.log" "$OUT/sep.log"
 before=$(sed -n 's/.* neighbouring pairs, \([0-9]*\) intersecting.*/\1/p' "$OUT/plain.log")
 after=$(sed -n 's/.* neighbouring pairs, \([0-9]*\) intersecting.*/\1/p' "$OUT/sep.log")
-echo "intersecting object pairs: $before before separation, $after after"
+pairs=$(sed -n 's/.* objects, \([0-9]*\) neighbouring pairs.*/\1/p' "$OUT/sep.log")
+close=$(sed -n 's/.* intersecting ([0-9]* triangle pairs), \([0-9]*\) closer than delta.*/\1/p' "$OUT/sep.log")
+echo "intersecting object pairs: $before before separation, $after after; $close of $pairs pairs closer than delta"
+[ -n "$close" ] && [ $((close * 100)) -le "$pairs" ] || { echo "too many pairs closer than delta"; exit 1; }
 grep -q " 0 failed;" "$OUT/sep.log" || { echo "an object no longer certifies"; exit 1; }
-[ -n "$before" ] && [ -n "$after" ] && [ "$before" -gt 10 ] && [ $((after * 10)) -le "$before" ] && echo "separation works"
+[ -n "$before" ] && [ -n "$after" ] && [ "$before" -gt 10 ] && [ "$after" -eq 0 ] && echo "separation works"

@@ -20,7 +20,7 @@ std::vector<Vec2> rect(double x0, double y0, double x1, double y1) {
 
 // g on sections 1-3, y on sections 3-5; on section 3 they are 2δ apart, but y's region on
 // section 4 reaches back over g's on section 3, so y's surface between 3 and 4 crosses g's cap.
-Series staircase(double delta) {
+Series staircase(double delta, double apart_on_shared = 2.0) {
   Series s;
   for (int k = 1; k <= 5; ++k) {
     Section sec;
@@ -33,7 +33,7 @@ Series staircase(double delta) {
       sec.contours.push_back(c);
     };
     if (k <= 3) add("g", rect(0, 0, 1, 1));
-    if (k == 3) add("y", rect(1 + 2 * delta, 0, 2, 1));
+    if (k == 3) add("y", rect(1 + apart_on_shared * delta, 0, 2, 1));
     if (k >= 4) add("y", rect(0.05, 0.1, 1.5, 0.9));
     s.sections.push_back(sec);
   }
@@ -73,6 +73,30 @@ TEST(Separation, OverlapOnAdjacentSectionsIsRemoved) {
     EXPECT_TRUE(c.ok()) << names[i] << ": " << (c.problems.empty() ? "" : c.problems.front());
     const ContourReproduction rep = check_contour_reproduction(meshes[static_cast<std::size_t>(i)], s, names[i], {}, p);
     EXPECT_TRUE(rep.ok()) << names[i] << ": " << (rep.problems.empty() ? "" : rep.problems.front());
+  }
+}
+
+// The tight case curation leaves: contours only just δ apart on the shared section. Near the
+// section, y's surface climbs from its contour over g's region below; it must leave the contour
+// steeply enough to stay δ from g's contour edge (the first version stopped refining once the
+// footprints were δ/2 apart and left 0.58-0.99 δ on real series, and 0.986 δ here).
+TEST(Separation, ContoursJustDeltaApartKeepTheFullGap) {
+  const double delta = 0.01;
+  const Series s = staircase(delta, 1.0001);
+  Progress p;
+  std::vector<SurfaceMesh> meshes;
+  for (const char* name : {"g", "y"}) meshes.push_back(tile_object(s, name, {}, p).mesh);
+  SeparationOptions o;
+  o.delta = delta;
+  for (const Section& sec : s.sections) o.planes.push_back(sec.z);
+  separate_forest(meshes, o, p);
+  const ForestCertificate after = certify_forest({&meshes[0], &meshes[1]}, delta, p);
+  EXPECT_EQ(after.intersecting_triangle_pairs, 0u);
+  EXPECT_GE(after.min_gap, 0.99 * delta);
+  for (int i = 0; i < 2; ++i) {
+    const MeshCertificate c = certify_mesh(meshes[static_cast<std::size_t>(i)], p);
+    EXPECT_TRUE(c.ok()) << (c.problems.empty() ? "" : c.problems.front());
+    EXPECT_TRUE(check_contour_reproduction(meshes[static_cast<std::size_t>(i)], s, i ? "y" : "g", {}, p).ok());
   }
 }
 
