@@ -26,6 +26,8 @@ int main(int argc, char** argv) {
   QCommandLineOption reconstruct("reconstruct", "Reconstruct the surfaces after opening.");
   QCommandLineOption curate_opt("curate", "Curate the contours after opening (before --reconstruct): every pair of objects at least D apart on each section.", "D");
   parser.addOption(curate_opt);
+  QCommandLineOption forest_opt("forest", "Reconstruct all objects together as a forest with gap D after opening (curate, tile, separate, certify), instead of --reconstruct.", "D");
+  parser.addOption(forest_opt);
   QCommandLineOption select("select", "Select this object after opening (and reconstructing).", "name");
   parser.addOption(select);
   QCommandLineOption csv("measurements-csv", "With --screenshot: also write the Measurements panel as CSV.", "csv");
@@ -49,12 +51,13 @@ int main(int argc, char** argv) {
   if (!args.isEmpty()) {
     const bool rec = parser.isSet(reconstruct);
     const double curate_delta = parser.isSet(curate_opt) ? parser.value(curate_opt).toDouble() : 0.0;
+    const double forest_delta = parser.isSet(forest_opt) ? parser.value(forest_opt).toDouble() : 0.0;
     const QString chosen = parser.value(select);
     const QString csv_path = parser.value(csv);
     const QString exp_dir = parser.value(export_dir), exp_format = parser.value(export_format);
     const double contact_distance = parser.value(contact).toDouble();
-    window.open_path(args.front(), [&window, first, shot, rec, chosen, csv_path, curate_delta, exp_dir, exp_format,
-                                    contact_distance] {
+    window.open_path(args.front(), [&window, first, shot, rec, chosen, csv_path, curate_delta, forest_delta, exp_dir,
+                                    exp_format, contact_distance] {
       window.go_to_section(first);
       auto finish = [&window, shot, chosen, csv_path] {
         if (!chosen.isEmpty()) window.select_object(chosen);
@@ -77,8 +80,9 @@ int main(int argc, char** argv) {
         if (!exp_dir.isEmpty()) window.export_surfaces(exp_dir, exp_format, contact_distance, finish);
         else finish();
       };
-      auto after_curation = [&window, rec, finish, after_reconstruction] {
-        if (rec) window.reconstruct_surfaces(after_reconstruction);
+      auto after_curation = [&window, rec, forest_delta, finish, after_reconstruction] {
+        if (forest_delta > 0) window.reconstruct_forest(forest_delta, after_reconstruction);
+        else if (rec) window.reconstruct_surfaces(after_reconstruction);
         else finish();
       };
       if (curate_delta > 0) window.curate_contours(curate_delta, after_curation);

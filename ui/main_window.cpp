@@ -39,6 +39,7 @@
 #include <map>
 #include <set>
 
+#include "algo/forest_certificate.h"
 #include "io/readers.h"
 #include "io/mdl_io.h"
 #include "io/text_scan.h"
@@ -238,19 +239,28 @@ void MainWindow::build_menus() {
   show->setShortcut(QKeySequence(Qt::CTRL | Qt::SHIFT | Qt::Key_H));
 
   QMenu* contours = menuBar()->addMenu(tr("&Contours"));
-  contours->addAction(tr("&Curate (keep objects apart)..."), this, [this] {
+  // δ for the operations that keep objects apart; 0 when the user cancels.
+  auto ask_delta = [this](const QString& title, const QString& what) {
     bool ok = false;
-    const double delta = QInputDialog::getDouble(
-        this, tr("Curate contours"),
-        tr("On every section, contours of different objects end at least this far apart\n"
-           "(series units; an object mostly inside another keeps its trace):"),
-        0.01, 1e-6, 100.0, 4, &ok);
-    if (ok) curate_contours(delta);
+    const double delta = QInputDialog::getDouble(this, title, what, 0.01, 1e-6, 100.0, 4, &ok);
+    return ok ? delta : 0.0;
+  };
+  contours->addAction(tr("&Curate (keep objects apart)..."), this, [this, ask_delta] {
+    const double delta = ask_delta(tr("Curate contours"),
+                                   tr("On every section, contours of different objects end at least this far apart\n"
+                                      "(series units; an object mostly inside another keeps its trace):"));
+    if (delta > 0) curate_contours(delta);
   });
 
   QMenu* surfaces = menuBar()->addMenu(tr("&Surfaces"));
   surfaces->addAction(tr("&Reconstruct all objects"), this, [this] { reconstruct_surfaces(); },
                       QKeySequence(Qt::CTRL | Qt::Key_R));
+  surfaces->addAction(tr("Reconstruct as a &forest (objects kept apart)..."), this, [this, ask_delta] {
+    const double delta = ask_delta(tr("Reconstruct as a forest"),
+                                   tr("Curate the contours, tile every object, move objects apart along z and certify "
+                                      "them\ntogether: no intersections, and at least this gap between objects (series units):"));
+    if (delta > 0) reconstruct_forest(delta);
+  });
 
   QMenu* view = menuBar()->addMenu(tr("&View"));
   view->addAction(tr("&Fit section"), this, [this] { section_view_->fit_all(); }, QKeySequence(Qt::Key_F));
@@ -306,18 +316,7 @@ void MainWindow::reconstruct_surfaces(std::function<void()> then) {
                   auto copy = std::make_shared<Object>(*obj);
                   const ops::ObjectReport& r = *it->second;
                   copy->mesh = r.tiled.failed ? nullptr : std::make_shared<const SurfaceMesh>(r.tiled.mesh);
-                  SurfaceFigures& f = copy->figures;
-                  f = SurfaceFigures{};
-                  f.measured = true;
-                  f.area = r.tiled.mesh.area();
-                  f.volume = r.tiled.mesh.signed_volume();
-                  f.genus = r.certificate.genus;
-                  f.components = r.certificate.components;
-                  f.triangles = r.tiled.mesh.num_triangles();
-                  f.certified = r.certified();
-                  f.problem = r.first_problem();
-                  f.min_angle_deg = r.quality.min_angle_deg;
-                  f.contour_deviation = r.reproduction.max_deviation;
+                  copy->figures = figures_of(r);
                   (r.certified() ? certified : failed)++;
                   obj = copy;
                 }
@@ -339,34 +338,7 @@ void MainWindow::curate_contours(double delta, std::function<void()> then) {
               },
               [this, result, delta, then](const QString& error) {
                 if (ended_without_result(error, tr("Curation cancelled; nothing changed"), tr("Curation failed"))) return;
-                // Objects keep their id, colour and visibility by name; the surfaces of objects
-                // whose contours changed no longer match them and are dropped.
-                std::set<std::string> changed;
-                for (const CurationChange& c : result->changes) changed.insert(c.object);
-                std::map<std::string, std::shared_ptr<const Object>> before;
-                ObjectId last_id = 0;
-                for (const auto& [id, o] : doc_.state().objects) {
-                  before[o->name] = o;
-                  last_id = std::max(last_id, id);
-                }
-                DocumentState next;
-                next.series = std::make_shared<const Series>(result->series);
-                for (Object& o : collect_objects(*next.series)) {
-                  const auto it = before.find(o.name);
-                  if (it != before.end()) {
-                    o.id = it->second->id;
-                    o.color = it->second->color;
-                    o.visible = it->second->visible;
-                    if (!changed.count(o.name)) {
-                      o.mesh = it->second->mesh;
-                      o.figures = it->second->figures;
-                    }
-                  } else {
-                    o.id = ++last_id;
-                  }
-                  const ObjectId id = o.id;
-                  next.objects[id] = std::make_shared<const Object>(std::move(o));
-                }
+                DocumentState next = state_after_curation(*result);
                 doc_.commit(std::move(next), kChangeAll, "curate contours");
                 const std::string summary = ops::curation_summary(*result, delta);
                 std::fprintf(stderr, "%s\n", summary.c_str());
@@ -455,6 +427,111 @@ void MainWindow::export_surfaces(const QString& dir, const QString& format, doub
               });
 }
 
+SurfaceFigures MainWindow::figures_of(const ops::ObjectReport& r) {
+  SurfaceFigures f;
+  f.measured = true;
+  f.area = r.tiled.mesh.area();
+  f.volume = r.tiled.mesh.signed_volume();
+  f.genus = r.certificate.genus;
+  f.components = r.certificate.components;
+  f.triangles = r.tiled.mesh.num_triangles();
+  f.certified = r.certified();
+  f.problem = r.first_problem();
+  f.min_angle_deg = r.quality.min_angle_deg;
+  f.contour_deviation = r.reproduction.max_deviation;
+  return f;
+}
+
+DocumentState MainWindow::state_after_curation(const CurationResult& result) const {
+  // Objects keep their id, colour and visibility by name; the surfaces of objects whose
+  // contours changed no longer match them and are dropped.
+  std::set<std::string> changed;
+  for (const CurationChange& c : result.changes) changed.insert(c.object);
+  std::map<std::string, std::shared_ptr<const Object>> before;
+  ObjectId last_id = 0;
+  for (const auto& [id, o] : doc_.state().objects) {
+    before[o->name] = o;
+    last_id = std::max(last_id, id);
+  }
+  DocumentState next;
+  next.series = std::make_shared<const Series>(result.series);
+  for (Object& o : collect_objects(*next.series)) {
+    const auto it = before.find(o.name);
+    if (it != before.end()) {
+      o.id = it->second->id;
+      o.color = it->second->color;
+      o.visible = it->second->visible;
+      if (!changed.count(o.name)) {
+        o.mesh = it->second->mesh;
+        o.figures = it->second->figures;
+      }
+    } else {
+      o.id = ++last_id;
+    }
+    const ObjectId id = o.id;
+    next.objects[id] = std::make_shared<const Object>(std::move(o));
+  }
+  return next;
+}
+
+void MainWindow::reconstruct_forest(double delta, std::function<void()> then) {
+  auto snapshot = doc_.snapshot();
+  struct Outcome {
+    ops::ReconstructResult result;
+    ForestCertificate forest;
+  };
+  auto out = std::make_shared<Outcome>();
+  tasks_->run(tr("Reconstructing the forest"),
+              [snapshot, out, delta](Progress& progress) {
+                ops::ReconstructOptions o;
+                CurationOptions co;
+                co.delta = delta;
+                o.curation = co;
+                o.separation_delta = delta;
+                out->result = ops::reconstruct(*snapshot->series, o, progress);
+                std::vector<const SurfaceMesh*> meshes;
+                for (const auto& r : out->result.objects) meshes.push_back(r.tiled.failed ? nullptr : &r.tiled.mesh);
+                out->forest = certify_forest(meshes, delta, progress);
+              },
+              [this, out, delta, then](const QString& error) {
+                if (ended_without_result(error, tr("Reconstruction cancelled; nothing changed"), tr("Reconstruction failed")))
+                  return;
+                const auto& objects = out->result.objects;
+                // Each object's failing neighbours, by name.
+                std::map<std::string, std::vector<std::pair<std::string, double>>> failing;
+                for (const ForestPair& p : out->forest.failing) {
+                  failing[objects[p.a].name].push_back({objects[p.b].name, p.min_gap});
+                  failing[objects[p.b].name].push_back({objects[p.a].name, p.min_gap});
+                }
+                DocumentState next = state_after_curation(*out->result.curation);
+                std::map<std::string, const ops::ObjectReport*> by_name;
+                for (const auto& r : objects) by_name[r.name] = &r;
+                for (auto& [id, obj] : next.objects) {
+                  auto copy = std::make_shared<Object>(*obj);
+                  const auto it = by_name.find(obj->name);
+                  if (it == by_name.end()) {  // no contour left after curation
+                    copy->mesh = nullptr;
+                    copy->figures = SurfaceFigures{};
+                  } else {
+                    const ops::ObjectReport& r = *it->second;
+                    copy->mesh = r.tiled.failed ? nullptr : std::make_shared<const SurfaceMesh>(r.tiled.mesh);
+                    copy->figures = figures_of(r);
+                    copy->figures.forest_checked = true;
+                    copy->figures.forest_delta = delta;
+                    const auto f = failing.find(obj->name);
+                    if (f != failing.end()) copy->figures.forest_failing = f->second;
+                  }
+                  obj = copy;
+                }
+                doc_.commit(std::move(next), kChangeAll, "reconstruct forest");
+                const std::string summary = ops::forest_summary(out->forest);
+                std::fprintf(stderr, "%s\n", ops::curation_summary(*out->result.curation, delta).c_str());
+                std::fprintf(stderr, "%s\n", summary.c_str());
+                status_->setText(QString::fromStdString(summary) + tr(" (Edit > Undo restores the contours)"));
+                if (then) then();
+              });
+}
+
 bool MainWindow::ended_without_result(const QString& error, const QString& when_cancelled,
                                       const QString& failure_title) {
   if (error == "cancelled") {
@@ -535,6 +612,14 @@ void MainWindow::on_document_changed(std::uint32_t mask) {
   redo_->setText(doc_.can_redo() ? tr("&Redo %1").arg(QString::fromStdString(doc_.redo_text())) : tr("&Redo"));
 }
 
+QString MainWindow::state_text(const SurfaceFigures& f) {
+  QString state = f.certified ? tr("certified") : tr("not certified");
+  if (f.forest_checked)
+    state += f.forest_failing.empty() ? tr("; apart")
+                                      : tr("; %1 neighbour(s) too close").arg(f.forest_failing.size());
+  return state;
+}
+
 void MainWindow::refresh_object_list() {
   const QRegularExpression pattern(
       QRegularExpression::wildcardToRegularExpression(filter_->text().isEmpty() ? "*" : filter_->text()),
@@ -557,11 +642,23 @@ void MainWindow::refresh_object_list() {
       it->setData(4, Qt::DisplayRole, f.area);
       it->setData(5, Qt::DisplayRole, f.volume);
       it->setData(6, Qt::DisplayRole, f.genus);
-      it->setText(7, f.certified ? tr("certified") : tr("not certified"));
-      it->setToolTip(7, f.certified ? tr("closed, manifold, outward, no self-intersections, contours reproduced "
-                                         "(largest deviation %1)").arg(f.contour_deviation)
-                                    : QString::fromStdString(f.problem));
-      if (!f.certified) it->setForeground(7, QBrush(QColor(200, 60, 40)));
+      const QString state = state_text(f);
+      QString tip = f.certified ? tr("closed, manifold, outward, no self-intersections, contours reproduced "
+                                     "(largest deviation %1)").arg(f.contour_deviation)
+                                : QString::fromStdString(f.problem);
+      if (f.forest_checked) {
+        if (f.forest_failing.empty()) {
+          tip += tr("\nForest: no intersection with another object and at least %1 from each").arg(f.forest_delta);
+        } else {
+          tip += tr("\nForest (gap %1 required):").arg(f.forest_delta);
+          for (const auto& [other, gap] : f.forest_failing)
+            tip += gap > 0 ? tr("\n  %1: %2 apart").arg(QString::fromStdString(other)).arg(gap)
+                           : tr("\n  %1: intersects").arg(QString::fromStdString(other));
+        }
+      }
+      it->setText(7, state);
+      it->setToolTip(7, tip);
+      if (!f.certified || !f.forest_failing.empty()) it->setForeground(7, QBrush(QColor(200, 60, 40)));
     }
     QPixmap swatch(12, 12);
     swatch.fill(QColor::fromRgbF(o->color.r, o->color.g, o->color.b));
@@ -598,7 +695,7 @@ void MainWindow::refresh_measurements() {
     it->setData(2, Qt::DisplayRole, f.volume);
     it->setData(3, Qt::DisplayRole, f.genus);
     it->setData(4, Qt::DisplayRole, static_cast<qulonglong>(f.triangles));
-    it->setText(5, f.certified ? tr("certified") : tr("not certified"));
+    it->setText(5, state_text(f));
     measurements_->addTopLevelItem(it);
     area += f.area;
     volume += f.volume;

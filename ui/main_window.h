@@ -7,7 +7,9 @@
 #include <set>
 #include <string>
 
+#include "algo/curation.h"
 #include "model/document.h"
+#include "ops/reconstruct.h"
 
 class QLineEdit;
 class QPlainTextEdit;
@@ -35,6 +37,10 @@ class MainWindow : public QMainWindow {
   /// Curates the contours (2-D, every pair of objects at least delta apart on each section) in
   /// the background, as one undoable step; `then` runs after success.
   void curate_contours(double delta, std::function<void()> then = {});
+  /// Reconstructs all objects together as a forest with a gap delta, in the background, as one
+  /// undoable step: contours curated, every object tiled, objects moved apart along z, each
+  /// object certified and the forest certified; each object's state shows both verdicts.
+  void reconstruct_forest(double delta, std::function<void()> then = {});
   /// Writes every object that has a surface into `dir` (ops::export_meshes: obj, off, ply,
   /// stl, or an MCell model with contact regions) in the background; `then` runs after success.
   void export_surfaces(const QString& dir, const QString& format, double contact_distance,
@@ -51,6 +57,15 @@ class MainWindow : public QMainWindow {
 
  private:
   void build_menus();
+  /// The document after a curation: the curated series, objects re-collected with their id,
+  /// colour and visibility kept by name; objects whose contours did not change keep their
+  /// surface and figures.
+  DocumentState state_after_curation(const CurationResult& result) const;
+  /// Figures of a reconstructed object (area, volume, genus, certificate).
+  static SurfaceFigures figures_of(const ops::ObjectReport& r);
+  /// "certified" or "not certified", and after a forest reconstruction "; apart" or how many
+  /// neighbours are too close: the State column of the object list and the measurements.
+  static QString state_text(const SurfaceFigures& f);
   /// File > Export surfaces: the format, the contact distance and the folder, then the export.
   void ask_and_export();
   /// After a background task: a cancellation goes to the status bar, an error to a message box;

@@ -232,6 +232,7 @@ SeparationReport separate_forest(std::vector<SurfaceMesh>& meshes, const Separat
     for (int i = 0; i < 3; ++i) f[i] = {w.pos[w.tri[q.t][i]].x, w.pos[w.tri[q.t][i]].y};
     return f;
   };
+  std::vector<char> settled(zone.size(), 0);
   for (std::size_t round = 0;; ++round) {
     progress.throw_if_cancelled();
     if (round >= options.max_split_rounds) break;
@@ -240,8 +241,14 @@ SeparationReport separate_forest(std::vector<SurfaceMesh>& meshes, const Separat
       w.round_start = static_cast<std::uint32_t>(w.tri.size());
     }
     // Edges to split: from each holding contour vertex along the held triangles' other edges.
+    // A pair that asked for no split cannot ask later unless one of its triangles is split
+    // (the positions do not move before the clamps, and a split replaces the pair by its
+    // pieces): it is settled and not looked at again.
     std::vector<std::set<std::pair<std::uint32_t, std::uint32_t>>> cut(work.size());
-    for (const auto& [u, d] : zone)
+    for (std::size_t i = 0; i < zone.size(); ++i) {
+      if (settled[i]) continue;
+      const auto& [u, d] = zone[i];
+      bool asked = false;
       for (const Tri* q : {&u, &d}) {
         const int h = holder(*q);
         if (h < 0) continue;
@@ -267,8 +274,11 @@ SeparationReport separate_forest(std::vector<SurfaceMesh>& meshes, const Separat
           if (w.on_plane[o] && w.pos[o].z == w.pos[hv].z) continue;  // a contour edge: never split
           if (norm(w.pos[o] - w.pos[hv]) < min_edge) continue;
           cut[q->mesh].insert({std::min(hv, o), std::max(hv, o)});
+          asked = true;
         }
       }
+      if (!asked) settled[i] = 1;
+    }
     std::size_t splits = 0;
     for (std::size_t m = 0; m < work.size(); ++m)
       for (const auto& [a, b] : cut[m]) {
@@ -279,34 +289,46 @@ SeparationReport separate_forest(std::vector<SurfaceMesh>& meshes, const Separat
     progress.advance(static_cast<double>(round + 1) / static_cast<double>(options.max_split_rounds + 1));
     if (splits == 0) break;
     // The zone again, from the pairs of last round: a split triangle's pieces can only be close
-    // to what the whole was close to.
+    // to what the whole was close to. Pairs whose triangles were not split stay where they are
+    // (most of them, every round); the pieces of split ones are appended. The zone holds each
+    // pair once from the start (one box test per pair) and pieces of different pairs differ,
+    // so it needs no sorting: clamps are minima and maxima, whatever the order.
     std::vector<std::unordered_map<std::uint32_t, std::vector<std::uint32_t>>> family(work.size());
-    for (std::size_t m = 0; m < work.size(); ++m)
+    std::vector<std::vector<bool>> was_split(work.size());
+    for (std::size_t m = 0; m < work.size(); ++m) {
+      if (work[m].root.empty()) continue;
+      was_split[m].assign(work[m].round_start, false);
       for (std::uint32_t k = 0; k < work[m].root.size(); ++k) {
-        auto& f = family[m][work[m].root[k]];
-        if (f.empty()) f.push_back(work[m].root[k]);
+        const std::uint32_t r0 = work[m].root[k];
+        auto& f = family[m][r0];
+        if (f.empty()) f.push_back(r0);
         f.push_back(work[m].round_start + k);
+        was_split[m][r0] = true;
       }
-    std::vector<std::pair<Tri, Tri>> next;
-    for (const auto& [u, d] : zone) {
-      const auto fu = family[u.mesh].find(u.t), fd = family[d.mesh].find(d.t);
-      if (fu == family[u.mesh].end() && fd == family[d.mesh].end()) { next.push_back({u, d}); continue; }
-      const std::vector<std::uint32_t> us = fu == family[u.mesh].end() ? std::vector<std::uint32_t>{u.t} : fu->second;
-      const std::vector<std::uint32_t> ds = fd == family[d.mesh].end() ? std::vector<std::uint32_t>{d.t} : fd->second;
+    }
+    auto split_now = [&](const Tri& q) { return !was_split[q.mesh].empty() && was_split[q.mesh][q.t]; };
+    std::vector<std::pair<Tri, Tri>> pieces;
+    std::size_t kept = 0;
+    for (std::size_t i = 0; i < zone.size(); ++i) {
+      const auto [u, d] = zone[i];
+      const bool su = split_now(u), sd = split_now(d);
+      if (!su && !sd) {
+        settled[kept] = settled[i];
+        zone[kept++] = zone[i];
+        continue;
+      }
+      const std::vector<std::uint32_t> us = su ? family[u.mesh][u.t] : std::vector<std::uint32_t>{u.t};
+      const std::vector<std::uint32_t> ds = sd ? family[d.mesh][d.t] : std::vector<std::uint32_t>{d.t};
       for (std::uint32_t a : us)
         for (std::uint32_t b : ds) {
           const Tri x{u.mesh, a, u.slab, u.facing}, y{d.mesh, b, d.slab, d.facing};
-          if (footprint_distance(footprint_of(x), footprint_of(y)) < delta) next.push_back({x, y});
+          if (footprint_distance(footprint_of(x), footprint_of(y)) < delta) pieces.push_back({x, y});
         }
     }
-    std::sort(next.begin(), next.end(), [](const auto& p, const auto& q) {
-      return std::tie(p.first.mesh, p.first.t, p.second.mesh, p.second.t) <
-             std::tie(q.first.mesh, q.first.t, q.second.mesh, q.second.t);
-    });
-    next.erase(std::unique(next.begin(), next.end(), [](const auto& p, const auto& q) {
-      return p.first.mesh == q.first.mesh && p.first.t == q.first.t && p.second.mesh == q.second.mesh && p.second.t == q.second.t;
-    }), next.end());
-    zone = std::move(next);
+    zone.resize(kept);
+    zone.insert(zone.end(), pieces.begin(), pieces.end());
+    settled.resize(kept);
+    settled.resize(zone.size(), 0);
   }
 
   // Clamps: below the mid-plane by δ/2 for graphs with solid below, above it for the others.

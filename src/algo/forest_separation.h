@@ -17,12 +17,12 @@
 // manifold and outward, and every contour vertex stays on its section (contours are reproduced
 // exactly). Every move shrinks a solid, so no distance to any other object decreases (the
 // dissertation's theorem 3). A triangle of the zone held by a contour vertex on the far section
-// is split along its edges leaving that vertex (never a contour edge, so no T-junction), until
-// the part in the zone no longer touches it or the edges reach `min_edge`.
+// is split along its edges leaving that vertex (never a contour edge, so no T-junction) until,
+// as clamped, it is δ from the other triangle (the pieces at the vertex become a steep collar)
+// or the edges reach `min_edge`.
 //
 // Not handled (reported by the certificate): surfaces on opposite sides of a section plane that
-// lean toward each other from contours about δ apart (they need steep collars at the contours),
-// and slabs thinner than δ.
+// lean toward each other from contours about δ apart, and slabs thinner than δ.
 #include <cstddef>
 #include <string>
 #include <vector>

@@ -601,7 +601,7 @@ int main(int argc, char** argv) {
         if (!o.certified())
           summary += "  not certified: " + o.name + ": " + o.first_problem() + "\n";
       summary += "wrote: info.json, series/" + s.name + ".ser (RECONSTRUCT copy), surfaces.obj, report.json, report.csv\n";
-      summary += "not yet in this release: a guaranteed gap between objects next to section planes (curate and reconstruct --curate --separate do the rest), cable models\n";
+      summary += "not yet in this release: the full gap where two surfaces lean toward each other across a section plane (reconstruct --curate --separate leaves a few such pairs), cable models\n";
       io::write_file(fs::path(pipe_out) / "summary.txt", summary);
       std::cout << summary;
     }

@@ -3,6 +3,7 @@
 #include <cstdint>
 #include <memory>
 #include <string>
+#include <utility>
 #include <vector>
 
 #include "core/geometry.h"
@@ -29,6 +30,12 @@ struct SurfaceFigures {
   std::string problem;      ///< why not certified (empty when certified)
   double min_angle_deg = 0;
   double contour_deviation = 0;  ///< largest distance between the sliced mesh and the contours
+  /// The forest certificate's verdict on this object, when the objects were reconstructed
+  /// together with a gap delta (series units): the neighbours it meets or comes closer to than
+  /// 0.99 delta, with the measured gap (0 when they meet).
+  bool forest_checked = false;
+  double forest_delta = 0;
+  std::vector<std::pair<std::string, double>> forest_failing;
 };
 
 struct Object {

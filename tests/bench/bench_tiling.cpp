@@ -6,13 +6,6 @@
 // usage: bench_tiling [SERIES] [--objects REGEX] [--max N] [--pixel UM] [--rows N]
 // (--max 0: every object; --rows: how many table rows to print, the largest objects first)
 //        (default: the calibration series, its 12 objects with the most contour points)
-#include <vtkDiscreteFlyingEdges3D.h>
-#include <vtkImageData.h>
-#include <vtkPolyData.h>
-#include <vtkCellArray.h>
-#include <vtkSmartPointer.h>
-#include <vtkUnsignedCharArray.h>
-#include <vtkPointData.h>
 
 #include <algorithm>
 #include <chrono>
@@ -23,6 +16,7 @@
 #include <string>
 
 #include "algo/tiler.h"
+#include "bench_mc.h"
 #include "algo/mesh_quality.h"
 #include "algo/verify.h"
 #include "io/readers.h"
@@ -31,30 +25,6 @@ namespace fs = std::filesystem;
 
 static double now() {
   return std::chrono::duration<double>(std::chrono::steady_clock::now().time_since_epoch()).count();
-}
-
-// Scanline fill of one section's traces of an object into a slice of the grid, each trace on its
-// own and OR-ed, as PyReconstruct rasterises traces (duplicates do not cancel).
-static void rasterise(const std::vector<const um::Contour*>& cs, double x0, double y0, double px, int nx,
-                      int ny, unsigned char* slice) {
-  std::vector<double> xs;
-  for (const um::Contour* c : cs) {
-    const auto& p = c->points;
-    for (int j = 0; j < ny; ++j) {
-      const double y = y0 + (j + 0.5) * px;
-      xs.clear();
-      for (std::size_t i = 0; i < p.size(); ++i) {
-        const um::Vec2 a = p[i], b = p[(i + 1) % p.size()];
-        if ((a.y <= y) != (b.y <= y)) xs.push_back(a.x + (y - a.y) * (b.x - a.x) / (b.y - a.y));
-      }
-      std::sort(xs.begin(), xs.end());
-      for (std::size_t k = 0; k + 1 < xs.size(); k += 2) {
-        const int i0 = std::max(0, static_cast<int>(std::ceil((xs[k] - x0) / px - 0.5)));
-        const int i1 = std::min(nx - 1, static_cast<int>(std::floor((xs[k + 1] - x0) / px - 0.5)));
-        for (int i = i0; i <= i1; ++i) slice[static_cast<std::size_t>(j) * nx + i] = 1;
-      }
-    }
-  }
 }
 
 int main(int argc, char** argv) {
@@ -81,9 +51,7 @@ int main(int argc, char** argv) {
   for (const auto& [n, k] : points) order.emplace_back(k, n);
   std::sort(order.rbegin(), order.rend());
   if (max_objects > 0 && order.size() > max_objects) order.resize(max_objects);
-  double mean_dz = 0;
-  for (std::size_t i = 1; i < s.sections.size(); ++i) mean_dz += s.sections[i].z - s.sections[i - 1].z;
-  mean_dz /= std::max<std::size_t>(1, s.sections.size() - 1);
+  const double mean_dz = um::bench::mean_section_spacing(s);
 
   std::printf("series %s, pixel %.4g um, z step %.4g um (mean section spacing)\n\n", series_path.filename().string().c_str(), px, mean_dz);
   std::printf("| object | tiler s | tiler triangles | tiler ok | MC s (raster + flying edges) | MC triangles | MC ok | MC defects | ratio MC/tiler |\n");
@@ -98,59 +66,11 @@ int main(int argc, char** argv) {
     const double tt = now() - t0;
     const um::MeshCertificate ct = um::certify_mesh(tiled.mesh, progress);
 
-    // The baseline: bounding box of the object's contours, padded by 2 pixels and 1 slice.
-    um::Box2 box;
-    int s_first = -1, s_last = -1;
-    for (std::size_t i = 0; i < s.sections.size(); ++i)
-      for (const auto& c : s.sections[i].contours)
-        if (c.closed && c.name == name) {
-          box.extend(um::bounding_box(c.points));
-          if (s_first < 0) s_first = static_cast<int>(i);
-          s_last = static_cast<int>(i);
-        }
     t0 = now();
-    const double x0 = box.lo.x - 2 * px, y0 = box.lo.y - 2 * px;
-    const int nx = static_cast<int>(std::ceil((box.hi.x - box.lo.x) / px)) + 4;
-    const int ny = static_cast<int>(std::ceil((box.hi.y - box.lo.y) / px)) + 4;
-    const int nz = s_last - s_first + 3;
-    auto image = vtkSmartPointer<vtkImageData>::New();
-    image->SetDimensions(nx, ny, nz);
-    image->SetSpacing(px, px, mean_dz);
-    image->SetOrigin(x0 + 0.5 * px, y0 + 0.5 * px, s.sections[static_cast<std::size_t>(s_first)].z - mean_dz);
-    image->AllocateScalars(VTK_UNSIGNED_CHAR, 1);
-    auto* voxels = static_cast<unsigned char*>(image->GetScalarPointer());
-    std::fill(voxels, voxels + static_cast<std::size_t>(nx) * ny * nz, 0);
-    for (int z = s_first; z <= s_last; ++z) {
-      std::vector<const um::Contour*> cs;
-      for (const auto& c : s.sections[static_cast<std::size_t>(z)].contours)
-        if (c.closed && c.name == name) cs.push_back(&c);
-      rasterise(cs, x0, y0, px, nx, ny, voxels + static_cast<std::size_t>(z - s_first + 1) * nx * ny);
-    }
-    auto mc = vtkSmartPointer<vtkDiscreteFlyingEdges3D>::New();
-    mc->SetInputData(image);
-    mc->SetValue(0, 1);
-    mc->ComputeNormalsOff();
-    mc->ComputeGradientsOff();
-    mc->Update();
+    um::bench::MarchingCubesSurface baseline = um::bench::marching_cubes_surface(s, name, px, mean_dz);
     const double tm = now() - t0;
-    vtkPolyData* poly = mc->GetOutput();
-    um::SurfaceMesh mesh;
-    for (vtkIdType i = 0; i < poly->GetNumberOfPoints(); ++i) {
-      double p[3];
-      poly->GetPoint(i, p);
-      mesh.add_vertex({p[0], p[1], p[2]});
-    }
-    vtkCellArray* polys = poly->GetPolys();
-    polys->InitTraversal();
-    vtkIdType npts;
-    const vtkIdType* ids;
-    std::size_t skipped = 0;
-    while (polys->GetNextCell(npts, ids)) {
-      if (npts == 3 && ids[0] != ids[1] && ids[1] != ids[2] && ids[0] != ids[2])
-        mesh.add_triangle(static_cast<std::uint32_t>(ids[0]), static_cast<std::uint32_t>(ids[1]), static_cast<std::uint32_t>(ids[2]));
-      else
-        ++skipped;
-    }
+    const um::SurfaceMesh& mesh = baseline.mesh;
+    const std::size_t skipped = baseline.skipped_cells;
     const um::MeshCertificate cm = um::certify_mesh(mesh, progress);
     const std::size_t defects = cm.boundary_edges + cm.non_manifold_edges + cm.non_manifold_vertices +
                                 cm.self_intersecting_pairs + cm.degenerate_triangles + skipped;
