@@ -8,6 +8,7 @@
 #include <algorithm>
 #include <chrono>
 #include <cmath>
+#include <functional>
 #include <limits>
 #include <set>
 #include <unordered_map>
@@ -136,6 +137,50 @@ SeparationReport separate_forest(std::vector<SurfaceMesh>& meshes, const Separat
     std::uint32_t mesh, t;
     int slab, facing;  // facing: +1 solid below (graph seen from above), -1 solid above
   };
+  // A graph triangle of a treated slab (not a wall, an end cap or in a thin slab), with its
+  // slab and facing; false for the others.
+  auto classify = [&](std::uint32_t m, std::uint32_t t, Tri& x) {
+    const Work& w = work[m];
+    const Vec3 a = w.pos[w.tri[t][0]], b = w.pos[w.tri[t][1]], c = w.pos[w.tri[t][2]];
+    const Vec3 n = cross(b - a, c - a);
+    if (std::abs(n.z) <= 1e-12 * norm(n)) return false;  // wall
+    const double cz = (a.z + b.z + c.z) / 3;
+    const auto above = std::upper_bound(planes.begin(), planes.end(), cz);
+    if (above == planes.begin() || above == planes.end()) return false;  // end caps
+    const int slab = static_cast<int>(above - planes.begin()) - 1;
+    if (thin[static_cast<std::size_t>(slab)]) return false;
+    x = Tri{m, t, slab, n.z > 0 ? +1 : -1};
+    return true;
+  };
+  // The xy box of a triangle grown by δ/2, with `level` as its third coordinate.
+  auto level_box = [&](const Tri& x, int level, std::size_t info) {
+    const Work& w = work[x.mesh];
+    const Vec3 a = w.pos[w.tri[x.t][0]], b = w.pos[w.tri[x.t][1]], c = w.pos[w.tri[x.t][2]];
+    double lo[3] = {std::min({a.x, b.x, c.x}) - delta / 2, std::min({a.y, b.y, c.y}) - delta / 2, level - 0.25};
+    double hi[3] = {std::max({a.x, b.x, c.x}) + delta / 2, std::max({a.y, b.y, c.y}) + delta / 2, level + 0.25};
+    return Box(lo, hi, info);
+  };
+  // The pairs (g triangle, y triangle) of different objects whose boxes meet, group by group on
+  // every core, that `accept` keeps; appended to `out` group by group.
+  using Groups = std::vector<std::vector<Tri>>;
+  using BoxGroups = std::vector<std::vector<Box>>;
+  auto box_pairs = [&](BoxGroups& gb, const Groups& gs, BoxGroups& yb, const Groups& ys,
+                       const std::function<bool(const Tri&, const Tri&)>& accept,
+                       std::vector<std::pair<Tri, Tri>>& out) {
+    std::vector<std::vector<std::pair<Tri, Tri>>> found(gs.size());
+    Progress quiet;
+    quiet.follow_cancellation_of(&progress);
+    parallel_for(gs.size(), 0, [&](std::size_t g) {
+      std::size_t calls = 0;
+      CGAL::box_intersection_d(gb[g].begin(), gb[g].end(), yb[g].begin(), yb[g].end(), [&](const Box& x, const Box& y) {
+        if (++calls % 65536 == 0) quiet.throw_if_cancelled();
+        const Tri& u = gs[g][x.info()];
+        const Tri& d = ys[g][y.info()];
+        if (u.mesh != d.mesh && accept(u, d)) found[g].push_back({u, d});
+      });
+    }, quiet);
+    for (auto& f : found) out.insert(out.end(), f.begin(), f.end());
+  };
   // One pass: the triangle pairs of different objects, opposite facing, in one slab, whose
   // footprints come within δ.
   auto find_zone = [&](std::vector<std::pair<Tri, Tri>>& zone) {
@@ -144,45 +189,22 @@ SeparationReport separate_forest(std::vector<SurfaceMesh>& meshes, const Separat
     const std::size_t groups = 2 * parallel_threads(planes.size(), 0);
     std::vector<std::vector<Tri>> ups(groups), downs(groups);
     std::vector<std::vector<Box>> ub(groups), db(groups);
-    for (std::uint32_t m = 0; m < work.size(); ++m) {
-      const Work& w = work[m];
-      for (std::uint32_t t = 0; t < w.tri.size(); ++t) {
-        const Vec3 a = w.pos[w.tri[t][0]], b = w.pos[w.tri[t][1]], c = w.pos[w.tri[t][2]];
-        const Vec3 n = cross(b - a, c - a);
-        if (std::abs(n.z) <= 1e-12 * norm(n)) continue;  // wall
-        const double cz = (a.z + b.z + c.z) / 3;
-        const auto above = std::upper_bound(planes.begin(), planes.end(), cz);
-        if (above == planes.begin() || above == planes.end()) continue;  // end caps
-        const int slab = static_cast<int>(above - planes.begin()) - 1;
-        if (thin[static_cast<std::size_t>(slab)]) continue;
-        const Tri x{m, t, slab, n.z > 0 ? +1 : -1};
-        double lo[3] = {std::min({a.x, b.x, c.x}) - delta / 2, std::min({a.y, b.y, c.y}) - delta / 2, slab - 0.25};
-        double hi[3] = {std::max({a.x, b.x, c.x}) + delta / 2, std::max({a.y, b.y, c.y}) + delta / 2, slab + 0.25};
-        const std::size_t g = static_cast<std::size_t>(slab) % groups;
-        if (x.facing > 0) { ub[g].emplace_back(lo, hi, ups[g].size()); ups[g].push_back(x); }
-        else { db[g].emplace_back(lo, hi, downs[g].size()); downs[g].push_back(x); }
+    for (std::uint32_t m = 0; m < work.size(); ++m)
+      for (std::uint32_t t = 0; t < work[m].tri.size(); ++t) {
+        Tri x;
+        if (!classify(m, t, x)) continue;
+        const std::size_t g = static_cast<std::size_t>(x.slab) % groups;
+        if (x.facing > 0) { ub[g].push_back(level_box(x, x.slab, ups[g].size())); ups[g].push_back(x); }
+        else { db[g].push_back(level_box(x, x.slab, downs[g].size())); downs[g].push_back(x); }
       }
-    }
-    std::vector<std::vector<std::pair<Tri, Tri>>> found(groups);
-    Progress quiet;
-    quiet.follow_cancellation_of(&progress);
-    parallel_for(groups, 0, [&](std::size_t g) {
-      std::size_t calls = 0;
-      CGAL::box_intersection_d(ub[g].begin(), ub[g].end(), db[g].begin(), db[g].end(), [&](const Box& x, const Box& y) {
-        if (++calls % 65536 == 0) quiet.throw_if_cancelled();
-        const Tri& u = ups[g][x.info()];
-        const Tri& d = downs[g][y.info()];
-        if (u.mesh == d.mesh) return;
-        auto foot = [&](const Tri& q) {
-          const Work& w = work[q.mesh];
-          std::array<Vec2, 3> f;
-          for (int i = 0; i < 3; ++i) f[i] = {w.pos[w.tri[q.t][i]].x, w.pos[w.tri[q.t][i]].y};
-          return f;
-        };
-        if (footprint_distance(foot(u), foot(d)) < delta) found[g].push_back({u, d});
-      });
-    }, quiet);
-    for (auto& f : found) zone.insert(zone.end(), f.begin(), f.end());
+    auto foot = [&](const Tri& q) {
+      const Work& w = work[q.mesh];
+      std::array<Vec2, 3> f;
+      for (int i = 0; i < 3; ++i) f[i] = {w.pos[w.tri[q.t][i]].x, w.pos[w.tri[q.t][i]].y};
+      return f;
+    };
+    box_pairs(ub, ups, db, downs, [&](const Tri& u, const Tri& d) { return footprint_distance(foot(u), foot(d)) < delta; },
+              zone);
     std::sort(zone.begin(), zone.end(), [](const auto& p, const auto& q) {
       return std::tie(p.first.mesh, p.first.t, p.second.mesh, p.second.t) <
              std::tie(q.first.mesh, q.first.t, q.second.mesh, q.second.t);
@@ -214,18 +236,62 @@ SeparationReport separate_forest(std::vector<SurfaceMesh>& meshes, const Separat
     }
     return c;
   };
+  auto tri3 = [](const std::array<Vec3, 3>& c) {
+    auto p = [](Vec3 v) { return detail::EpickKernel::Point_3(v.x, v.y, v.z); };
+    return detail::EpickKernel::Triangle_3(p(c[0]), p(c[1]), p(c[2]));
+  };
   auto clamped_distance = [&](const Tri& a, const Tri& b) {
-    auto tri3 = [](const std::array<Vec3, 3>& c) {
-      auto p = [](Vec3 v) { return detail::EpickKernel::Point_3(v.x, v.y, v.z); };
-      return detail::EpickKernel::Triangle_3(p(c[0]), p(c[1]), p(c[2]));
-    };
     return std::sqrt(CGAL::to_double(CGAL::squared_distance(tri3(clamped(a)), tri3(clamped(b)))));
+  };
+  auto current = [&](const Tri& q) {
+    const Work& w = work[q.mesh];
+    return std::array<Vec3, 3>{w.pos[w.tri[q.t][0]], w.pos[w.tri[q.t][1]], w.pos[w.tri[q.t][2]]};
+  };
+  auto current_distance = [&](const Tri& a, const Tri& b) {
+    return std::sqrt(CGAL::to_double(CGAL::squared_distance(tri3(current(a)), tri3(current(b)))));
+  };
+
+  // Pairs across a section plane p: a graph with solid below (g) of one object in the slab under
+  // p that touches p, and a graph with solid above (y) of another in the slab over p that touches
+  // p, closer than δ in 3-D. Leaving contours at least δ apart on p, each leans over toward the
+  // other; as zone pairs they are clamped away from p (g down, y up: both solids shrink) and
+  // split at their contour vertices on p like any held triangle, which makes both steep there.
+  auto find_cross_plane = [&](std::vector<std::pair<Tri, Tri>>& out) {
+    const std::size_t groups = 2 * parallel_threads(planes.size(), 0);
+    std::vector<std::vector<Tri>> unders(groups), overs(groups);
+    std::vector<std::vector<Box>> ub(groups), ob(groups);
+    for (std::uint32_t m = 0; m < work.size(); ++m)
+      for (std::uint32_t t = 0; t < work[m].tri.size(); ++t) {
+        Tri x;
+        if (!classify(m, t, x)) continue;
+        const Work& w = work[m];
+        const std::size_t p = static_cast<std::size_t>(x.facing > 0 ? x.slab + 1 : x.slab);  // the plane it must touch
+        bool touches = false;
+        for (std::uint32_t v : w.tri[t]) touches = touches || (w.on_plane[v] && w.pos[v].z == planes[p]);
+        if (!touches) continue;
+        const std::size_t g = p % groups;
+        const int level = static_cast<int>(p);
+        if (x.facing > 0) { ub[g].push_back(level_box(x, level, unders[g].size())); unders[g].push_back(x); }
+        else { ob[g].push_back(level_box(x, level, overs[g].size())); overs[g].push_back(x); }
+      }
+    box_pairs(ub, unders, ob, overs,
+              [&](const Tri& u, const Tri& d) { return current_distance(u, d) < kSplitUntil * delta; }, out);
   };
 
   progress.begin_stage("Separating objects along z", 1.0);
   std::vector<std::pair<Tri, Tri>> zone;
   find_zone(zone);
   report.zone_pairs = zone.size();
+  {
+    std::vector<std::pair<Tri, Tri>> cross_plane;
+    find_cross_plane(cross_plane);
+    std::sort(cross_plane.begin(), cross_plane.end(), [](const auto& p, const auto& q) {
+      return std::tie(p.first.mesh, p.first.t, p.second.mesh, p.second.t) <
+             std::tie(q.first.mesh, q.first.t, q.second.mesh, q.second.t);
+    });
+    report.cross_plane_pairs = cross_plane.size();
+    zone.insert(zone.end(), cross_plane.begin(), cross_plane.end());
+  }
   auto footprint_of = [&](const Tri& q) {
     const Work& w = work[q.mesh];
     std::array<Vec2, 3> f;
@@ -261,7 +327,15 @@ SeparationReport separate_forest(std::vector<SurfaceMesh>& meshes, const Separat
         std::array<Vec2, 3> of;
         for (int i = 0; i < 3; ++i) of[i] = {wo.pos[wo.tri[other.t][i]].x, wo.pos[wo.tri[other.t][i]].y};
         const Vec2 hp{w.pos[hv].x, w.pos[hv].y};
-        if (point_footprint_distance(hp, of) < delta) continue;
+        if (q->slab == other.slab) {
+          if (point_footprint_distance(hp, of) < delta) continue;
+        } else {
+          // Across a plane the other is clamped away from it: what cannot be freed is a holder
+          // within δ of the other as clamped.
+          const auto oc = clamped(other);
+          const detail::EpickKernel::Point_3 hp3(w.pos[hv].x, w.pos[hv].y, w.pos[hv].z);
+          if (CGAL::to_double(CGAL::squared_distance(hp3, tri3(oc))) < delta * delta) continue;
+        }
         // Split while the two triangles, as the clamps will leave them, are closer than δ. The
         // pieces next to the holding vertex become steeper with each split, tending to a
         // vertical wall at a contour vertex at least δ (in xy) from the other's footprint, so
@@ -322,7 +396,9 @@ SeparationReport separate_forest(std::vector<SurfaceMesh>& meshes, const Separat
       for (std::uint32_t a : us)
         for (std::uint32_t b : ds) {
           const Tri x{u.mesh, a, u.slab, u.facing}, y{d.mesh, b, d.slab, d.facing};
-          if (footprint_distance(footprint_of(x), footprint_of(y)) < delta) pieces.push_back({x, y});
+          const bool close = u.slab == d.slab ? footprint_distance(footprint_of(x), footprint_of(y)) < delta
+                                              : current_distance(x, y) < kSplitUntil * delta;
+          if (close) pieces.push_back({x, y});
         }
     }
     zone.resize(kept);
@@ -352,17 +428,46 @@ SeparationReport separate_forest(std::vector<SurfaceMesh>& meshes, const Separat
   report.held_triangles = held.size();
   for (std::size_t m = 0; m < work.size(); ++m) {
     Work& w = work[m];
+    const std::vector<Vec3> before = w.pos;
+    std::vector<char> moved(w.pos.size(), 0);
     for (std::size_t v = 0; v < w.pos.size(); ++v) {
       if (w.ceiling[v] < kInf && w.floor[v] > -kInf) continue;  // both facings: leave it (not expected)
       if (w.pos[v].z > w.ceiling[v]) {
-        report.largest_move = std::max(report.largest_move, w.pos[v].z - w.ceiling[v]);
         w.pos[v].z = w.ceiling[v];
-        ++report.vertices_lowered;
+        moved[v] = 1;
       } else if (w.pos[v].z < w.floor[v]) {
-        report.largest_move = std::max(report.largest_move, w.floor[v] - w.pos[v].z);
         w.pos[v].z = w.floor[v];
-        ++report.vertices_raised;
+        moved[v] = 1;
       }
+    }
+    // Fold guard. z moves cannot turn over a triangle with a proper footprint (its footprint,
+    // and so the sign of its normal's z, does not change), but a wall's pieces lie in one
+    // vertical plane: where a split edge is shared with a wall, moving the vertex between the
+    // pieces can fold one over the other, a self-intersection. Such moves are undone, until none
+    // is left.
+    for (int pass = 0; pass < 32; ++pass) {
+      bool undone = false;
+      for (const auto& t : w.tri) {
+        if (!moved[t[0]] && !moved[t[1]] && !moved[t[2]]) continue;
+        const Vec3 n0 = cross(before[t[1]] - before[t[0]], before[t[2]] - before[t[0]]);
+        if (std::abs(n0.z) > 1e-12 * norm(n0)) continue;  // not a wall
+        const Vec3 n1 = cross(w.pos[t[1]] - w.pos[t[0]], w.pos[t[2]] - w.pos[t[0]]);
+        if (dot(n0, n1) > 0) continue;
+        for (std::uint32_t v : t)
+          if (moved[v]) {
+            w.pos[v] = before[v];
+            moved[v] = 0;
+            ++report.moves_undone;
+            undone = true;
+          }
+      }
+      if (!undone) break;
+    }
+    for (std::size_t v = 0; v < w.pos.size(); ++v) {
+      if (!moved[v]) continue;
+      const double dz = w.pos[v].z - before[v].z;
+      report.largest_move = std::max(report.largest_move, std::abs(dz));
+      ++(dz < 0 ? report.vertices_lowered : report.vertices_raised);
     }
     SurfaceMesh out;
     for (const Vec3& p : w.pos) out.add_vertex(p);

@@ -41,8 +41,10 @@ struct SeparationOptions {
 
 struct SeparationReport {
   std::size_t zone_pairs = 0;         ///< triangle pairs (footprints within δ, opposite facing) found first
+  std::size_t cross_plane_pairs = 0;  ///< pairs across a section plane, leaning toward each other, closer than δ
   std::size_t vertices_lowered = 0, vertices_raised = 0;
   std::size_t edges_split = 0;
+  std::size_t moves_undone = 0;       ///< clamps undone because they would turn a triangle over
   std::size_t held_triangles = 0;     ///< zone triangles still held by a contour vertex at the end
   std::size_t thin_slabs = 0;         ///< slabs not treated: thinner than 1.01 δ
   double largest_move = 0;            ///< series units

@@ -350,9 +350,10 @@ int main(int argc, char** argv) {
       if (r.separation) {
         const SeparationReport& sp = *r.separation;
         std::cout << "separation (delta " << rec_delta << "): " << sp.zone_pairs
-                  << " triangle pairs of facing surfaces within delta in xy; " << sp.vertices_lowered << " vertices lowered, "
+                  << " triangle pairs of facing surfaces within delta in xy, " << sp.cross_plane_pairs
+                  << " across section planes; " << sp.vertices_lowered << " vertices lowered, "
                   << sp.vertices_raised << " raised (largest move " << sp.largest_move << "), " << sp.edges_split
-                  << " edges split, " << sp.held_triangles << " triangles held by contour vertices ("
+                  << " edges split, " << sp.moves_undone << " moves undone (they would fold a wall), " << sp.held_triangles << " triangles held by contour vertices ("
                   << sp.seconds << " s)\n";
       }
       std::size_t ok = 0, failed = 0, tris = 0;

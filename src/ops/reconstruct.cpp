@@ -175,7 +175,7 @@ std::string report_json(const Series& series, const ReconstructResult& result) {
   }
   if (result.separation) {
     const SeparationReport& sp = *result.separation;
-    j["separation"] = {{"zone_triangle_pairs", sp.zone_pairs},
+    j["separation"] = {{"zone_triangle_pairs", sp.zone_pairs}, {"cross_plane_pairs", sp.cross_plane_pairs}, {"moves_undone", sp.moves_undone},
                        {"vertices_lowered", sp.vertices_lowered},
                        {"vertices_raised", sp.vertices_raised},
                        {"edges_split", sp.edges_split},

@@ -1,8 +1,9 @@
 #!/bin/sh
 # separate_window.sh CLI SERIES OUTDIR: on a real window, curate + tile leaves intersections
-# between objects; curate + tile + separate must leave none, at most 1 % of the neighbouring
-# pairs closer than delta (43 of 358 before held triangles were refined to the full gap), and
-# every object must still certify on its own (closed, manifold, outward, contours reproduced).
+# between objects; curate + tile + separate must leave none and no pair closer than delta: the
+# forest certifies (43 of 358 pairs were below delta before held triangles were refined to the
+# full gap, and 1 before pairs across section planes were), and every object must still certify
+# on its own (closed, manifold, outward, contours reproduced).
 set -u
 CLI=$1 SERIES=$2 OUT=$3
 [ -e "$SERIES" ] || { echo "shared data absent: skipped"; exit 77; }
@@ -16,6 +17,6 @@ after=$(sed -n 's/.* neighbouring pairs, \([0-9]*\) intersecting.*/\1/p' "$OUT/s
 pairs=$(sed -n 's/.* objects, \([0-9]*\) neighbouring pairs.*/\1/p' "$OUT/sep.log")
 close=$(sed -n 's/.* intersecting ([0-9]* triangle pairs), \([0-9]*\) closer than delta.*/\1/p' "$OUT/sep.log")
 echo "intersecting object pairs: $before before separation, $after after; $close of $pairs pairs closer than delta"
-[ -n "$close" ] && [ $((close * 100)) -le "$pairs" ] || { echo "too many pairs closer than delta"; exit 1; }
+[ "$close" = 0 ] && grep -q "^forest (delta 0.01): PASS" "$OUT/sep.log" || { echo "pairs closer than delta remain"; exit 1; }
 grep -q " 0 failed;" "$OUT/sep.log" || { echo "an object no longer certifies"; exit 1; }
 [ -n "$before" ] && [ -n "$after" ] && [ "$before" -gt 10 ] && [ "$after" -eq 0 ] && echo "separation works"

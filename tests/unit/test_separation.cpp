@@ -2,6 +2,7 @@
 // between the sections after tiling; separated, they must not, and each must stay a certified
 // mesh that reproduces its contours exactly.
 #include <cmath>
+#include <functional>
 
 #include "algo/contour_reproduction.h"
 #include "algo/forest_certificate.h"
@@ -14,31 +15,64 @@ using namespace um;
 
 namespace {
 
+void add_contour(Section& sec, const std::string& name, std::vector<Vec2> pts) {
+  Contour c;
+  c.name = name;
+  c.points = std::move(pts);
+  sec.contours.push_back(c);
+}
+
 std::vector<Vec2> rect(double x0, double y0, double x1, double y1) {
   return {{x0, y0}, {x1, y0}, {x1, y1}, {x0, y1}};
 }
 
 // g on sections 1-3, y on sections 3-5; on section 3 they are 2δ apart, but y's region on
 // section 4 reaches back over g's on section 3, so y's surface between 3 and 4 crosses g's cap.
-Series staircase(double delta, double apart_on_shared = 2.0) {
+/// Sections 1..n, 0.05 thick; `fill(k, add)` adds section k's contours with add(name, points).
+using AddContour = std::function<void(const std::string&, std::vector<Vec2>)>;
+Series five_sections(const std::function<void(int, const AddContour&)>& fill) {
   Series s;
   for (int k = 1; k <= 5; ++k) {
     Section sec;
     sec.index = k;
     sec.thickness = 0.05;
-    auto add = [&](const std::string& name, std::vector<Vec2> pts) {
-      Contour c;
-      c.name = name;
-      c.points = std::move(pts);
-      sec.contours.push_back(c);
-    };
-    if (k <= 3) add("g", rect(0, 0, 1, 1));
-    if (k == 3) add("y", rect(1 + apart_on_shared * delta, 0, 2, 1));
-    if (k >= 4) add("y", rect(0.05, 0.1, 1.5, 0.9));
+    fill(k, [&](const std::string& name, std::vector<Vec2> pts) { add_contour(sec, name, std::move(pts)); });
     s.sections.push_back(sec);
   }
   apply_reconstruct_z_rule(s);
   return s;
+}
+
+Series staircase(double delta, double apart_on_shared = 2.0) {
+  return five_sections([&](int k, const AddContour& add) {
+    if (k <= 3) add("g", rect(0, 0, 1, 1));
+    if (k == 3) add("y", rect(1 + apart_on_shared * delta, 0, 2, 1));
+    if (k >= 4) add("y", rect(0.05, 0.1, 1.5, 0.9));
+  });
+}
+
+/// Each mesh (named g and y) still certifies on its own and reproduces its contours.
+void expect_each_certified(const std::vector<SurfaceMesh>& meshes, const Series& s) {
+  Progress p;
+  const char* names[] = {"g", "y"};
+  for (std::size_t i = 0; i < meshes.size(); ++i) {
+    const MeshCertificate c = certify_mesh(meshes[i], p);
+    EXPECT_TRUE(c.ok()) << names[i] << ": " << (c.problems.empty() ? "" : c.problems.front());
+    const ContourReproduction rep = check_contour_reproduction(meshes[i], s, names[i], {}, p);
+    EXPECT_TRUE(rep.ok()) << names[i] << ": " << (rep.problems.empty() ? "" : rep.problems.front());
+  }
+}
+
+/// Tiles g and y, separates them with gap delta, and returns the forest certificate after.
+ForestCertificate separate_and_certify(const Series& s, double delta, std::vector<SurfaceMesh>& meshes) {
+  Progress p;
+  meshes.clear();
+  for (const char* name : {"g", "y"}) meshes.push_back(tile_object(s, name, {}, p).mesh);
+  SeparationOptions o;
+  o.delta = delta;
+  for (const Section& sec : s.sections) o.planes.push_back(sec.z);
+  separate_forest(meshes, o, p);
+  return certify_forest({&meshes[0], &meshes[1]}, delta, p);
 }
 
 }  // namespace
@@ -67,13 +101,7 @@ TEST(Separation, OverlapOnAdjacentSectionsIsRemoved) {
   EXPECT_EQ(after.intersecting_triangle_pairs, 0u);
   // Contours 2δ apart on the shared section leave room for the full gap (measured 0.019).
   EXPECT_GE(after.min_gap, 0.99 * delta);
-  const char* names[] = {"g", "y"};
-  for (int i = 0; i < 2; ++i) {
-    const MeshCertificate c = certify_mesh(meshes[static_cast<std::size_t>(i)], p);
-    EXPECT_TRUE(c.ok()) << names[i] << ": " << (c.problems.empty() ? "" : c.problems.front());
-    const ContourReproduction rep = check_contour_reproduction(meshes[static_cast<std::size_t>(i)], s, names[i], {}, p);
-    EXPECT_TRUE(rep.ok()) << names[i] << ": " << (rep.problems.empty() ? "" : rep.problems.front());
-  }
+  expect_each_certified(meshes, s);
 }
 
 // The tight case curation leaves: contours only just δ apart on the shared section. Near the
@@ -83,21 +111,31 @@ TEST(Separation, OverlapOnAdjacentSectionsIsRemoved) {
 TEST(Separation, ContoursJustDeltaApartKeepTheFullGap) {
   const double delta = 0.01;
   const Series s = staircase(delta, 1.0001);
+  std::vector<SurfaceMesh> meshes;
+  const ForestCertificate after = separate_and_certify(s, delta, meshes);
+  EXPECT_EQ(after.intersecting_triangle_pairs, 0u);
+  EXPECT_GE(after.min_gap, 0.99 * delta);
+  expect_each_certified(meshes, s);
+}
+
+// g ends on section 3 after a wider section 2 that reaches under the start of y, whose first
+// contour is just δ from g's on section 3: g's surface leans under y's end cap.
+TEST(Separation, SurfaceUnderTheStartOfAnotherObjectKeepsTheFullGap) {
+  const double delta = 0.01;
+  const Series s = five_sections([&](int k, const AddContour& add) {
+    if (k <= 2) add("g", rect(0, 0, 1.5, 1));
+    if (k == 3) add("g", rect(0, 0, 1, 1));
+    if (k >= 3) add("y", rect(1 + 1.0001 * delta, 0, 2, 1));
+  });
   Progress p;
   std::vector<SurfaceMesh> meshes;
   for (const char* name : {"g", "y"}) meshes.push_back(tile_object(s, name, {}, p).mesh);
-  SeparationOptions o;
-  o.delta = delta;
-  for (const Section& sec : s.sections) o.planes.push_back(sec.z);
-  separate_forest(meshes, o, p);
-  const ForestCertificate after = certify_forest({&meshes[0], &meshes[1]}, delta, p);
+  const ForestCertificate before = certify_forest({&meshes[0], &meshes[1]}, delta, p);
+  ASSERT_LT(before.min_gap, 0.99 * delta) << "the fixture must be too close before";
+  const ForestCertificate after = separate_and_certify(s, delta, meshes);
   EXPECT_EQ(after.intersecting_triangle_pairs, 0u);
   EXPECT_GE(after.min_gap, 0.99 * delta);
-  for (int i = 0; i < 2; ++i) {
-    const MeshCertificate c = certify_mesh(meshes[static_cast<std::size_t>(i)], p);
-    EXPECT_TRUE(c.ok()) << (c.problems.empty() ? "" : c.problems.front());
-    EXPECT_TRUE(check_contour_reproduction(meshes[static_cast<std::size_t>(i)], s, i ? "y" : "g", {}, p).ok());
-  }
+  expect_each_certified(meshes, s);
 }
 
 TEST(Separation, ApartObjectsAreLeftAlone) {
