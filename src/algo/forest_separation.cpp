@@ -6,6 +6,7 @@
 #include "algo/detail/triangle_boxes.h"
 
 #include <algorithm>
+#include <atomic>
 #include <chrono>
 #include <cmath>
 #include <functional>
@@ -13,6 +14,7 @@
 #include <set>
 #include <unordered_map>
 
+#include "core/errors.h"
 #include "core/parallel.h"
 
 
@@ -122,7 +124,8 @@ SeparationReport separate_forest(std::vector<SurfaceMesh>& meshes, const Separat
     if (planes[s + 1] - planes[s] <= 1.01 * delta) { thin[s] = true; ++report.thin_slabs; }
   if (report.thin_slabs)
     report.warnings.push_back(std::to_string(report.thin_slabs) +
-                              " slab(s) between sections closer than 1.01 delta were not treated");
+                              " slab(s) between sections closer than 1.01 delta were not treated: "
+                              "no gap of delta fits between sections that close; use a smaller delta");
 
   std::vector<Work> work(meshes.size());
   for (std::size_t m = 0; m < meshes.size(); ++m) {
@@ -160,6 +163,15 @@ SeparationReport separate_forest(std::vector<SurfaceMesh>& meshes, const Separat
     double hi[3] = {std::max({a.x, b.x, c.x}) + delta / 2, std::max({a.y, b.y, c.y}) + delta / 2, level + 0.25};
     return Box(lo, hi, info);
   };
+  // A zone beyond this many pairs would not fit in memory (32 bytes a pair, and more while
+  // refining): a clear error instead of the system killing the process.
+  const std::size_t max_zone = options.max_zone_pairs;
+  auto throw_zone_too_large = [&] {
+    throw Error("separating the objects needs more than " + std::to_string(max_zone) +
+                " triangle pairs of facing surfaces (objects that touch along most of their boundaries, as "
+                "the labels of a segmentation do); separate a part of the series at a time (--window, "
+                "--sections, --objects) or skip --separate");
+  };
   // The pairs (g triangle, y triangle) of different objects whose boxes meet, group by group on
   // every core, that `accept` keeps; appended to `out` group by group.
   using Groups = std::vector<std::vector<Tri>>;
@@ -170,13 +182,17 @@ SeparationReport separate_forest(std::vector<SurfaceMesh>& meshes, const Separat
     std::vector<std::vector<std::pair<Tri, Tri>>> found(gs.size());
     Progress quiet;
     quiet.follow_cancellation_of(&progress);
+    std::atomic<std::size_t> total{out.size()};
     parallel_for(gs.size(), 0, [&](std::size_t g) {
       std::size_t calls = 0;
       CGAL::box_intersection_d(gb[g].begin(), gb[g].end(), yb[g].begin(), yb[g].end(), [&](const Box& x, const Box& y) {
         if (++calls % 65536 == 0) quiet.throw_if_cancelled();
         const Tri& u = gs[g][x.info()];
         const Tri& d = ys[g][y.info()];
-        if (u.mesh != d.mesh && accept(u, d)) found[g].push_back({u, d});
+        if (u.mesh != d.mesh && accept(u, d)) {
+          found[g].push_back({u, d});
+          if (++total > max_zone) throw_zone_too_large();
+        }
       });
     }, quiet);
     for (auto& f : found) out.insert(out.end(), f.begin(), f.end());
@@ -402,6 +418,7 @@ SeparationReport separate_forest(std::vector<SurfaceMesh>& meshes, const Separat
         }
     }
     zone.resize(kept);
+    if (zone.size() + pieces.size() > max_zone) throw_zone_too_large();
     zone.insert(zone.end(), pieces.begin(), pieces.end());
     settled.resize(kept);
     settled.resize(zone.size(), 0);

@@ -21,8 +21,13 @@
 // as clamped, it is δ from the other triangle (the pieces at the vertex become a steep collar)
 // or the edges reach `min_edge`.
 //
-// Not handled (reported by the certificate): surfaces on opposite sides of a section plane that
-// lean toward each other from contours about δ apart, and slabs thinner than δ.
+// Pairs across a section plane (a graph with solid below touching it from under, another
+// object's graph with solid above touching it from over, leaning toward each other) are treated
+// the same way; a fold guard undoes clamps that would turn a wall piece over.
+//
+// Not handled (reported by the certificate): slabs thinner than 1.01 δ (a warning), contour
+// vertices within δ of another object's footprint on the next section, end caps beyond the
+// first and last sections.
 #include <cstddef>
 #include <string>
 #include <vector>
@@ -37,6 +42,9 @@ struct SeparationOptions {
   std::vector<double> planes;    ///< the section z values
   std::size_t max_split_rounds = 12;
   double min_edge = -1;          ///< edges are not split below this length (default δ/32)
+  /// Beyond this many triangle pairs the separation stops with um::Error (memory: about 32 bytes
+  /// a pair, several times that while refining). 100 M pairs fit the 24 GiB machines.
+  std::size_t max_zone_pairs = 100'000'000;
 };
 
 struct SeparationReport {
@@ -53,7 +61,7 @@ struct SeparationReport {
 };
 
 /// Separates the meshes (one per object, tiled from curated contours over `options.planes`) in
-/// place. Throws Cancelled when cancelled.
+/// place. Throws Cancelled when cancelled, and um::Error when the zone exceeds max_zone_pairs.
 SeparationReport separate_forest(std::vector<SurfaceMesh>& meshes, const SeparationOptions& options,
                                  Progress& progress);
 

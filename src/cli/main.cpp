@@ -355,6 +355,7 @@ int main(int argc, char** argv) {
                   << sp.vertices_raised << " raised (largest move " << sp.largest_move << "), " << sp.edges_split
                   << " edges split, " << sp.moves_undone << " moves undone (they would fold a wall), " << sp.held_triangles << " triangles held by contour vertices ("
                   << sp.seconds << " s)\n";
+        for (const std::string& w : sp.warnings) std::cerr << "warning: separation: " << w << "\n";
       }
       std::size_t ok = 0, failed = 0, tris = 0;
       for (const auto& o : r.objects) {
@@ -602,7 +603,7 @@ int main(int argc, char** argv) {
         if (!o.certified())
           summary += "  not certified: " + o.name + ": " + o.first_problem() + "\n";
       summary += "wrote: info.json, series/" + s.name + ".ser (RECONSTRUCT copy), surfaces.obj, report.json, report.csv\n";
-      summary += "not yet in this release: the full gap where two surfaces lean toward each other across a section plane (reconstruct --curate --separate leaves a few such pairs), cable models\n";
+      summary += "not yet in this release: forests of label volumes (reconstruct --separate runs out of memory on pinky40), cable models\n";
       io::write_file(fs::path(pipe_out) / "summary.txt", summary);
       std::cout << summary;
     }
