@@ -2,9 +2,7 @@
 
 #include <CGAL/squared_distance_3.h>
 
-#include <algorithm>
 #include <cmath>
-#include <limits>
 #include <stdexcept>
 
 #include "algo/detail/triangle_boxes.h"
@@ -26,7 +24,6 @@ std::vector<ContactRegion> find_contact_regions(const std::vector<const SurfaceM
     const auto [a, b] = candidates[c];
     const SurfaceMesh& A = *meshes[a];
     const SurfaceMesh& B = *meshes[b];
-    auto [ba, bb] = detail::facing_triangle_boxes(A, B, pad);
     ContactRegion& r = found[c];
     r.a = a;
     r.b = b;
@@ -36,26 +33,21 @@ std::vector<ContactRegion> find_contact_regions(const std::vector<const SurfaceM
     std::vector<char> in_a(A.num_triangles(), 0), in_b(B.num_triangles(), 0);
     const auto& PA = A.positions();
     const auto& PB = B.positions();
-    std::size_t calls = 0;
-    CGAL::box_intersection_d(ba.begin(), ba.end(), bb.begin(), bb.end(),
-                             [&](const detail::IndexBox3& x, const detail::IndexBox3& y) {
-                               if (++calls % 65536 == 0) progress.throw_if_cancelled();
-                               const std::size_t i = x.info(), j = y.info();
-                               if (in_a[i] && in_b[j]) return;
-                               bool within = false;
-                               for (std::uint32_t u : A.triangles()[i])
-                                 for (std::uint32_t v : B.triangles()[j]) {
-                                   const Vec3 d = PA[u] - PB[v];
-                                   within = within || dot(d, d) <= limit2;
-                                 }
-                               if (!within) {
-                                 const auto ta = detail::epick_triangle(A, i);
-                                 const auto tb = detail::epick_triangle(B, j);
-                                 within = CGAL::do_intersect(ta, tb) ||
-                                          CGAL::to_double(CGAL::squared_distance(ta, tb)) <= limit2;
-                               }
-                               if (within) in_a[i] = in_b[j] = 1;
-                             });
+    detail::visit_facing_triangle_pairs(A, B, pad, progress, [&](std::size_t i, std::size_t j) {
+      if (in_a[i] && in_b[j]) return;
+      bool within = false;
+      for (std::uint32_t u : A.triangles()[i])
+        for (std::uint32_t v : B.triangles()[j]) {
+          const Vec3 d = PA[u] - PB[v];
+          within = within || dot(d, d) <= limit2;
+        }
+      if (!within) {
+        const auto ta = detail::epick_triangle(A, i);
+        const auto tb = detail::epick_triangle(B, j);
+        within = CGAL::do_intersect(ta, tb) || CGAL::to_double(CGAL::squared_distance(ta, tb)) <= limit2;
+      }
+      if (within) in_a[i] = in_b[j] = 1;
+    });
     for (std::size_t t = 0; t < in_a.size(); ++t)
       if (in_a[t]) r.triangles_a.push_back(static_cast<std::uint32_t>(t));
     for (std::size_t t = 0; t < in_b.size(); ++t)

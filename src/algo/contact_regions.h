@@ -21,8 +21,9 @@ struct ContactRegion {
 /// For every pair of objects that come within `distance` (series units, > 0) of each other, the
 /// triangles of each that lie within `distance` of some triangle of the other (the distance
 /// between two triangles is the smallest distance between their points, in double precision;
-/// triangles that meet count). The gap itself is the forest certificate's to measure. Pairs are in ascending (a, b) order and the result does not
-/// depend on the number of threads (0: one per core). Throws Cancelled when cancelled.
+/// triangles that meet count). The gap itself is the forest certificate's to measure. Pairs are
+/// in ascending (a, b) order and the result does not depend on the number of threads (0: one
+/// per core). Throws Cancelled when cancelled.
 std::vector<ContactRegion> find_contact_regions(const std::vector<const SurfaceMesh*>& meshes, double distance,
                                                 Progress& progress, std::size_t threads = 0);
 

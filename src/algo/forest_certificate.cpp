@@ -13,7 +13,6 @@ namespace um {
 namespace {
 
 using K = detail::EpickKernel;
-using Box = detail::IndexBox3;
 
 }  // namespace
 
@@ -34,15 +33,12 @@ ForestCertificate certify_forest(const std::vector<const SurfaceMesh*>& meshes, 
     const auto [a, b] = candidates[c];
     const SurfaceMesh& A = *meshes[a];
     const SurfaceMesh& B = *meshes[b];
-    auto [ba, bb] = detail::facing_triangle_boxes(A, B, pad);
     ForestPair& pr = results[c];
     pr.a = a;
     pr.b = b;
     double min2 = std::numeric_limits<double>::infinity();
-    std::size_t calls = 0;
-    CGAL::box_intersection_d(ba.begin(), ba.end(), bb.begin(), bb.end(), [&](const Box& x, const Box& y) {
-      if (++calls % 65536 == 0) progress.throw_if_cancelled();
-      const K::Triangle_3 ta = detail::epick_triangle(A, x.info()), tb = detail::epick_triangle(B, y.info());
+    detail::visit_facing_triangle_pairs(A, B, pad, progress, [&](std::size_t i, std::size_t j) {
+      const K::Triangle_3 ta = detail::epick_triangle(A, i), tb = detail::epick_triangle(B, j);
       if (CGAL::do_intersect(ta, tb)) {
         ++pr.intersecting_pairs;
         min2 = 0;

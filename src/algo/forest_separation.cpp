@@ -12,6 +12,7 @@
 #include <functional>
 #include <limits>
 #include <set>
+#include <tuple>
 #include <unordered_map>
 
 #include "core/errors.h"
@@ -172,23 +173,59 @@ SeparationReport separate_forest(std::vector<SurfaceMesh>& meshes, const Separat
                 "the labels of a segmentation do); separate a part of the series at a time (--window, "
                 "--sections, --objects) or skip --separate");
   };
+  auto footprint_of = [&](const Tri& q) {
+    const Work& w = work[q.mesh];
+    std::array<Vec2, 3> f;
+    for (int i = 0; i < 3; ++i) f[i] = {w.pos[w.tri[q.t][i]].x, w.pos[w.tri[q.t][i]].y};
+    return f;
+  };
+  // The graph triangles dealt out to groups by a level (a slab or a plane index; negative: left
+  // out), with boxes of their xy extent and the level as third coordinate, so that only triangles
+  // of one level meet. Levels are independent: groups are searched on every core.
+  struct Grouped {
+    std::vector<std::vector<Tri>> g, y;    // solid below, solid above
+    std::vector<std::vector<Box>> gb, yb;  // their boxes
+  };
+  auto groups_of = [&](const std::function<int(const Tri&)>& level_of) {
+    const std::size_t groups = 2 * parallel_threads(planes.size(), 0);
+    Grouped out;
+    out.g.resize(groups);
+    out.y.resize(groups);
+    out.gb.resize(groups);
+    out.yb.resize(groups);
+    for (std::uint32_t m = 0; m < work.size(); ++m)
+      for (std::uint32_t t = 0; t < work[m].tri.size(); ++t) {
+        Tri x;
+        if (!classify(m, t, x)) continue;
+        const int level = level_of(x);
+        if (level < 0) continue;
+        const std::size_t k = static_cast<std::size_t>(level) % groups;
+        auto& tris = x.facing > 0 ? out.g[k] : out.y[k];
+        (x.facing > 0 ? out.gb[k] : out.yb[k]).push_back(level_box(x, level, tris.size()));
+        tris.push_back(x);
+      }
+    return out;
+  };
+  const auto slab_level = [](const Tri& x) { return x.slab; };
+  const auto by_triangles = [](const std::pair<Tri, Tri>& p, const std::pair<Tri, Tri>& q) {
+    return std::tie(p.first.mesh, p.first.t, p.second.mesh, p.second.t) <
+           std::tie(q.first.mesh, q.first.t, q.second.mesh, q.second.t);
+  };
   // The pairs (g triangle, y triangle) of different objects whose boxes meet, group by group on
   // every core, that `accept` keeps; appended to `out` group by group.
-  using Groups = std::vector<std::vector<Tri>>;
-  using BoxGroups = std::vector<std::vector<Box>>;
-  auto box_pairs = [&](BoxGroups& gb, const Groups& gs, BoxGroups& yb, const Groups& ys,
-                       const std::function<bool(const Tri&, const Tri&)>& accept,
+  auto box_pairs = [&](Grouped grp, const std::function<bool(const Tri&, const Tri&)>& accept,
                        std::vector<std::pair<Tri, Tri>>& out) {
-    std::vector<std::vector<std::pair<Tri, Tri>>> found(gs.size());
+    std::vector<std::vector<std::pair<Tri, Tri>>> found(grp.g.size());
     Progress quiet;
     quiet.follow_cancellation_of(&progress);
     std::atomic<std::size_t> total{out.size()};
-    parallel_for(gs.size(), 0, [&](std::size_t g) {
+    parallel_for(grp.g.size(), 0, [&](std::size_t g) {
       std::size_t calls = 0;
-      CGAL::box_intersection_d(gb[g].begin(), gb[g].end(), yb[g].begin(), yb[g].end(), [&](const Box& x, const Box& y) {
+      CGAL::box_intersection_d(grp.gb[g].begin(), grp.gb[g].end(), grp.yb[g].begin(), grp.yb[g].end(),
+                               [&](const Box& x, const Box& y) {
         if (++calls % 65536 == 0) quiet.throw_if_cancelled();
-        const Tri& u = gs[g][x.info()];
-        const Tri& d = ys[g][y.info()];
+        const Tri& u = grp.g[g][x.info()];
+        const Tri& d = grp.y[g][y.info()];
         if (u.mesh != d.mesh && accept(u, d)) {
           found[g].push_back({u, d});
           if (++total > max_zone) throw_zone_too_large();
@@ -201,30 +238,10 @@ SeparationReport separate_forest(std::vector<SurfaceMesh>& meshes, const Separat
   // footprints come within δ.
   auto find_zone = [&](std::vector<std::pair<Tri, Tri>>& zone) {
     zone.clear();
-    // Slabs are independent: they are dealt out to groups searched on every core.
-    const std::size_t groups = 2 * parallel_threads(planes.size(), 0);
-    std::vector<std::vector<Tri>> ups(groups), downs(groups);
-    std::vector<std::vector<Box>> ub(groups), db(groups);
-    for (std::uint32_t m = 0; m < work.size(); ++m)
-      for (std::uint32_t t = 0; t < work[m].tri.size(); ++t) {
-        Tri x;
-        if (!classify(m, t, x)) continue;
-        const std::size_t g = static_cast<std::size_t>(x.slab) % groups;
-        if (x.facing > 0) { ub[g].push_back(level_box(x, x.slab, ups[g].size())); ups[g].push_back(x); }
-        else { db[g].push_back(level_box(x, x.slab, downs[g].size())); downs[g].push_back(x); }
-      }
-    auto foot = [&](const Tri& q) {
-      const Work& w = work[q.mesh];
-      std::array<Vec2, 3> f;
-      for (int i = 0; i < 3; ++i) f[i] = {w.pos[w.tri[q.t][i]].x, w.pos[w.tri[q.t][i]].y};
-      return f;
-    };
-    box_pairs(ub, ups, db, downs, [&](const Tri& u, const Tri& d) { return footprint_distance(foot(u), foot(d)) < delta; },
-              zone);
-    std::sort(zone.begin(), zone.end(), [](const auto& p, const auto& q) {
-      return std::tie(p.first.mesh, p.first.t, p.second.mesh, p.second.t) <
-             std::tie(q.first.mesh, q.first.t, q.second.mesh, q.second.t);
-    });
+    box_pairs(groups_of(slab_level), [&](const Tri& u, const Tri& d) {
+      return footprint_distance(footprint_of(u), footprint_of(d)) < delta;
+    }, zone);
+    std::sort(zone.begin(), zone.end(), by_triangles);
   };
 
   // The contour vertex on the far section that holds a zone triangle, if any.
@@ -273,24 +290,14 @@ SeparationReport separate_forest(std::vector<SurfaceMesh>& meshes, const Separat
   // other; as zone pairs they are clamped away from p (g down, y up: both solids shrink) and
   // split at their contour vertices on p like any held triangle, which makes both steep there.
   auto find_cross_plane = [&](std::vector<std::pair<Tri, Tri>>& out) {
-    const std::size_t groups = 2 * parallel_threads(planes.size(), 0);
-    std::vector<std::vector<Tri>> unders(groups), overs(groups);
-    std::vector<std::vector<Box>> ub(groups), ob(groups);
-    for (std::uint32_t m = 0; m < work.size(); ++m)
-      for (std::uint32_t t = 0; t < work[m].tri.size(); ++t) {
-        Tri x;
-        if (!classify(m, t, x)) continue;
-        const Work& w = work[m];
-        const std::size_t p = static_cast<std::size_t>(x.facing > 0 ? x.slab + 1 : x.slab);  // the plane it must touch
-        bool touches = false;
-        for (std::uint32_t v : w.tri[t]) touches = touches || (w.on_plane[v] && w.pos[v].z == planes[p]);
-        if (!touches) continue;
-        const std::size_t g = p % groups;
-        const int level = static_cast<int>(p);
-        if (x.facing > 0) { ub[g].push_back(level_box(x, level, unders[g].size())); unders[g].push_back(x); }
-        else { ob[g].push_back(level_box(x, level, overs[g].size())); overs[g].push_back(x); }
-      }
-    box_pairs(ub, unders, ob, overs,
+    const auto touched_plane = [&](const Tri& x) {  // the plane it must touch, or -1
+      const Work& w = work[x.mesh];
+      const std::size_t p = static_cast<std::size_t>(x.facing > 0 ? x.slab + 1 : x.slab);
+      for (std::uint32_t v : w.tri[x.t])
+        if (w.on_plane[v] && w.pos[v].z == planes[p]) return static_cast<int>(p);
+      return -1;
+    };
+    box_pairs(groups_of(touched_plane),
               [&](const Tri& u, const Tri& d) { return current_distance(u, d) < kSplitUntil * delta; }, out);
   };
 
@@ -301,19 +308,10 @@ SeparationReport separate_forest(std::vector<SurfaceMesh>& meshes, const Separat
   {
     std::vector<std::pair<Tri, Tri>> cross_plane;
     find_cross_plane(cross_plane);
-    std::sort(cross_plane.begin(), cross_plane.end(), [](const auto& p, const auto& q) {
-      return std::tie(p.first.mesh, p.first.t, p.second.mesh, p.second.t) <
-             std::tie(q.first.mesh, q.first.t, q.second.mesh, q.second.t);
-    });
+    std::sort(cross_plane.begin(), cross_plane.end(), by_triangles);
     report.cross_plane_pairs = cross_plane.size();
     zone.insert(zone.end(), cross_plane.begin(), cross_plane.end());
   }
-  auto footprint_of = [&](const Tri& q) {
-    const Work& w = work[q.mesh];
-    std::array<Vec2, 3> f;
-    for (int i = 0; i < 3; ++i) f[i] = {w.pos[w.tri[q.t][i]].x, w.pos[w.tri[q.t][i]].y};
-    return f;
-  };
   std::vector<char> settled(zone.size(), 0);
   for (std::size_t round = 0;; ++round) {
     progress.throw_if_cancelled();
@@ -339,12 +337,9 @@ SeparationReport separate_forest(std::vector<SurfaceMesh>& meshes, const Separat
         // A contour vertex itself within δ of the other footprint cannot be freed by splitting
         // (contours δ apart on the section): leave it to the certificate.
         const Tri& other = q == &u ? d : u;
-        const Work& wo = work[other.mesh];
-        std::array<Vec2, 3> of;
-        for (int i = 0; i < 3; ++i) of[i] = {wo.pos[wo.tri[other.t][i]].x, wo.pos[wo.tri[other.t][i]].y};
         const Vec2 hp{w.pos[hv].x, w.pos[hv].y};
         if (q->slab == other.slab) {
-          if (point_footprint_distance(hp, of) < delta) continue;
+          if (point_footprint_distance(hp, footprint_of(other)) < delta) continue;
         } else {
           // Across a plane the other is clamped away from it: what cannot be freed is a holder
           // within δ of the other as clamped.

@@ -13,6 +13,7 @@
 #include <utility>
 #include <vector>
 
+#include "core/progress.h"
 #include "model/surface_mesh.h"
 
 namespace um::detail {
@@ -79,6 +80,19 @@ inline std::pair<std::vector<IndexBox3>, std::vector<IndexBox3>> facing_triangle
                                                                                      double pad) {
   const auto ea = padded_extent(a, pad), eb = padded_extent(b, pad);
   return {triangle_boxes(a, pad, &eb), triangle_boxes(b, pad, &ea)};
+}
+
+/// Calls visit(i, j) for every triangle i of `a` and j of `b` whose boxes, padded by `pad`, meet
+/// (the candidates for coming within 2·pad of each other), checking for cancellation as it goes.
+template <class Visit>
+void visit_facing_triangle_pairs(const SurfaceMesh& a, const SurfaceMesh& b, double pad, const Progress& progress,
+                                 Visit&& visit) {
+  auto [ba, bb] = facing_triangle_boxes(a, b, pad);
+  std::size_t calls = 0;
+  CGAL::box_intersection_d(ba.begin(), ba.end(), bb.begin(), bb.end(), [&](const IndexBox3& x, const IndexBox3& y) {
+    if (++calls % 65536 == 0) progress.throw_if_cancelled();
+    visit(x.info(), y.info());
+  });
 }
 
 /// The pairs (i < j) of non-empty meshes whose bounding boxes come within 2·pad of each other,
