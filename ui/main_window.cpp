@@ -42,7 +42,6 @@
 #include "algo/forest_certificate.h"
 #include "io/readers.h"
 #include "io/mdl_io.h"
-#include "io/text_scan.h"
 #include "ops/curate.h"
 #include "ops/export.h"
 #include "ops/info.h"
@@ -393,22 +392,17 @@ void MainWindow::export_surfaces(const QString& dir, const QString& format, doub
   for (const auto& [id, o] : doc_.state().objects)
     if (o->mesh) meshes->push_back({o->name, *o->mesh});
   ops::ExportOptions eo;
-  eo.format = format == "obj1" ? "obj" : format.toStdString();
-  eo.single_file = format == "obj1";
-  if (eo.format == "mdl") {
-    const double scale = microns_per_unit(doc_.series().units);
-    if (scale <= 0) {
-      QMessageBox::warning(this, tr("Export surfaces"),
-                           tr("The series unit '%1' cannot be converted to the microns MCell uses.")
-                               .arg(QString::fromStdString(doc_.series().units)));
+  if (format == "mdl") {
+    try {
+      eo = ops::mdl_export_options(doc_.series().units, contact_distance, 0,
+                                   "the Ultramesh app from " + doc_.series().name);
+    } catch (const Error& e) {
+      QMessageBox::warning(this, tr("Export surfaces"), QString::fromStdString(e.what()));
       return;
     }
-    eo.microns_per_unit = scale;
-    eo.contact_distance = contact_distance;
-    std::string d;
-    io::append_number(d, contact_distance * scale);
-    eo.header = "Written by the Ultramesh app from " + doc_.series().name + "\nLengths in microns. Regions contact_A_B: the "
-                "triangles of A within " + d + " microns of B, and of B within it of A.";
+  } else {
+    eo.format = format == "obj1" ? "obj" : format.toStdString();
+    eo.single_file = format == "obj1";
   }
   const std::string base = doc_.series().name.empty() ? "surfaces" : doc_.series().name;
   auto result = std::make_shared<ops::ExportResult>();
@@ -478,7 +472,7 @@ void MainWindow::reconstruct_forest(double delta, std::function<void()> then) {
   auto snapshot = doc_.snapshot();
   struct Outcome {
     ops::ReconstructResult result;
-    ForestCertificate forest;
+    ops::ReconstructedForest forest;
   };
   auto out = std::make_shared<Outcome>();
   tasks_->run(tr("Reconstructing the forest"),
@@ -489,9 +483,7 @@ void MainWindow::reconstruct_forest(double delta, std::function<void()> then) {
                 o.curation = co;
                 o.separation_delta = delta;
                 out->result = ops::reconstruct(*snapshot->series, o, progress);
-                std::vector<const SurfaceMesh*> meshes;
-                for (const auto& r : out->result.objects) meshes.push_back(r.tiled.failed ? nullptr : &r.tiled.mesh);
-                out->forest = certify_forest(meshes, delta, progress);
+                out->forest = ops::certify_reconstructed_forest(out->result, delta, progress);
               },
               [this, out, delta, then](const QString& error) {
                 if (ended_without_result(error, tr("Reconstruction cancelled; nothing changed"), tr("Reconstruction failed")))
@@ -499,9 +491,10 @@ void MainWindow::reconstruct_forest(double delta, std::function<void()> then) {
                 const auto& objects = out->result.objects;
                 // Each object's failing neighbours, by name.
                 std::map<std::string, std::vector<std::pair<std::string, double>>> failing;
-                for (const ForestPair& p : out->forest.failing) {
-                  failing[objects[p.a].name].push_back({objects[p.b].name, p.min_gap});
-                  failing[objects[p.b].name].push_back({objects[p.a].name, p.min_gap});
+                const std::vector<std::string>& names = out->forest.names;
+                for (const ForestPair& p : out->forest.certificate.failing) {
+                  failing[names[p.a]].push_back({names[p.b], p.min_gap});
+                  failing[names[p.b]].push_back({names[p.a], p.min_gap});
                 }
                 DocumentState next = state_after_curation(*out->result.curation);
                 std::map<std::string, const ops::ObjectReport*> by_name;
@@ -524,7 +517,7 @@ void MainWindow::reconstruct_forest(double delta, std::function<void()> then) {
                   obj = copy;
                 }
                 doc_.commit(std::move(next), kChangeAll, "reconstruct forest");
-                const std::string summary = ops::forest_summary(out->forest);
+                const std::string summary = ops::forest_summary(out->forest.certificate);
                 std::fprintf(stderr, "%s\n", ops::curation_summary(*out->result.curation, delta).c_str());
                 std::fprintf(stderr, "%s\n", summary.c_str());
                 status_->setText(QString::fromStdString(summary) + tr(" (Edit > Undo restores the contours)"));

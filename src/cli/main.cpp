@@ -20,7 +20,6 @@
 #include "algo/verify.h"
 #include "cli/console_progress.h"
 #include "core/errors.h"
-#include "io/mdl_io.h"
 #include "io/mesh_io.h"
 #include "io/text_scan.h"
 #include "io/readers.h"
@@ -68,25 +67,18 @@ std::string command_line(int argc, char** argv) {
   return c;
 }
 
-/// MDL options from the command line: the contact distance (default 0.03 microns in series
-/// units), the scale to microns from the series units, and a provenance header.
-void set_mdl_options(ops::ExportOptions& eo, double contact_distance, const std::string& units,
-                     double scale_override, const std::string& command) {
-  if (eo.format != "mdl") {
+/// The export options of the command line: the format, and for mdl ops::mdl_export_options.
+ops::ExportOptions export_options(const std::string& format, bool single_file, double contact_distance,
+                                  const std::string& units, double scale_override, const std::string& command) {
+  if (format != "mdl") {
     if (contact_distance >= 0) throw InvalidInput("", 0, "--contact-distance needs --format mdl");
     if (scale_override > 0) throw InvalidInput("", 0, "--microns-per-unit needs --format mdl");
-    return;
   }
-  const double scale = scale_override > 0 ? scale_override : units.empty() ? 1.0 : microns_per_unit(units);
-  if (scale <= 0)
-    throw InvalidInput("", 0, "the series unit '" + units + "' is not one MCell's microns can be derived from",
-                       "use --microns-per-unit S");
-  eo.microns_per_unit = scale;
-  eo.contact_distance = contact_distance >= 0 ? contact_distance : 0.03 / scale;
-  std::string d;
-  io::append_number(d, eo.contact_distance * scale);
-  eo.header = "Written by " + command + "\nLengths in microns. Regions contact_A_B: the triangles of A within " + d +
-              " microns of B, and of B within it of A.";
+  ops::ExportOptions eo = format == "mdl" ? ops::mdl_export_options(units, contact_distance, scale_override, command)
+                                          : ops::ExportOptions{};
+  eo.format = format;
+  eo.single_file = single_file;
+  return eo;
 }
 
 void print_export(const ops::ExportResult& w, const ops::ExportOptions& eo, const fs::path& dir) {
@@ -335,10 +327,8 @@ int main(int argc, char** argv) {
       std::vector<NamedMesh> meshes;
       for (const auto& o : r.objects)
         if (!o.tiled.failed) meshes.push_back({o.name, o.tiled.mesh});
-      ops::ExportOptions eo;
-      eo.format = rec_format;
-      eo.single_file = rec_single;
-      set_mdl_options(eo, rec_contact, s.units, rec_scale, command_line(argc, argv));
+      const ops::ExportOptions eo =
+          export_options(rec_format, rec_single, rec_contact, s.units, rec_scale, command_line(argc, argv));
       print_export(ops::export_meshes(meshes, rec_out, s.name.empty() ? "series" : s.name, eo, progress), eo, rec_out);
       io::write_file(fs::path(rec_out) / "report.json", ops::report_json(s, r));
       io::write_file(fs::path(rec_out) / "report.csv", ops::report_csv(r));
@@ -373,15 +363,10 @@ int main(int argc, char** argv) {
                 << (fs::path(rec_out) / "report.json").string() << "\n";
       bool forest_ok = true;
       if (rec_delta >= 0) {
-        std::vector<const SurfaceMesh*> ms;
-        std::vector<std::string> names;
-        for (const auto& m : meshes) {
-          ms.push_back(&m.mesh);
-          names.push_back(m.name);
-        }
         const auto t0 = std::chrono::steady_clock::now();
-        const ForestCertificate fc = certify_forest(ms, rec_delta, progress);
-        io::write_file(fs::path(rec_out) / "certificate.json", ops::forest_json(fc, names));
+        const ops::ReconstructedForest forest = ops::certify_reconstructed_forest(r, rec_delta, progress);
+        const ForestCertificate& fc = forest.certificate;
+        io::write_file(fs::path(rec_out) / "certificate.json", ops::forest_json(fc, forest.names));
         std::cout << ops::forest_summary(fc) << " ("
                   << std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count()
                   << " s); pairs in " << (fs::path(rec_out) / "certificate.json").string() << "\n";
@@ -395,10 +380,8 @@ int main(int argc, char** argv) {
       std::vector<NamedMesh> meshes;
       for (const std::string& p : exp_in)
         for (NamedMesh& m : read_meshes(p)) meshes.push_back(std::move(m));
-      ops::ExportOptions eo;
-      eo.format = exp_format;
-      eo.single_file = exp_single;
-      set_mdl_options(eo, exp_contact, "", exp_scale, command_line(argc, argv));
+      const ops::ExportOptions eo =
+          export_options(exp_format, exp_single, exp_contact, "", exp_scale, command_line(argc, argv));
       const ops::ExportResult w = ops::export_meshes(meshes, exp_out, fs::path(exp_in.front()).stem().string(), eo, progress);
       print_export(w, eo, exp_out);
       std::cout << meshes.size() << " objects written to " << exp_out << " (" << w.files.size() << " files, " << w.seconds

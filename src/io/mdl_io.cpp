@@ -531,6 +531,12 @@ std::string mdl_identifier(const std::string& name, std::vector<std::string>& ta
   return candidate;
 }
 
+std::vector<std::string> mdl_object_names(const std::vector<std::string>& names) {
+  std::vector<std::string> taken, out;
+  for (const std::string& n : names) out.push_back(mdl_identifier(n, taken));
+  return out;
+}
+
 double microns_per_unit(const std::string& units) {
   std::string u;
   for (char c : units) u += static_cast<char>(std::tolower(static_cast<unsigned char>(c)));
@@ -553,13 +559,15 @@ MdlWriteResult write_mdl(const std::vector<MdlObjectView>& objects, const fs::pa
   fs::create_directories(dir, ec);
   if (ec) throw IoError(dir.string() + ": cannot create the folder (" + ec.message() + ")");
   const std::string head = header_comment(options.header);
-  std::vector<std::string> taken;
+  std::vector<std::string> input_names;
+  for (const MdlObjectView& o : objects) input_names.push_back(o.name);
+  result.object_names = mdl_object_names(input_names);
   std::string geometry = head;
   const double s = options.microns_per_unit;
-  for (const MdlObjectView& o : objects) {
+  for (std::size_t k = 0; k < objects.size(); ++k) {
+    const MdlObjectView& o = objects[k];
     if (!o.mesh) throw std::invalid_argument("write_mdl: object '" + o.name + "' has no mesh");
-    const std::string name = mdl_identifier(o.name, taken);
-    result.object_names.push_back(name);
+    const std::string& name = result.object_names[k];
     if (name != o.name) result.renamed.push_back(o.name + " -> " + name);
     geometry += name + " POLYGON_LIST\n{\n  VERTEX_LIST\n  {\n";
     for (const Vec3& p : o.mesh->positions()) {

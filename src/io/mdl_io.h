@@ -77,6 +77,9 @@ std::vector<MdlObject> read_mdl(const std::filesystem::path& path);
 /// until it is not in `taken`. The result is added to `taken`.
 std::string mdl_identifier(const std::string& name, std::vector<std::string>& taken);
 
+/// The MDL names write_mdl gives objects with these names, in this order.
+std::vector<std::string> mdl_object_names(const std::vector<std::string>& names);
+
 /// Microns per series unit for RECONSTRUCT's unit names ("microns", "nm", ...); 0 if unknown.
 double microns_per_unit(const std::string& units);
 

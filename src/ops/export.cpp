@@ -2,12 +2,12 @@
 
 #include <chrono>
 #include <cmath>
-#include <sstream>
 
 #include "algo/contact_regions.h"
 #include "core/errors.h"
 #include "io/mdl_io.h"
 #include "io/text_scan.h"
+#include "ops/reconstruct.h"
 
 namespace um::ops {
 
@@ -23,6 +23,24 @@ std::string safe_file_name(std::string n) {
     if (!(std::isalnum(static_cast<unsigned char>(c)) || c == '-' || c == '_' || c == '.')) c = '_';
   if (n.empty() || n == "." || n == "..") n = "_" + n;
   return n;
+}
+
+ExportOptions mdl_export_options(const std::string& units, double contact_distance, double microns_per_unit_override,
+                                 const std::string& provenance) {
+  ExportOptions eo;
+  eo.format = "mdl";
+  const double scale =
+      microns_per_unit_override > 0 ? microns_per_unit_override : units.empty() ? 1.0 : microns_per_unit(units);
+  if (scale <= 0)
+    throw InvalidInput("", 0, "the series unit '" + units + "' is not one MCell's microns can be derived from",
+                       "use --microns-per-unit S");
+  eo.microns_per_unit = scale;
+  eo.contact_distance = contact_distance >= 0 ? contact_distance : 0.03 / scale;
+  std::string d;
+  io::append_number(d, eo.contact_distance * scale);
+  eo.header = "Written by " + provenance + "\nLengths in microns. Regions contact_A_B: the triangles of A within " + d +
+              " microns of B, and of B within it of A.";
+  return eo;
 }
 
 namespace {
@@ -62,10 +80,10 @@ ExportResult export_meshes(const std::vector<NamedMesh>& meshes, const fs::path&
       for (const NamedMesh& m : meshes) ms.push_back(&m.mesh);
       contacts = find_contact_regions(ms, options.contact_distance, progress, options.threads);
     }
-    // Region names need the objects' MDL names, which write_mdl assigns in input order: the
-    // same rule here gives the same names.
-    std::vector<std::string> taken, mdl_names;
-    for (const NamedMesh& m : meshes) mdl_names.push_back(mdl_identifier(m.name, taken));
+    // Region names are made of the objects' names as write_mdl will write them.
+    std::vector<std::string> names;
+    for (const NamedMesh& m : meshes) names.push_back(m.name);
+    const std::vector<std::string> mdl_names = mdl_object_names(names);
     for (const ContactRegion& c : contacts) {
       const std::string region = "contact_" + mdl_names[c.a] + "_" + mdl_names[c.b];
       views[c.a].regions.push_back({region, c.triangles_a});
@@ -127,14 +145,9 @@ ExportResult export_meshes(const std::vector<NamedMesh>& meshes, const fs::path&
 }
 
 std::string contacts_csv(const std::vector<ContactSummary>& contacts) {
-  auto q = [](const std::string& s) {
-    std::string r = "\"";
-    for (char c : s) r += c == '"' ? std::string("\"\"") : std::string(1, c);
-    return r + "\"";
-  };
   std::string out = "object_a,object_b,region,triangles_a,triangles_b,area_a,area_b\n";
   for (const ContactSummary& c : contacts) {
-    out += q(c.a) + "," + q(c.b) + "," + q(c.region) + "," + std::to_string(c.triangles_a) + "," +
+    out += csv_field(c.a) + "," + csv_field(c.b) + "," + csv_field(c.region) + "," + std::to_string(c.triangles_a) + "," +
            std::to_string(c.triangles_b) + ",";
     io::append_number(out, c.area_a);
     out += ",";

@@ -41,6 +41,14 @@ struct ExportResult {
   double seconds = 0;
 };
 
+/// Options for an MCell model of meshes in `units` (a RECONSTRUCT unit name; empty: microns):
+/// microns per unit from the units unless `microns_per_unit` > 0; the contact distance in those
+/// units (negative: the default, 0.03 µm; 0: no contact regions); a header saying "Written by
+/// <provenance>", the units and what the contact regions are. Throws InvalidInput when the
+/// units cannot be converted to microns.
+ExportOptions mdl_export_options(const std::string& units, double contact_distance, double microns_per_unit,
+                                 const std::string& provenance);
+
 /// The formats export_meshes writes.
 const std::vector<std::string>& export_formats();
 

@@ -230,6 +230,18 @@ std::string report_json(const Series& series, const ReconstructResult& result) {
   return j.dump(2, ' ', false, json::error_handler_t::replace);
 }
 
+ReconstructedForest certify_reconstructed_forest(const ReconstructResult& result, double delta, Progress& progress) {
+  ReconstructedForest out;
+  std::vector<const SurfaceMesh*> meshes;
+  for (const ObjectReport& o : result.objects)
+    if (!o.tiled.failed) {
+      meshes.push_back(&o.tiled.mesh);
+      out.names.push_back(o.name);
+    }
+  out.certificate = certify_forest(meshes, delta, progress);
+  return out;
+}
+
 std::string forest_json(const ForestCertificate& c, const std::vector<std::string>& names) {
   using json = nlohmann::ordered_json;
   json j;

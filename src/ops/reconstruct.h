@@ -72,6 +72,14 @@ ReconstructResult reconstruct(const Series& series, const ReconstructOptions& op
 /// report.json: per object name, triangles, vertices, area, volume, genus, components, closed,
 /// manifold, oriented, self_intersection_free, ok, warnings; and the time per stage.
 std::string report_json(const Series& series, const ReconstructResult& result);
+/// The forest certificate of the objects a reconstruction tiled (failed ones are left out), with
+/// their names in the certificate's order (ForestPair::a and ::b index them).
+struct ReconstructedForest {
+  ForestCertificate certificate;
+  std::vector<std::string> names;
+};
+ReconstructedForest certify_reconstructed_forest(const ReconstructResult& result, double delta, Progress& progress);
+
 /// certificate.json of a forest: delta, the verdict, counts, and every failing pair by name with
 /// its intersecting triangle pairs and measured gap (null gap: at least delta).
 std::string forest_json(const ForestCertificate& c, const std::vector<std::string>& names);

@@ -71,15 +71,13 @@ int main(int argc, char** argv) {
   t0 = now();
   const um::ops::ReconstructResult r = um::ops::reconstruct(s, ro, progress);
   const double reconstruct_s = now() - t0;
-  std::vector<const um::SurfaceMesh*> ours;
   std::size_t certified = 0, triangles = 0;
   for (const auto& o : r.objects) {
-    if (!o.tiled.failed) ours.push_back(&o.tiled.mesh);
     certified += o.certified();
     triangles += o.tiled.mesh.num_triangles();
   }
   t0 = now();
-  const um::ForestCertificate fc = um::certify_forest(ours, delta, progress);
+  const um::ForestCertificate fc = um::ops::certify_reconstructed_forest(r, delta, progress).certificate;
   const double forest_s = now() - t0;
   double export_s = 0;
   std::size_t contacts = 0;

@@ -25,7 +25,7 @@ for name in $(sed -n 's/^\([A-Za-z][A-Za-z0-9_]*\) POLYGON_LIST$/\1/p' "$G"); do
   grep -q "^  $name OBJECT $name {}$" "$OUT/Scene.instantiation.mdl" || { echo "$name is not instantiated"; exit 1; }
 done
 contacts=0
-for region in $(sed -n '2,$s/^[^,]*,[^,]*,"\([^"]*\)",.*/\1/p' "$OUT/contacts.csv"); do
+for region in $(sed -n '2,$s/.*,\(contact_[A-Za-z0-9_]*\),[0-9]*,[0-9]*,[^,]*,[^,]*$/\1/p' "$OUT/contacts.csv"); do
   n=$(grep -c "^    $region$" "$G")
   [ "$n" -eq 2 ] || { echo "region $region defined $n times"; exit 1; }
   contacts=$((contacts + 1))
