@@ -190,3 +190,20 @@ if(SYSTEM_SH)
   set_tests_properties(cli.mdl_export_real_window PROPERTIES LABELS cli TIMEOUT 300 SKIP_RETURN_CODE 77
                        PASS_REGULAR_EXPRESSION "MCell model checked")
 endif()
+
+# Issue 4's "done when" on the two big real series: every object, all together, curated, tiled,
+# separated and certified: each object closed, manifold, outward, through its contours, and the
+# forest free of intersections with every pair at least delta apart (exit 0 only then).
+if(SYSTEM_SH)
+  foreach(series calibrationTool/calibration excelTool/excel)
+    get_filename_component(label ${series} NAME)
+    set(path ${DATA}/reconstruct/pyrecon_test_series/${series}.ser)
+    if(EXISTS ${path})
+      add_test(NAME cli.forest_real.${label}
+               COMMAND ${SYSTEM_SH} -c "\"$0\" -q reconstruct \"$1\" -o \"$2\" --curate --separate --delta 0.01 --single-file; echo \"exit status $?\""
+                       ${CLI} ${path} ${CMAKE_CURRENT_BINARY_DIR}/forest_${label})
+      set_tests_properties(cli.forest_real.${label} PROPERTIES LABELS cli TIMEOUT 900
+        PASS_REGULAR_EXPRESSION " 0 failed;.*forest \\(delta 0.01\\): PASS.*exit status 0")
+    endif()
+  endforeach()
+endif()
