@@ -11,7 +11,7 @@ PACKAGES="build-essential cmake ninja-build ccache pkg-config git
   libgtest-dev libgmock-dev
   tetgen
   xvfb xauth libgl1-mesa-dri
-  python3-h5py python3-numpy"
+  python3-h5py python3-numpy python3-neuron"
 SUDO=""
 if [ "$(id -u)" != 0 ]; then SUDO="sudo"; fi
 missing=""

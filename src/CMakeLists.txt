@@ -26,6 +26,7 @@ add_library(um_io STATIC
   io/read_any.cpp
   io/mesh_io.cpp
   io/mdl_io.cpp
+  io/cable_io.cpp
 )
 target_link_libraries(um_io PUBLIC um_core
   PRIVATE pugixml::pugixml nlohmann_json::nlohmann_json ZLIB::ZLIB TIFF::TIFF
@@ -46,10 +47,14 @@ add_library(um_algo STATIC
   algo/curation.cpp
   algo/forest_separation.cpp
   algo/contact_regions.cpp
+  algo/cable.cpp
 )
 # Clipper (libpolyclipping-dev): integer polygon Booleans and offsets for the 2-D curation.
 find_library(POLYCLIPPING_LIBRARY polyclipping REQUIRED)
-target_link_libraries(um_algo PUBLIC um_core PRIVATE CGAL::CGAL ${POLYCLIPPING_LIBRARY})
+# Eigen (libeigen3-dev): the sparse solver of CGAL's mean curvature flow skeletonization.
+find_package(Eigen3 3.3 REQUIRED NO_MODULE)
+include(CGAL_Eigen3_support)
+target_link_libraries(um_algo PUBLIC um_core PRIVATE CGAL::CGAL CGAL::Eigen3_support ${POLYCLIPPING_LIBRARY})
 
 # um_ops: operations described once for the CLI and the GUI.
 add_library(um_ops STATIC
@@ -57,8 +62,9 @@ add_library(um_ops STATIC
   ops/reconstruct.cpp
   ops/curate.cpp
   ops/export.cpp
+  ops/cable.cpp
 )
-target_link_libraries(um_ops PUBLIC um_core um_algo PRIVATE nlohmann_json::nlohmann_json)
+target_link_libraries(um_ops PUBLIC um_core um_algo um_io PRIVATE nlohmann_json::nlohmann_json)
 
 add_executable(ultramesh-cli
   cli/main.cpp

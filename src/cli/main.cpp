@@ -20,9 +20,11 @@
 #include "algo/verify.h"
 #include "cli/console_progress.h"
 #include "core/errors.h"
+#include "io/mdl_io.h"
 #include "io/mesh_io.h"
 #include "io/text_scan.h"
 #include "io/readers.h"
+#include "ops/cable.h"
 #include "ops/curate.h"
 #include "ops/export.h"
 #include "ops/info.h"
@@ -246,6 +248,30 @@ int main(int argc, char** argv) {
   export_cmd->add_option("--microns-per-unit", exp_scale, "mdl: microns per mesh unit (default 1: meshes in microns)");
   export_cmd->add_flag("--single-file", exp_single, "obj: all objects in one file");
 
+  // cable
+  std::string cab_in, cab_out, cab_format = "both";
+  double cab_scale = -1;
+  ops::CableRunOptions cab;
+  auto* cable_cmd = app.add_subcommand(
+      "cable", "Reduce surfaces to 1D cable models for NEURON: per object NAME.hoc, NAME.swc, NAME_regions.csv (each "
+               "section's mesh region, area and volume) and NAME_sections.ply (each triangle's section), and "
+               "report.json. INPUT is a mesh file or a series (reconstructed first)");
+  cable_cmd->add_option("INPUT", cab_in, "A mesh file (.obj .off .ply .stl .mesh .mdl) or a series")->required();
+  cable_cmd->add_option("-o,--output", cab_out, "Output folder")->required();
+  cable_cmd->add_option("--format", cab_format, "hoc, swc or both")
+      ->check(CLI::IsMember({"hoc", "swc", "both"}))
+      ->capture_default_str();
+  cable_cmd->add_option("--objects", cab.objects_regex, "Only objects whose name matches this regular expression");
+  cable_cmd->add_option("--min-aspect", cab.cable.min_aspect,
+                        "Merge chain regions shorter than this many diameters (0: one section per skeleton vertex)")
+      ->capture_default_str();
+  cable_cmd->add_option("--microns-per-unit", cab_scale,
+                        "Microns per mesh unit (default: from the series' units; 0.001 for .mesh files, which are in "
+                        "nanometres; else 1)");
+  cable_cmd->add_option("--threads", cab.threads, "Objects reduced at once (0: one per core; the output is the same)")
+      ->capture_default_str();
+  add_input_options(cable_cmd, common);
+
   // verify
   std::vector<std::string> verify_paths;
   bool verify_json = false;
@@ -387,6 +413,61 @@ int main(int argc, char** argv) {
       std::cout << meshes.size() << " objects written to " << exp_out << " (" << w.files.size() << " files, " << w.seconds
                 << " s)\n";
       return 0;
+    });
+  }
+  if (*cable_cmd) {
+    return guarded([&]() -> int {
+      static const std::set<std::string> mesh_exts{".obj", ".off", ".ply", ".stl", ".mesh", ".mdl"};
+      std::string ext = fs::path(cab_in).extension().string();
+      for (char& c : ext) c = static_cast<char>(std::tolower(static_cast<unsigned char>(c)));
+      std::vector<NamedMesh> meshes;
+      double scale = cab_scale;
+      if (mesh_exts.count(ext)) {
+        meshes = read_meshes(cab_in);
+        if (scale <= 0) scale = ext == ".mesh" ? 0.001 : 1.0;
+      } else {
+        const Series s = read_any(cab_in, progress, common.label_options());
+        ops::ReconstructOptions ro;
+        ro.objects_regex = cab.objects_regex;
+        ro.threads = cab.threads;
+        const ops::ReconstructResult r = ops::reconstruct(s, ro, progress);
+        for (const auto& o : r.objects) {
+          if (o.certified()) meshes.push_back({o.name, o.tiled.mesh});
+          else std::cerr << "object '" << o.name << "': skipped, its surface is not certified: " << o.first_problem() << "\n";
+        }
+        if (scale <= 0) scale = s.units.empty() ? 1.0 : microns_per_unit(s.units);
+        if (scale <= 0)
+          throw InvalidInput(cab_in, 0, "the series unit '" + s.units + "' cannot be converted to microns",
+                             "give --microns-per-unit S");
+      }
+      cab.microns_per_unit = scale;
+      cab.write_hoc = cab_format != "swc";
+      cab.write_swc = cab_format != "hoc";
+      cab.source = fs::path(cab_in).filename().string();
+      cab.command = command_line(argc, argv);
+      const ops::CableRunResult r = ops::reduce_to_cables(meshes, cab, progress);
+      ops::write_cable_outputs(r, meshes, cab_out, cab);
+      std::size_t failed = 0, sections = 0, cuts = 0;
+      double mesh_area = 0, mesh_volume = 0, cable_area = 0, cable_volume = 0;
+      for (const auto& o : r.objects) {
+        if (o.failed) {
+          ++failed;
+          std::cerr << "object '" << o.name << "': not reduced: " << o.failure << "\n";
+          continue;
+        }
+        for (const std::string& w : o.model.warnings) std::cerr << "warning: object '" << o.name << "': " << w << "\n";
+        sections += o.model.sections.size();
+        cuts += o.model.cycles_cut;
+        mesh_area += o.model.mesh_area, mesh_volume += o.model.mesh_volume;
+        cable_area += o.model.cable_area(), cable_volume += o.model.cable_volume();
+      }
+      const double s2 = scale * scale, s3 = s2 * scale;
+      std::cout << r.objects.size() << " objects: " << r.objects.size() - failed << " reduced, " << failed << " failed; "
+                << sections << " sections, " << cuts << " cycle(s) cut; mesh area " << mesh_area * s2 << " um2, volume "
+                << mesh_volume * s3 << " um3; cable area " << cable_area * s2 << " um2, volume " << cable_volume * s3
+                << " um3; " << r.wall_seconds << " s; report in " << (fs::path(cab_out) / "report.json").string() << "\n";
+      if (!r.not_selected.empty()) std::cout << r.not_selected.size() << " object(s) not selected by --objects\n";
+      return failed ? 1 : 0;
     });
   }
   if (*verify) {

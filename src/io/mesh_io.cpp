@@ -843,24 +843,29 @@ void write_off(const NamedMesh& nm, const fs::path& path) {
   io::write_file(path, out);
 }
 
-void write_ply(const NamedMesh& nm, const fs::path& path) {
+void write_ply(const NamedMesh& nm, const fs::path& path, const PlyFaceLabels* labels) {
   const SurfaceMesh& m = nm.mesh;
+  if (labels && labels->values.size() != m.num_triangles())
+    throw std::invalid_argument("write_ply: one label per triangle expected");
   if (m.num_vertices() > static_cast<std::size_t>(INT32_MAX))
     throw IoError(path.string() + ": too many vertices for PLY int indices");
   std::string out = "ply\nformat binary_little_endian 1.0\ncomment written by ultramesh";
   if (!nm.name.empty()) out += ", object " + one_line(nm.name);
   out += "\nelement vertex " + std::to_string(m.num_vertices()) +
          "\nproperty double x\nproperty double y\nproperty double z\nelement face " +
-         std::to_string(m.num_triangles()) + "\nproperty list uchar int vertex_indices\nend_header\n";
-  out.reserve(out.size() + 24 * m.num_vertices() + 13 * m.num_triangles());
+         std::to_string(m.num_triangles()) + "\nproperty list uchar int vertex_indices\n";
+  if (labels) out += "property int " + labels->name + "\n";
+  out += "end_header\n";
+  out.reserve(out.size() + 24 * m.num_vertices() + 17 * m.num_triangles());
   for (const Vec3& p : m.positions()) {
     append_le(out, p.x);
     append_le(out, p.y);
     append_le(out, p.z);
   }
-  for (const auto& t : m.triangles()) {
+  for (std::size_t f = 0; f < m.num_triangles(); ++f) {
     out += static_cast<char>(3);
-    for (std::uint32_t i : t) append_le(out, static_cast<std::int32_t>(i));
+    for (std::uint32_t i : m.triangles()[f]) append_le(out, static_cast<std::int32_t>(i));
+    if (labels) append_le(out, labels->values[f]);
   }
   io::write_file(path, out);
 }

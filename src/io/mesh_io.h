@@ -48,8 +48,15 @@ std::vector<NamedMesh> read_meshes(const std::filesystem::path& path);
 void write_obj(const std::vector<const NamedMesh*>& meshes, const std::filesystem::path& path);
 /// OFF without comments: `OFF`, `NV NF 0`, vertices, `3 a b c` faces.
 void write_off(const NamedMesh& mesh, const std::filesystem::path& path);
-/// Binary little-endian PLY, double x y z, `list uchar int vertex_indices`.
-void write_ply(const NamedMesh& mesh, const std::filesystem::path& path);
+/// An int per triangle written as a PLY face property (e.g. `section`: the cable section a
+/// triangle belongs to).
+struct PlyFaceLabels {
+  std::string name;
+  std::vector<std::int32_t> values;
+};
+/// Binary little-endian PLY, double x y z, `list uchar int vertex_indices`, and with `labels`
+/// one more face property `int NAME`.
+void write_ply(const NamedMesh& mesh, const std::filesystem::path& path, const PlyFaceLabels* labels = nullptr);
 /// Binary STL (float32), header not starting with "solid", facet normals by the right-hand rule.
 void write_stl(const NamedMesh& mesh, const std::filesystem::path& path);
 

@@ -207,3 +207,32 @@ if(SYSTEM_SH)
     endif()
   endforeach()
 endif()
+
+# Cable models (issue 6): the healed neuropil axon of the shared meshes and every dendrite of the
+# calibration series (reconstructed first) reduced to cables, each loaded, measured and simulated
+# in NEURON; an open mesh is refused with its object named.
+if(SYSTEM_SH)
+  add_test(NAME cli.cable_neuron.kinney_axon
+           COMMAND ${SYSTEM_SH} ${CMAKE_CURRENT_SOURCE_DIR}/cable_neuron.sh ${CLI}
+                   ${DATA}/meshes/neuropil_kinney/meshheal/a001_healed.mesh ${CMAKE_CURRENT_BINARY_DIR}/cable_kinney)
+  set_tests_properties(cli.cable_neuron.kinney_axon PROPERTIES LABELS cli TIMEOUT 300 SKIP_RETURN_CODE 77
+                       PASS_REGULAR_EXPRESSION "every cable model loads and simulates in NEURON")
+  add_test(NAME cli.cable_neuron.calibration_dendrites
+           COMMAND ${SYSTEM_SH} ${CMAKE_CURRENT_SOURCE_DIR}/cable_neuron.sh ${CLI}
+                   ${DATA}/reconstruct/pyrecon_test_series/calibrationTool/calibration.ser
+                   ${CMAKE_CURRENT_BINARY_DIR}/cable_calibration --objects "^d[0-9]+( copy|_copy)?$")
+  set_tests_properties(cli.cable_neuron.calibration_dendrites PROPERTIES LABELS cli TIMEOUT 600 SKIP_RETURN_CODE 77
+                       PASS_REGULAR_EXPRESSION "every cable model loads and simulates in NEURON")
+  add_test(NAME cli.cable_neuron.sample
+           COMMAND ${SYSTEM_SH} ${CMAKE_CURRENT_SOURCE_DIR}/cable_neuron.sh ${CLI}
+                   ${PROJECT_SOURCE_DIR}/sample_data/phantom/phantom.ser ${CMAKE_CURRENT_BINARY_DIR}/cable_sample)
+  set_tests_properties(cli.cable_neuron.sample PROPERTIES LABELS cli TIMEOUT 300
+                       PASS_REGULAR_EXPRESSION "every cable model loads and simulates in NEURON")
+  if(EXISTS ${DATA}/meshes/neuropil_kinney/meshheal/a001.mesh)
+    add_test(NAME cli.cable_open_mesh_refused
+             COMMAND ${SYSTEM_SH} -c "\"$0\" -q cable \"$1\" -o \"$2\"; echo \"exit status $?\""
+                     ${CLI} ${DATA}/meshes/neuropil_kinney/meshheal/a001.mesh ${CMAKE_CURRENT_BINARY_DIR}/cable_open)
+    set_tests_properties(cli.cable_open_mesh_refused PROPERTIES LABELS cli
+      PASS_REGULAR_EXPRESSION "object 'a001': not reduced: edge [0-9]+-[0-9]+ is a boundary edge.*verify.*exit status 1")
+  endif()
+endif()
