@@ -36,6 +36,10 @@ int main(int argc, char** argv) {
   QCommandLineOption export_dir("export", "After --reconstruct: export the surfaces into this folder (as File > Export surfaces).", "dir");
   QCommandLineOption export_format("export-format", "Format for --export: mdl, obj, obj1 (one file), off, ply, stl.", "format", "mdl");
   QCommandLineOption contact("contact-distance", "Contact distance for --export mdl, series units.", "d", "0.03");
+  QCommandLineOption cable_dir("cable", "After --reconstruct: reduce the surfaces to cable models and write them into this folder (as Surfaces > Reduce to cable models, then File > Export cable models).", "dir");
+  parser.addOption(cable_dir);
+  QCommandLineOption pick("pick", "After --cable: pick triangle T of object NAME as a click in the 3-D view would (its cable section joins the measurements).", "NAME:T");
+  parser.addOption(pick);
   parser.addOption(export_dir);
   parser.addOption(export_format);
   parser.addOption(contact);
@@ -55,12 +59,16 @@ int main(int argc, char** argv) {
     const QString chosen = parser.value(select);
     const QString csv_path = parser.value(csv);
     const QString exp_dir = parser.value(export_dir), exp_format = parser.value(export_format);
+    const QString cab_dir = parser.value(cable_dir);
+    const QString picked = parser.value(pick);
     const double contact_distance = parser.value(contact).toDouble();
     window.open_path(args.front(), [&window, first, shot, rec, chosen, csv_path, curate_delta, forest_delta, exp_dir,
-                                    exp_format, contact_distance] {
+                                    exp_format, contact_distance, cab_dir, picked] {
       window.go_to_section(first);
-      auto finish = [&window, shot, chosen, csv_path] {
+      auto finish = [&window, shot, chosen, csv_path, picked] {
         if (!chosen.isEmpty()) window.select_object(chosen);
+        const int colon = picked.lastIndexOf(':');
+        if (colon > 0) window.pick_surface(picked.left(colon), 0, picked.mid(colon + 1).toLong());
         if (!csv_path.isEmpty()) {
           std::FILE* f = std::fopen(qPrintable(csv_path), "w");
           if (f) {
@@ -76,9 +84,13 @@ int main(int argc, char** argv) {
             QApplication::exit(ok ? 0 : 1);
           });
       };
-      auto after_reconstruction = [&window, finish, exp_dir, exp_format, contact_distance] {
-        if (!exp_dir.isEmpty()) window.export_surfaces(exp_dir, exp_format, contact_distance, finish);
-        else finish();
+      auto after_export = [&window, finish, cab_dir] {
+        if (cab_dir.isEmpty()) return finish();
+        window.reduce_to_cables([&window, finish, cab_dir] { window.export_cables(cab_dir, finish); });
+      };
+      auto after_reconstruction = [&window, after_export, exp_dir, exp_format, contact_distance] {
+        if (!exp_dir.isEmpty()) window.export_surfaces(exp_dir, exp_format, contact_distance, after_export);
+        else after_export();
       };
       auto after_curation = [&window, rec, forest_delta, finish, after_reconstruction] {
         if (forest_delta > 0) window.reconstruct_forest(forest_delta, after_reconstruction);

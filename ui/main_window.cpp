@@ -35,6 +35,7 @@
 #include <QTreeWidget>
 
 #include <cmath>
+#include <filesystem>
 #include <cstdio>
 #include <map>
 #include <set>
@@ -42,6 +43,7 @@
 #include "algo/forest_certificate.h"
 #include "io/readers.h"
 #include "io/mdl_io.h"
+#include "ops/cable.h"
 #include "ops/curate.h"
 #include "ops/export.h"
 #include "ops/info.h"
@@ -178,22 +180,10 @@ MainWindow::MainWindow() : tasks_(new TaskRunner(this)) {
   connect(objects_, &QTreeWidget::itemSelectionChanged, this, [this] {
     const auto items = objects_->selectedItems();
     section_view_->set_selected_object(items.isEmpty() ? std::string() : items.front()->text(0).toStdString());
+    picked_section_ = {0, -1};
     refresh_measurements();
   });
-  connect(view3d_, &View3D::surface_clicked, this, [this](const QString& name, double z) {
-    select_object(name);
-    // The section whose plane is nearest the picked point.
-    const Series& s = doc_.series();
-    int best = -1;
-    for (std::size_t i = 0; i < s.sections.size(); ++i)
-      if (best < 0 || std::abs(s.sections[i].z - z) < std::abs(s.sections[static_cast<std::size_t>(best)].z - z))
-        best = static_cast<int>(i);
-    if (best >= 0) go_to_section(best);
-    section_view_->set_selected_object(name.toStdString());
-    status_->setText(tr("Picked the surface of %1 near section %2")
-                         .arg(name)
-                         .arg(best >= 0 ? s.sections[static_cast<std::size_t>(best)].index : 0));
-  });
+  connect(view3d_, &View3D::surface_clicked, this, &MainWindow::pick_surface);
   connect(section_view_, &SectionView::object_clicked, this, [this](const QString& name) {
     select_object(name);
     status_->setText(tr("Selected %1").arg(name));
@@ -220,6 +210,10 @@ void MainWindow::build_menus() {
   file->addAction(tr("&Export surfaces..."), this, [this] { ask_and_export(); },
                   QKeySequence(Qt::CTRL | Qt::Key_E));
   file->addSeparator();
+  file->addAction(tr("Export ca&ble models (NEURON hoc, SWC)..."), this, [this] {
+    const QString dir = QFileDialog::getExistingDirectory(this, tr("Folder to write the cable models into"));
+    if (!dir.isEmpty()) export_cables(dir);
+  });
   QAction* quit = file->addAction(tr("&Quit"), qApp, &QApplication::closeAllWindows);
   quit->setShortcut(QKeySequence::Quit);
 
@@ -261,6 +255,8 @@ void MainWindow::build_menus() {
     if (delta > 0) reconstruct_forest(delta);
   });
 
+  surfaces->addSeparator();
+  surfaces->addAction(tr("Reduce to &cable models (NEURON)"), this, [this] { reduce_to_cables(); });
   QMenu* view = menuBar()->addMenu(tr("&View"));
   view->addAction(tr("&Fit section"), this, [this] { section_view_->fit_all(); }, QKeySequence(Qt::Key_F));
   view->addAction(tr("&Reset 3-D camera"), this, [this] { view3d_->reset_camera(); }, QKeySequence(Qt::Key_R));
@@ -315,6 +311,7 @@ void MainWindow::reconstruct_surfaces(std::function<void()> then) {
                   auto copy = std::make_shared<Object>(*obj);
                   const ops::ObjectReport& r = *it->second;
                   copy->mesh = r.tiled.failed ? nullptr : std::make_shared<const SurfaceMesh>(r.tiled.mesh);
+                  copy->cable = nullptr;  // made from the old mesh
                   copy->figures = figures_of(r);
                   (r.certified() ? certified : failed)++;
                   obj = copy;
@@ -458,6 +455,7 @@ DocumentState MainWindow::state_after_curation(const CurationResult& result) con
       if (!changed.count(o.name)) {
         o.mesh = it->second->mesh;
         o.figures = it->second->figures;
+        o.cable = it->second->cable;
       }
     } else {
       o.id = ++last_id;
@@ -504,10 +502,12 @@ void MainWindow::reconstruct_forest(double delta, std::function<void()> then) {
                   const auto it = by_name.find(obj->name);
                   if (it == by_name.end()) {  // no contour left after curation
                     copy->mesh = nullptr;
+                    copy->cable = nullptr;
                     copy->figures = SurfaceFigures{};
                   } else {
                     const ops::ObjectReport& r = *it->second;
                     copy->mesh = r.tiled.failed ? nullptr : std::make_shared<const SurfaceMesh>(r.tiled.mesh);
+                    copy->cable = nullptr;
                     copy->figures = figures_of(r);
                     copy->figures.forest_checked = true;
                     copy->figures.forest_delta = delta;
@@ -587,9 +587,9 @@ void MainWindow::on_document_changed(std::uint32_t mask) {
     info_->setPlainText(QString::fromStdString(ops::info_text(s, 200)));
   }
   if (mask & (kChangeMeshes | kChangeObjects | kChangeSeries)) {
-    std::vector<std::tuple<std::string, Color, std::shared_ptr<const SurfaceMesh>>> surfaces;
+    std::vector<View3D::Surface> surfaces;
     for (const auto& [id, o] : doc_.state().objects)
-      if (o->mesh && o->visible) surfaces.emplace_back(o->name, o->color, o->mesh);
+      if (o->mesh && o->visible) surfaces.push_back({o->name, o->color, o->mesh, o->cable});
     view3d_->set_surfaces(surfaces);
   }
   if (mask & kChangeObjects) {
@@ -695,6 +695,20 @@ void MainWindow::refresh_measurements() {
     triangles += f.triangles;
     ++rows;
   }
+  // The cable section picked in the 3-D view: its mesh region and its cylinder.
+  const auto picked = doc_.state().objects.find(picked_section_.first);
+  if (picked != doc_.state().objects.end() && picked->second->cable && picked_section_.second >= 0 &&
+      static_cast<std::size_t>(picked_section_.second) < picked->second->cable->sections.size()) {
+    const CableSection& cs = picked->second->cable->sections[static_cast<std::size_t>(picked_section_.second)];
+    auto* it = new QTreeWidgetItem;
+    it->setText(0, tr("%1 cable section %2").arg(QString::fromStdString(picked->second->name)).arg(picked_section_.second));
+    it->setData(1, Qt::DisplayRole, cs.area);
+    it->setData(2, Qt::DisplayRole, cs.volume);
+    it->setData(4, Qt::DisplayRole, static_cast<qulonglong>(cs.triangles));
+    it->setText(5, tr("length %1, diameter %2 (cylinder of this area and volume); axis %3")
+                       .arg(cs.length, 0, 'g', 4).arg(cs.diameter, 0, 'g', 4).arg(cs.axis_length, 0, 'g', 4));
+    measurements_->addTopLevelItem(it);
+  }
   if (rows > 1) {
     auto* total = new QTreeWidgetItem;
     total->setText(0, tr("Total (%1 objects)").arg(rows));
@@ -746,6 +760,100 @@ void MainWindow::dragEnterEvent(QDragEnterEvent* e) {
 void MainWindow::dropEvent(QDropEvent* e) {
   const auto urls = e->mimeData()->urls();
   if (!urls.isEmpty() && urls.front().isLocalFile()) open_path(urls.front().toLocalFile());
+}
+
+void MainWindow::reduce_to_cables(std::function<void()> then) {
+  auto snapshot = doc_.snapshot();
+  auto meshes = std::make_shared<std::vector<NamedMesh>>();
+  auto ids = std::make_shared<std::vector<ObjectId>>();
+  for (const auto& [id, o] : snapshot->objects)
+    if (o->mesh) meshes->push_back({o->name, *o->mesh}), ids->push_back(id);
+  if (meshes->empty()) {
+    QMessageBox::information(this, tr("Cable models"), tr("No object has a surface yet: use Surfaces > Reconstruct first."));
+    return;
+  }
+  auto result = std::make_shared<ops::CableRunResult>();
+  tasks_->run(tr("Reducing %1 surfaces to cable models").arg(meshes->size()),
+              [meshes, result](Progress& progress) { *result = ops::reduce_to_cables(*meshes, ops::CableRunOptions{}, progress); },
+              [this, snapshot, result, ids, then](const QString& error) {
+                if (ended_without_result(error, tr("Cable reduction cancelled; nothing changed"), tr("Cable reduction failed")))
+                  return;
+                DocumentState next = *snapshot;
+                std::size_t reduced = 0, sections = 0;
+                QStringList failed;
+                for (std::size_t k = 0; k < result->objects.size(); ++k) {
+                  const ops::CableObjectResult& r = result->objects[k];
+                  auto copy = std::make_shared<Object>(*next.objects.at((*ids)[k]));
+                  copy->cable = r.failed ? nullptr : std::make_shared<const CableModel>(r.model);
+                  next.objects[(*ids)[k]] = copy;
+                  if (r.failed) {
+                    failed << QString::fromStdString(r.name + ": " + r.failure);
+                    std::fprintf(stderr, "object '%s': not reduced: %s\n", r.name.c_str(), r.failure.c_str());
+                  } else {
+                    ++reduced, sections += r.model.sections.size();
+                  }
+                }
+                doc_.commit(std::move(next), kChangeMeshes, "reduce to cable models");
+                const QString text = tr("%1 cable models, %2 sections; click a surface for its section "
+                                        "(Edit > Undo removes them)").arg(reduced).arg(sections);
+                std::fprintf(stderr, "%s\n", qPrintable(text));
+                status_->setText(text);
+                if (!failed.isEmpty())
+                  QMessageBox::warning(this, tr("Cable models"),
+                                       tr("%1 object(s) could not be reduced:\n%2").arg(failed.size()).arg(failed.join("\n")));
+                if (then) then();
+              });
+}
+
+void MainWindow::export_cables(const QString& dir, std::function<void()> then) {
+  std::vector<NamedMesh> meshes;
+  std::vector<std::pair<std::string, std::shared_ptr<const CableModel>>> models;
+  for (const auto& [id, o] : doc_.state().objects)
+    if (o->mesh && o->cable) {
+      meshes.push_back({o->name, *o->mesh});
+      models.emplace_back(o->name, o->cable);
+    }
+  if (models.empty()) {
+    QMessageBox::information(this, tr("Export cable models"), tr("No cable model yet: use Surfaces > Reduce to cable models first."));
+    return;
+  }
+  ops::CableRunOptions options;
+  options.microns_per_unit = doc_.series().units.empty() ? 1.0 : microns_per_unit(doc_.series().units);
+  options.source = std::filesystem::path(doc_.series().source_path).filename().string();
+  options.command = "the Ultramesh app";
+  try {
+    const ops::CableRunResult result = ops::cable_result_of(models, options.microns_per_unit);
+    ops::write_cable_outputs(result, meshes, dir.toStdString(), options);
+  } catch (const Error& e) {
+    QMessageBox::warning(this, tr("Export cable models"), QString::fromStdString(e.what()));
+    return;
+  }
+  const QString text = tr("Exported %1 cable models to %2").arg(models.size()).arg(dir);
+  std::fprintf(stderr, "%s\n", qPrintable(text));
+  status_->setText(text);
+  if (then) then();
+}
+
+void MainWindow::pick_surface(const QString& name, double z, long triangle) {
+  select_object(name);
+  // With a cable model, the clicked triangle's section joins the measurements.
+  picked_section_ = {0, -1};
+  for (const auto& [id, o] : doc_.state().objects)
+    if (o->name == name.toStdString() && o->cable && triangle >= 0 &&
+        static_cast<std::size_t>(triangle) < o->cable->triangle_section.size())
+      picked_section_ = {id, o->cable->triangle_section[static_cast<std::size_t>(triangle)]};
+  refresh_measurements();
+  // The section whose plane is nearest the picked point.
+  const Series& s = doc_.series();
+  int best = -1;
+  for (std::size_t i = 0; i < s.sections.size(); ++i)
+    if (best < 0 || std::abs(s.sections[i].z - z) < std::abs(s.sections[static_cast<std::size_t>(best)].z - z))
+      best = static_cast<int>(i);
+  if (best >= 0) go_to_section(best);
+  section_view_->set_selected_object(name.toStdString());
+  status_->setText(tr("Picked the surface of %1 near section %2")
+                       .arg(name)
+                       .arg(best >= 0 ? s.sections[static_cast<std::size_t>(best)].index : 0));
 }
 
 }  // namespace um::ui

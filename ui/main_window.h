@@ -48,6 +48,16 @@ class MainWindow : public QMainWindow {
   const Document& document() const { return doc_; }
   /// Selects the object of that name in the list (its measurements appear in their panel).
   void select_object(const QString& name);
+  /// A click on the surface of `name` at height z, on its triangle `triangle` (as the 3-D view
+  /// reports it): selects the object, goes to the nearest section and, when the object has a
+  /// cable model, shows the clicked triangle's cable section in the measurements.
+  void pick_surface(const QString& name, double z, long triangle);
+  /// Surfaces > Reduce to cable models: every object with a surface, in the background, one
+  /// undo step; objects that cannot be reduced are listed.
+  void reduce_to_cables(std::function<void()> then = {});
+  /// File > Export cable models: NAME.hoc, NAME.swc, NAME_regions.csv, NAME_sections.ply and
+  /// report.json into `dir`, as `ultramesh-cli cable` writes them.
+  void export_cables(const QString& dir, std::function<void()> then = {});
   /// The Measurements panel as CSV (what Export CSV writes).
   std::string measurements_csv() const { return measurements_table(','); }
 
@@ -94,6 +104,8 @@ class MainWindow : public QMainWindow {
   QAction* undo_;
   QAction* redo_;
   QLabel* status_;
+  /// The cable section last clicked in the 3-D view: object and section (-1: none).
+  std::pair<ObjectId, std::int32_t> picked_section_{0, -1};
 };
 
 }  // namespace um::ui

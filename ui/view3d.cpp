@@ -56,8 +56,7 @@ void View3D::set_hidden_objects(std::set<std::string> hidden) {
   renderWindow()->Render();
 }
 
-void View3D::set_surfaces(
-    const std::vector<std::tuple<std::string, Color, std::shared_ptr<const SurfaceMesh>>>& surfaces) {
+void View3D::set_surfaces(const std::vector<Surface>& surfaces) {
   auto points = vtkSmartPointer<vtkPoints>::New();
   auto polys = vtkSmartPointer<vtkCellArray>::New();
   auto colors = vtkSmartPointer<vtkUnsignedCharArray>::New();
@@ -65,19 +64,32 @@ void View3D::set_surfaces(
   colors->SetName("colors");
   surface_owner_.clear();
   surface_names_.clear();
-  for (const auto& [name, color, mesh] : surfaces) {
+  surface_first_cell_.clear();
+  for (const Surface& surface : surfaces) {
+    const auto& [name, color, mesh, cable] = surface;
     if (!mesh || hidden_.count(name)) continue;
     const auto owner = static_cast<std::uint32_t>(surface_names_.size());
     surface_names_.push_back(name);
+    surface_first_cell_.push_back(surface_owner_.size());
+    const bool by_section = cable && cable->triangle_section.size() == mesh->num_triangles();
     const vtkIdType base = points->GetNumberOfPoints();
     for (const Vec3& p : mesh->positions()) points->InsertNextPoint(p.x, p.y, p.z);
     const unsigned char rgb[3] = {static_cast<unsigned char>(255 * std::clamp(color.r, 0.f, 1.f)),
                                   static_cast<unsigned char>(255 * std::clamp(color.g, 0.f, 1.f)),
                                   static_cast<unsigned char>(255 * std::clamp(color.b, 0.f, 1.f))};
-    for (const auto& t : mesh->triangles()) {
+    for (std::size_t k = 0; k < mesh->num_triangles(); ++k) {
+      const auto& t = mesh->triangles()[k];
       const vtkIdType ids[3] = {base + t[0], base + t[1], base + t[2]};
       polys->InsertNextCell(3, ids);
-      colors->InsertNextTypedTuple(rgb);
+      if (by_section) {
+        // Sections alternate between the colour and a darker shade of it.
+        const double shade = cable->triangle_section[k] % 2 ? 0.6 : 1.0;
+        const unsigned char banded[3] = {static_cast<unsigned char>(rgb[0] * shade), static_cast<unsigned char>(rgb[1] * shade),
+                                         static_cast<unsigned char>(rgb[2] * shade)};
+        colors->InsertNextTypedTuple(banded);
+      } else {
+        colors->InsertNextTypedTuple(rgb);
+      }
       surface_owner_.push_back(owner);
     }
   }
@@ -187,7 +199,9 @@ void View3D::mouseReleaseEvent(QMouseEvent* e) {
     if (cell >= 0 && static_cast<std::size_t>(cell) < surface_owner_.size()) {
       double p[3];
       picker->GetPickPosition(p);
-      emit surface_clicked(QString::fromStdString(surface_names_[surface_owner_[static_cast<std::size_t>(cell)]]), p[2]);
+      const std::uint32_t owner = surface_owner_[static_cast<std::size_t>(cell)];
+      emit surface_clicked(QString::fromStdString(surface_names_[owner]), p[2],
+                           static_cast<long>(static_cast<std::size_t>(cell) - surface_first_cell_[owner]));
     }
     return;
   }

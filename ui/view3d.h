@@ -13,6 +13,7 @@
 
 #include <tuple>
 
+#include "model/cable_model.h"
 #include "model/series.h"
 #include "model/surface_mesh.h"
 
@@ -30,14 +31,22 @@ class View3D : public QVTKOpenGLNativeWidget {
   void set_current_section(int section);
   void set_hidden_objects(std::set<std::string> hidden);
   /// Shows reconstructed surfaces (object colour, name) in place of nothing; empty clears.
-  void set_surfaces(const std::vector<std::tuple<std::string, Color, std::shared_ptr<const SurfaceMesh>>>& surfaces);
+  /// One surface: its object's name and colour, the mesh, and optionally a cable section per
+  /// triangle (neighbouring sections are drawn in alternating shades of the colour).
+  struct Surface {
+    std::string name;
+    Color color;
+    std::shared_ptr<const SurfaceMesh> mesh;
+    std::shared_ptr<const CableModel> cable;
+  };
+  void set_surfaces(const std::vector<Surface>& surfaces);
   void reset_camera();
 
  signals:
   /// A contour was clicked: its section position and object name.
   void contour_clicked(int section, QString name);
   /// A surface was clicked: its object's name and the z of the picked point.
-  void surface_clicked(QString name, double z);
+  void surface_clicked(QString name, double z, long triangle);
 
  protected:
   void mousePressEvent(QMouseEvent* e) override;
@@ -53,6 +62,7 @@ class View3D : public QVTKOpenGLNativeWidget {
   vtkSmartPointer<vtkActor> stack_actor_, current_actor_, plane_actor_, surface_actor_;
   std::vector<std::pair<int, std::string>> cell_owner_;  // per line cell: section, object
   std::vector<std::uint32_t> surface_owner_;  // per surface triangle: index into surface_names_
+  std::vector<std::size_t> surface_first_cell_;  // per surface: its first triangle's cell
   std::vector<std::string> surface_names_;
   QPoint press_pos_;
 };

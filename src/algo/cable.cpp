@@ -1,6 +1,7 @@
 #include "algo/cable.h"
 
 #include <CGAL/Mean_curvature_flow_skeletonization.h>
+#include <CGAL/extract_mean_curvature_flow_skeleton.h>
 #include <CGAL/Polygon_mesh_processing/measure.h>
 #include <CGAL/Simple_cartesian.h>
 #include <CGAL/Surface_mesh.h>
@@ -276,12 +277,14 @@ void skeletonize_component(const SurfaceMesh& mesh, const std::vector<std::uint3
   Skeleton skeleton;
   mcs.convert_to_skeleton(skeleton);
   const int offset = static_cast<int>(skeleton_points.size());
+  std::vector<int> skeleton_of_local(global_of_local.size(), -1);
   for (auto vd : boost::make_iterator_range(boost::vertices(skeleton))) {
     const auto& p = skeleton[vd].point;
     skeleton_points.push_back({{p.x(), p.y(), p.z()}});
-    for (auto input : skeleton[vd].vertices)
-      skeleton_of_vertex[global_of_local[input.idx()]] = offset + static_cast<int>(vd);
+    for (auto input : skeleton[vd].vertices) skeleton_of_local[input.idx()] = offset + static_cast<int>(vd);
   }
+  for (std::size_t v = 0; v < global_of_local.size(); ++v)
+    skeleton_of_vertex[global_of_local[v]] = skeleton_of_local[v];
   for (auto ed : boost::make_iterator_range(boost::edges(skeleton)))
     skeleton_edges.emplace_back(offset + static_cast<int>(boost::source(ed, skeleton)),
                                 offset + static_cast<int>(boost::target(ed, skeleton)));
@@ -1033,6 +1036,16 @@ CableModel build_cable_model(const SurfaceMesh& mesh, const CableOptions& option
   model.seconds_fitting = seconds_since(t0);
   progress.advance(1.0);
   return model;
+}
+
+std::size_t cgal_default_skeleton(const SurfaceMesh& mesh) {
+  CgalMesh sm;
+  for (const Vec3& p : mesh.positions()) sm.add_vertex(Kernel::Point_3(p.x, p.y, p.z));
+  for (const auto& t : mesh.triangles())
+    sm.add_face(CgalMesh::Vertex_index(t[0]), CgalMesh::Vertex_index(t[1]), CgalMesh::Vertex_index(t[2]));
+  Skeleton skeleton;
+  CGAL::extract_mean_curvature_flow_skeleton(sm, skeleton);
+  return boost::num_vertices(skeleton);
 }
 
 }  // namespace um

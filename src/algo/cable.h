@@ -57,4 +57,9 @@ struct CableOptions {
 /// Cancelled when cancelled. Deterministic: the same mesh and options give the same model.
 CableModel build_cable_model(const SurfaceMesh& mesh, const CableOptions& options, Progress& progress);
 
+/// The baseline a C++ user reaches for: CGAL's one-call extract_mean_curvature_flow_skeleton
+/// with its default parameters (a skeleton and its vertex correspondence, no segmentation, no
+/// radii). For benchmarks; returns the skeleton's vertex count.
+std::size_t cgal_default_skeleton(const SurfaceMesh& mesh);
+
 }  // namespace um

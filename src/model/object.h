@@ -7,6 +7,7 @@
 #include <vector>
 
 #include "core/geometry.h"
+#include "model/cable_model.h"
 #include "model/surface_mesh.h"
 
 namespace um {
@@ -47,6 +48,9 @@ struct Object {
   std::vector<ContourRef> open_traces;    ///< lines: kept, never reconstructed
   std::shared_ptr<const SurfaceMesh> mesh;  ///< null until reconstructed
   SurfaceFigures figures;                   ///< with the mesh
+  /// The cable model of the mesh (Surfaces > Reduce to cable models); null until made, and
+  /// dropped with the mesh it was made from.
+  std::shared_ptr<const CableModel> cable;
 };
 
 struct Series;

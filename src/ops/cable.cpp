@@ -13,6 +13,17 @@
 
 namespace um::ops {
 
+namespace {
+
+/// A file name for the object, unique among those handed out with the same `taken`.
+std::string unique_stem(const std::string& name, std::map<std::string, int>& taken) {
+  std::string stem = safe_file_name(name);
+  if (taken[stem]++ > 0) stem += "_" + std::to_string(taken[stem] - 1);
+  return stem;
+}
+
+}  // namespace
+
 std::string swc_file_name(const std::string& stem, std::size_t tree) {
   return tree == 0 ? stem + ".swc" : stem + "_tree" + std::to_string(tree + 1) + ".swc";
 }
@@ -40,9 +51,7 @@ CableRunResult reduce_to_cables(const std::vector<NamedMesh>& meshes, const Cabl
     chosen.push_back(i);
     CableObjectResult r;
     r.name = meshes[i].name;
-    std::string stem = safe_file_name(r.name);
-    if (stems[stem]++ > 0) stem += "_" + std::to_string(stems[stem] - 1);
-    r.file_stem = stem;
+    r.file_stem = unique_stem(r.name, stems);
     r.triangles = meshes[i].mesh.num_triangles();
     result.objects.push_back(std::move(r));
   }
@@ -67,6 +76,23 @@ CableRunResult reduce_to_cables(const std::vector<NamedMesh>& meshes, const Cabl
       },
       progress);
   result.wall_seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
+  return result;
+}
+
+CableRunResult cable_result_of(const std::vector<std::pair<std::string, std::shared_ptr<const CableModel>>>& models,
+                               double microns_per_unit) {
+  CableRunResult result;
+  result.microns_per_unit = microns_per_unit;
+  std::map<std::string, int> stems;
+  for (const auto& [name, model] : models) {
+    CableObjectResult r;
+    r.name = name;
+    r.file_stem = unique_stem(name, stems);
+    r.triangles = model->triangle_section.size();
+    r.model = *model;
+    r.swc = swc_figures(r.model, microns_per_unit);
+    result.objects.push_back(std::move(r));
+  }
   return result;
 }
 

@@ -4,6 +4,7 @@
 // and NAME_sections.ply (the mesh with each triangle's section), and one report.json. An object
 // of several pieces (a tree each) gets NAME_tree2.swc, ... beside NAME.swc.
 #include <filesystem>
+#include <memory>
 #include <string>
 #include <vector>
 
@@ -46,6 +47,11 @@ struct CableRunResult {
 /// is marked failed with the reason and the others go on; Cancelled stops the run.
 CableRunResult reduce_to_cables(const std::vector<NamedMesh>& meshes, const CableRunOptions& options,
                                 Progress& progress);
+
+/// A run's result from cable models made earlier (the app keeps them in its objects), with the
+/// same file names reduce_to_cables gives, so that write_cable_outputs writes the same files.
+CableRunResult cable_result_of(const std::vector<std::pair<std::string, std::shared_ptr<const CableModel>>>& models,
+                               double microns_per_unit);
 
 /// The SWC file of the k-th tree (largest area first) of an object: STEM.swc for the first,
 /// STEM_tree2.swc, STEM_tree3.swc, ... for the others (NEURON's Import3d reads one tree per file).

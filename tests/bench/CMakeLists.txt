@@ -22,3 +22,7 @@ if(ULTRAMESH_BUILD_UI)
   target_link_libraries(bench_forest PRIVATE um_ops um_io um_algo ${VTK_LIBRARIES})
   target_compile_definitions(bench_forest PRIVATE ULTRAMESH_SHARED_DATA="${ULTRAMESH_SHARED_DATA}")
 endif()
+
+add_executable(bench_cable bench_cable.cpp)
+target_link_libraries(bench_cable PRIVATE um_ops um_io um_algo)
+target_compile_definitions(bench_cable PRIVATE ULTRAMESH_SHARED_DATA="${ULTRAMESH_SHARED_DATA}")

@@ -160,6 +160,11 @@ if(TARGET ultramesh AND XVFB_RUN AND SYSTEM_SH)
                    ${PROJECT_SOURCE_DIR}/sample_data/phantom/phantom.ser ${CMAKE_CURRENT_BINARY_DIR}/gui_export)
   set_tests_properties(gui.export_matches_cli PROPERTIES LABELS gui TIMEOUT 180
                        PASS_REGULAR_EXPRESSION "export matches")
+  add_test(NAME gui.cable_matches_cli
+           COMMAND ${SYSTEM_SH} ${CMAKE_CURRENT_SOURCE_DIR}/gui_cable.sh ${XVFB_RUN} $<TARGET_FILE:ultramesh> ${CLI}
+                   ${PROJECT_SOURCE_DIR}/sample_data/phantom/phantom.ser ${CMAKE_CURRENT_BINARY_DIR}/gui_cable)
+  set_tests_properties(gui.cable_matches_cli PROPERTIES LABELS gui TIMEOUT 300
+                       PASS_REGULAR_EXPRESSION "cable models match")
   add_test(NAME gui.forest_matches_cli
            COMMAND ${SYSTEM_SH} ${CMAKE_CURRENT_SOURCE_DIR}/gui_forest.sh ${XVFB_RUN} $<TARGET_FILE:ultramesh> ${CLI}
                    ${PROJECT_SOURCE_DIR}/sample_data/phantom/phantom.ser ${CMAKE_CURRENT_BINARY_DIR}/gui_forest)

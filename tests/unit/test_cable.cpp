@@ -47,6 +47,14 @@ SurfaceMesh torus_mesh(double R, double r, double h) {
       {-R - r - 2 * h, -R - r - 2 * h, -r - 2 * h}, {R + r + 2 * h, R + r + 2 * h, r + 2 * h}, h);
 }
 
+/// `into` with the triangles of `other` appended (reversed when `flip`).
+void append_mesh(SurfaceMesh& into, const SurfaceMesh& other, bool flip = false) {
+  const auto offset = static_cast<std::uint32_t>(into.num_vertices());
+  for (const Vec3& p : other.positions()) into.add_vertex(p);
+  for (const auto& t : other.triangles())
+    into.add_triangle(t[0] + offset, (flip ? t[2] : t[1]) + offset, (flip ? t[1] : t[2]) + offset);
+}
+
 std::size_t children_of(const CableModel& m, std::size_t i) {
   std::size_t n = 0;
   for (const auto& s : m.sections) n += s.parent == static_cast<int>(i);
@@ -157,9 +165,7 @@ TEST(Cable, TorusCycleIsCutAndReported) {
 TEST(Cable, ComponentsBecomeSeparateTrees) {
   SurfaceMesh a = capsule_mesh(6, 0.8, 0.15);
   const SurfaceMesh b = implicit_mesh(capsule({0, 5, 0}, {6, 5, 0}, 0.5), {-1, 4, -1}, {7, 6, 1}, 0.15);
-  const auto offset = static_cast<std::uint32_t>(a.num_vertices());
-  for (const Vec3& p : b.positions()) a.add_vertex(p);
-  for (const auto& t : b.triangles()) a.add_triangle(t[0] + offset, t[1] + offset, t[2] + offset);
+  append_mesh(a, b);
   NullProgress progress;
   const CableModel m = build_cable_model(a, CableOptions{}, progress);
   expect_model_invariants(a, m);
@@ -174,9 +180,7 @@ TEST(Cable, CavityWallHollowsTheSectionAroundIt) {
   SurfaceMesh m = capsule_mesh(6, 1, 0.15);
   const SurfaceMesh ball = implicit_mesh([](Vec3 p) { return norm(p - Vec3{3, 0, 0}) - 0.5; }, {2.2, -0.8, -0.8},
                                          {3.8, 0.8, 0.8}, 0.15);
-  const auto offset = static_cast<std::uint32_t>(m.num_vertices());
-  for (const Vec3& p : ball.positions()) m.add_vertex(p);
-  for (const auto& t : ball.triangles()) m.add_triangle(t[0] + offset, t[2] + offset, t[1] + offset);
+  append_mesh(m, ball, /*flip=*/true);
   NullProgress progress;
   const CableModel model = build_cable_model(m, CableOptions{}, progress);
   expect_model_invariants(m, model);
