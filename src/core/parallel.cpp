@@ -16,7 +16,9 @@ std::size_t parallel_threads(std::size_t n, std::size_t threads) {
 
 void parallel_for(std::size_t n, std::size_t threads, const std::function<void(std::size_t)>& fn,
                   Progress& progress) {
-  std::atomic<std::size_t> next{0}, done{0};
+  std::atomic<std::size_t> next{0};
+  std::size_t done = 0;        // guarded by done_mutex
+  std::mutex done_mutex;
   std::atomic<bool> stop{false};
   std::exception_ptr error;
   std::mutex error_mutex;
@@ -32,7 +34,11 @@ void parallel_for(std::size_t n, std::size_t threads, const std::function<void(s
         stop.store(true);
         return;
       }
-      progress.advance(static_cast<double>(done.fetch_add(1) + 1) / static_cast<double>(n));
+      // Counted and reported under one lock: otherwise a thread holding an older count can
+      // report after another reported a newer one, and the progress goes backwards (it ended
+      // below 100 % once in CI).
+      std::lock_guard<std::mutex> lock(done_mutex);
+      progress.advance(static_cast<double>(++done) / static_cast<double>(n));
     }
   };
   std::vector<std::thread> pool;

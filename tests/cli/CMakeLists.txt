@@ -233,6 +233,15 @@ if(SYSTEM_SH)
                    ${PROJECT_SOURCE_DIR}/sample_data/phantom/phantom.ser ${CMAKE_CURRENT_BINARY_DIR}/cable_sample)
   set_tests_properties(cli.cable_neuron.sample PROPERTIES LABELS cli TIMEOUT 300
                        PASS_REGULAR_EXPRESSION "every cable model loads and simulates in NEURON")
+  # Every shared watertight mesh (elk, fish and the others of chapters 3-4; handles up to genus
+  # 3, several components): not neurons, but each must still become a NEURON model.
+  foreach(name IN ITEMS camel elk fish gargoyle genus3 high_genus octopus rocker-arm)
+    add_test(NAME cli.cable_neuron.watertight_${name}
+             COMMAND ${SYSTEM_SH} ${CMAKE_CURRENT_SOURCE_DIR}/cable_neuron.sh ${CLI}
+                     ${DATA}/meshes/watertight/${name}.off ${CMAKE_CURRENT_BINARY_DIR}/cable_watertight_${name})
+    set_tests_properties(cli.cable_neuron.watertight_${name} PROPERTIES LABELS cli TIMEOUT 300 SKIP_RETURN_CODE 77
+                         PASS_REGULAR_EXPRESSION "every cable model loads and simulates in NEURON")
+  endforeach()
   if(EXISTS ${DATA}/meshes/neuropil_kinney/meshheal/a001.mesh)
     add_test(NAME cli.cable_open_mesh_refused
              COMMAND ${SYSTEM_SH} -c "\"$0\" -q cable \"$1\" -o \"$2\"; echo \"exit status $?\""

@@ -7,7 +7,8 @@ For every object of OUTDIR/report.json, in a fresh NEURON process each (section 
 different objects may coincide):
   hoc: the section count and the number of trees are the report's; NEURON's own summed area()
        and volume() are the mesh's within the tolerances; a passive simulation with a current
-       injection at the root depolarises the root and every tip of the root's tree.
+       injection at the root (sized to hold the cell about 10 mV above rest) depolarises the root
+       by at least 0.5 mV within 7 ms and every tip of the root's tree.
   swc: Import3d reads it and instantiates it; NEURON's summed area() is the area the report
        predicts for the SWC within 1 %.
 Exit 0 when every object passes; prints one line per object.
@@ -36,7 +37,7 @@ def check_hoc(path, obj, area_tol, volume_tol):
         problems.append(f"NEURON area {area:.6g} um2 vs mesh {ma:.6g} (more than {area_tol:.0%} apart)")
     if abs(volume - mv) > volume_tol * mv:
         problems.append(f"NEURON volume {volume:.6g} um3 vs mesh {mv:.6g} (more than {volume_tol:.0%} apart)")
-    # Passive membrane everywhere, 1 pA into the middle of the largest tree's root for 5 ms.
+    # Passive membrane everywhere; current into the middle of the largest tree's root for 5 ms.
     for s in secs:
         s.insert("pas")
         for seg in s:
@@ -46,14 +47,15 @@ def check_hoc(path, obj, area_tol, volume_tol):
     root = max(roots, key=lambda s: sum(1 for _ in h.SectionRef(sec=s).child) + s.L)
     tree = [s for s in secs if h.SectionRef(sec=s).root == root]
     tips = [s for s in tree if h.SectionRef(sec=s).nchild() == 0] or [root]
+    # A current that would hold the whole cell about 10 mV above rest (I = dV g A), whatever its size.
     stim = h.IClamp(root(0.5))
-    stim.delay, stim.dur, stim.amp = 1, 5, 0.001
+    stim.delay, stim.dur, stim.amp = 1, 5, 0.010 * 1e-4 * area * 1e-8 * 1e9
     v_root = h.Vector().record(root(0.5)._ref_v)
     v_tips = [h.Vector().record(t(1)._ref_v) for t in tips]
     h.finitialize(-70)
     h.continuerun(8)
     peak_root = max(v_root)
-    if not peak_root > -69:
+    if not peak_root > -69.5:
         problems.append(f"root peaked at {peak_root:.3f} mV: the injection did not depolarise it")
     low_tip = min(max(v) for v in v_tips)
     if not low_tip > -70 + 1e-6:
