@@ -162,7 +162,7 @@ int main(int argc, char** argv) {
 
   // pipeline
   std::string pipe_in, pipe_out;
-  auto* pipeline = app.add_subcommand("pipeline", "The main headless pipeline: read, check, write results and a summary to a folder");
+  auto* pipeline = app.add_subcommand("pipeline", "The main headless pipeline: read, check, reconstruct, reduce to cable models; write results and a summary to a folder");
   pipeline->add_option("PATH", pipe_in, "Series to read")->required();
   pipeline->add_option("-o,--output", pipe_out, "Output folder")->required();
   add_input_options(pipeline, common);
@@ -666,8 +666,30 @@ int main(int argc, char** argv) {
       for (const auto& o : rec.objects)
         if (!o.certified())
           summary += "  not certified: " + o.name + ": " + o.first_problem() + "\n";
-      summary += "wrote: info.json, series/" + s.name + ".ser (RECONSTRUCT copy), surfaces.obj, report.json, report.csv\n";
-      summary += "not yet in this release: forests of label volumes (reconstruct --separate runs out of memory on pinky40), cable models\n";
+      // Cable models of the certified surfaces, as `cable` writes them, into cables/.
+      std::vector<NamedMesh> certified;
+      for (const auto& o : rec.objects)
+        if (o.certified()) certified.push_back({o.name, o.tiled.mesh});
+      ops::CableRunOptions co;
+      co.microns_per_unit = s.units.empty() ? 1.0 : microns_per_unit(s.units);
+      if (!(co.microns_per_unit > 0)) co.microns_per_unit = 1.0;
+      co.source = fs::path(pipe_in).filename().string();
+      co.command = command_line(argc, argv);
+      const ops::CableRunResult cables = ops::reduce_to_cables(certified, co, progress);
+      ops::write_cable_outputs(cables, certified, fs::path(pipe_out) / "cables", co);
+      std::size_t reduced = 0, sections = 0;
+      double cable_area = 0, mesh_area = 0;
+      for (const auto& c : cables.objects)
+        if (!c.failed) ++reduced, sections += c.model.sections.size(), cable_area += c.model.cable_area(),
+                       mesh_area += c.model.mesh_area;
+        else summary += "  no cable model: " + c.name + ": " + c.failure + "\n";
+      summary += "cable models (NEURON hoc, SWC): " + std::to_string(reduced) + " objects, " + std::to_string(sections) +
+                 " sections, cable area / mesh area " + std::to_string(mesh_area > 0 ? cable_area / mesh_area : 0.0) +
+                 ", in " + std::to_string(cables.wall_seconds) + " s\n";
+      summary += "wrote: info.json, series/" + s.name + ".ser (RECONSTRUCT copy), surfaces.obj, report.json, report.csv, "
+                 "cables/ (NAME.hoc, NAME.swc, NAME_regions.csv, NAME_sections.ply, report.json)\n";
+      summary += "not yet in this release: forests of label volumes (reconstruct --separate runs out of memory on "
+                 "pinky40), simulation-ready meshes (decimation, ECS, tetrahedra), remeshing, GVD, volumes\n";
       io::write_file(fs::path(pipe_out) / "summary.txt", summary);
       std::cout << summary;
     }

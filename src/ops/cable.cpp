@@ -55,7 +55,10 @@ CableRunResult reduce_to_cables(const std::vector<NamedMesh>& meshes, const Cabl
     r.triangles = meshes[i].mesh.num_triangles();
     result.objects.push_back(std::move(r));
   }
-  progress.begin_stage("reducing to cables");
+  // One object reports its own stages (a large dendrite takes seconds); several report one step
+  // per object done.
+  const bool single = chosen.size() == 1;
+  if (!single) progress.begin_stage("reducing to cables");
   parallel_for(
       chosen.size(), options.threads,
       [&](std::size_t k) {
@@ -64,7 +67,7 @@ CableRunResult reduce_to_cables(const std::vector<NamedMesh>& meshes, const Cabl
         Progress inner;
         inner.follow_cancellation_of(&progress);
         try {
-          r.model = build_cable_model(meshes[chosen[k]].mesh, options.cable, inner);
+          r.model = build_cable_model(meshes[chosen[k]].mesh, options.cable, single ? progress : inner);
           r.swc = swc_figures(r.model, options.microns_per_unit);
         } catch (const Cancelled&) {
           throw;

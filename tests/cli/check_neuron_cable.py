@@ -44,12 +44,17 @@ def check_hoc(path, obj, area_tol, volume_tol):
             seg.pas.g = 1e-4
             seg.pas.e = -70
     h.v_init = -70
-    root = max(roots, key=lambda s: sum(1 for _ in h.SectionRef(sec=s).child) + s.L)
-    tree = [s for s in secs if h.SectionRef(sec=s).root == root]
+    # The tree of largest membrane area.
+    trees = {}
+    for s in secs:
+        trees.setdefault(h.SectionRef(sec=s).root.name(), []).append(s)
+    tree = max(trees.values(), key=lambda t: sum(seg.area() for s in t for seg in s))
+    root = [s for s in tree if h.SectionRef(sec=s).has_parent() == 0][0]
+    tree_area = sum(seg.area() for s in tree for seg in s)
     tips = [s for s in tree if h.SectionRef(sec=s).nchild() == 0] or [root]
-    # A current that would hold the whole cell about 10 mV above rest (I = dV g A), whatever its size.
+    # A current that would hold the tree about 10 mV above rest (I = dV g A), whatever its size.
     stim = h.IClamp(root(0.5))
-    stim.delay, stim.dur, stim.amp = 1, 5, 0.010 * 1e-4 * area * 1e-8 * 1e9
+    stim.delay, stim.dur, stim.amp = 1, 5, 0.010 * 1e-4 * tree_area * 1e-8 * 1e9
     v_root = h.Vector().record(root(0.5)._ref_v)
     v_tips = [h.Vector().record(t(1)._ref_v) for t in tips]
     h.finitialize(-70)

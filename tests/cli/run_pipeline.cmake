@@ -4,7 +4,7 @@ execute_process(COMMAND ${CLI} --quiet pipeline ${IN} -o ${OUT} RESULT_VARIABLE 
 if(NOT rc EQUAL 0)
   message(FATAL_ERROR "pipeline failed (${rc}): ${out} ${err}")
 endif()
-foreach(f summary.txt info.json series/phantom.ser surfaces.obj report.json report.csv)
+foreach(f summary.txt info.json series/phantom.ser surfaces.obj report.json report.csv cables/report.json cables/d01.hoc cables/d01.swc)
   if(NOT EXISTS ${OUT}/${f})
     message(FATAL_ERROR "pipeline did not write ${f}")
   endif()
