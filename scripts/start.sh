@@ -12,4 +12,4 @@ if [ -n "${DISPLAY:-}" ] || [ -n "${WAYLAND_DISPLAY:-}" ]; then
 fi
 echo "start: no display; running the headless pipeline on $SAMPLE" >&2
 ./build/src/ultramesh-cli pipeline "$SAMPLE" -o out/sample
-echo "start: results in out/sample (summary.txt, info.json, surfaces.obj, report.json, report.csv, series/)" >&2
+echo "start: results in out/sample (summary.txt, info.json, surfaces.obj, report.json, report.csv, series/, cables/)" >&2
