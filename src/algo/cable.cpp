@@ -16,6 +16,7 @@
 #include <queue>
 #include <tuple>
 #include <unordered_map>
+#include <unordered_set>
 
 #include "core/errors.h"
 
@@ -106,6 +107,14 @@ struct UnionFind {
     while (parent[x] != x) x = parent[x] = parent[parent[x]];
     return x;
   }
+  /// Joins the sets of a and b under the smaller root (so roots, and what is ordered by them,
+  /// do not depend on the order of the unions). Returns false when they were one set already.
+  bool unite(int a, int b) {
+    a = find(a), b = find(b);
+    if (a == b) return false;
+    parent[std::max(a, b)] = std::min(a, b);
+    return true;
+  }
 };
 
 /// The mesh edges between two regions and whether they form one simple ring.
@@ -116,6 +125,20 @@ struct InterfaceGroup {
   double perimeter = 0;
   Vec3 centroid{};
 };
+
+/// Sets the ring's perimeter and its length-weighted centroid (kept as it was for a ring of no
+/// length).
+void measure_ring(InterfaceGroup& g, const std::vector<MeshEdge>& edges, const std::vector<Vec3>& pos) {
+  g.perimeter = 0;
+  Vec3 weighted{};
+  for (std::uint32_t e : g.edges) {
+    const Vec3 p = pos[edges[e].u], q = pos[edges[e].v];
+    const double len = norm(q - p);
+    g.perimeter += len;
+    weighted = weighted + (0.5 * len) * (p + q);
+  }
+  if (g.perimeter > 0) g.centroid = (1.0 / g.perimeter) * weighted;
+}
 
 /// Groups the edges whose two triangles lie in different regions by the pair of regions.
 std::vector<InterfaceGroup> interfaces_of(const std::vector<MeshEdge>& edges, const std::vector<int>& region_of_triangle,
@@ -151,14 +174,8 @@ std::vector<InterfaceGroup> interfaces_of(const std::vector<MeshEdge>& edges, co
       } while (e != g.edges.front() && walked <= g.edges.size());
       g.ring = walked == g.edges.size();
     }
-    Vec3 weighted{};
-    for (std::uint32_t e : g.edges) {
-      const Vec3 p = pos[edges[e].u], q = pos[edges[e].v];
-      const double len = norm(q - p);
-      g.perimeter += len;
-      weighted = weighted + (0.5 * len) * (p + q);
-    }
-    g.centroid = g.perimeter > 0 ? (1.0 / g.perimeter) * weighted : pos[edges[g.edges.front()].u];
+    g.centroid = pos[edges[g.edges.front()].u];
+    measure_ring(g, edges, pos);
     groups.push_back(std::move(g));
   }
   return groups;
@@ -210,10 +227,7 @@ std::map<int, RegionStats> region_stats(const SurfaceMesh& mesh, const std::vect
 /// The connected components of the mesh by shared edges, as triangle lists.
 std::vector<std::vector<std::uint32_t>> edge_components(std::size_t triangles, const std::vector<MeshEdge>& edges) {
   UnionFind uf(triangles);
-  for (const MeshEdge& e : edges) {
-    const int a = uf.find(static_cast<int>(e.t0)), b = uf.find(static_cast<int>(e.t1));
-    if (a != b) uf.parent[std::max(a, b)] = std::min(a, b);
-  }
+  for (const MeshEdge& e : edges) uf.unite(static_cast<int>(e.t0), static_cast<int>(e.t1));
   std::map<int, std::vector<std::uint32_t>> by_root;
   for (std::uint32_t t = 0; t < triangles; ++t) by_root[uf.find(static_cast<int>(t))].push_back(t);
   std::vector<std::vector<std::uint32_t>> out;
@@ -396,10 +410,7 @@ std::vector<int> absorbed_pieces(const std::vector<int>& group_of_triangle, cons
   const std::size_t T = group_of_triangle.size();
   UnionFind pieces(T);
   for (const MeshEdge& e : edges)
-    if (group_of_triangle[e.t0] == group_of_triangle[e.t1]) {
-      const int a = pieces.find(static_cast<int>(e.t0)), b = pieces.find(static_cast<int>(e.t1));
-      if (a != b) pieces.parent[std::max(a, b)] = std::min(a, b);
-    }
+    if (group_of_triangle[e.t0] == group_of_triangle[e.t1]) pieces.unite(static_cast<int>(e.t0), static_cast<int>(e.t1));
   std::vector<int> piece(T);
   std::unordered_map<int, int> id_of_root;
   for (std::size_t t = 0; t < T; ++t) {
@@ -454,6 +465,27 @@ Vec3 triangle_centroid(const SurfaceMesh& mesh, std::size_t t) {
   return (1.0 / 3.0) * (p[tri[0]] + p[tri[1]] + p[tri[2]]);
 }
 
+/// The triangles reached from `seed` across mesh edges, in the order they are reached
+/// (depth first): `may_enter(edge, triangle)` says whether the walk may cross that edge into
+/// that triangle.
+template <class MayEnter>
+std::vector<std::uint32_t> flood_triangles(std::uint32_t seed, const std::vector<MeshEdge>& edges,
+                                           const std::vector<std::array<std::uint32_t, 3>>& edges_of_triangle,
+                                           MayEnter may_enter) {
+  std::vector<std::uint32_t> reached, stack{seed};
+  std::unordered_set<std::uint32_t> visited{seed};
+  while (!stack.empty()) {
+    const std::uint32_t t = stack.back();
+    stack.pop_back();
+    reached.push_back(t);
+    for (std::uint32_t e : edges_of_triangle[t]) {
+      const std::uint32_t o = edges[e].t0 == t ? edges[e].t1 : edges[e].t0;
+      if (may_enter(e, o) && visited.insert(o).second) stack.push_back(o);
+    }
+  }
+  return reached;
+}
+
 /// Straightens the interface `g` (a legal ring between regions g.a and g.b): fits a plane to
 /// the ring by least squares, and moves the boundary between the two regions to the loop of
 /// edges where their triangles change side of that plane (the loop nearest the ring's
@@ -488,23 +520,12 @@ bool cut_along_fitted_plane(InterfaceGroup& g, const SurfaceMesh& mesh, const st
   if (!(norm(n) > 0)) return false;
 
   // The two regions (they are edge-connected) and each triangle's side.
-  std::vector<std::uint32_t> united;
+  const std::vector<std::uint32_t> united =
+      flood_triangles(edges[g.edges.front()].t0, edges, edges_of_triangle, [&](std::uint32_t, std::uint32_t o) {
+        return region_of_triangle[o] == a || region_of_triangle[o] == b;
+      });
   std::unordered_map<std::uint32_t, bool> plus_side;
-  {
-    std::vector<std::uint32_t> stack{edges[g.edges.front()].t0};
-    plus_side[stack.front()] = false;
-    while (!stack.empty()) {
-      const std::uint32_t t = stack.back();
-      stack.pop_back();
-      united.push_back(t);
-      plus_side[t] = dot(triangle_centroid(mesh, t) - g.centroid, n) >= 0;
-      for (std::uint32_t e : edges_of_triangle[t]) {
-        const std::uint32_t o = edges[e].t0 == t ? edges[e].t1 : edges[e].t0;
-        const int r = region_of_triangle[o];
-        if ((r == a || r == b) && plus_side.emplace(o, false).second) stack.push_back(o);
-      }
-    }
-  }
+  for (std::uint32_t t : united) plus_side[t] = dot(triangle_centroid(mesh, t) - g.centroid, n) >= 0;
   // Edges where the side changes, grouped into connected loops by shared vertices.
   std::vector<std::uint32_t> change;
   for (std::uint32_t t : united)
@@ -544,23 +565,13 @@ bool cut_along_fitted_plane(InterfaceGroup& g, const SurfaceMesh& mesh, const st
     if (degree.size() != loop.size()) return false;  // one cycle: as many vertices as edges, connected
   }
   // Flood the minus side of the loop without crossing it: that becomes region a.
-  std::unordered_map<std::uint32_t, char> is_loop_edge;
-  for (std::uint32_t e : loop) is_loop_edge[e] = 1;
+  const std::unordered_set<std::uint32_t> is_loop_edge(loop.begin(), loop.end());
   const MeshEdge& first = edges[loop.front()];
   const std::uint32_t seed = plus_side[first.t0] ? first.t1 : first.t0;
-  std::unordered_map<std::uint32_t, char> in_a{{seed, 1}};
-  {
-    std::vector<std::uint32_t> stack{seed};
-    while (!stack.empty()) {
-      const std::uint32_t t = stack.back();
-      stack.pop_back();
-      for (std::uint32_t e : edges_of_triangle[t]) {
-        if (is_loop_edge.count(e)) continue;
-        const std::uint32_t o = edges[e].t0 == t ? edges[e].t1 : edges[e].t0;
-        if (plus_side.count(o) && in_a.emplace(o, 1).second) stack.push_back(o);
-      }
-    }
-  }
+  const std::vector<std::uint32_t> side_a =
+      flood_triangles(seed, edges, edges_of_triangle,
+                      [&](std::uint32_t e, std::uint32_t o) { return !is_loop_edge.count(e) && plus_side.count(o); });
+  const std::unordered_set<std::uint32_t> in_a(side_a.begin(), side_a.end());
   for (std::uint32_t e : loop)
     if (in_a.count(edges[e].t0) && in_a.count(edges[e].t1)) return false;  // the loop does not separate
   if (in_a.size() == united.size()) return false;
@@ -572,17 +583,11 @@ bool cut_along_fitted_plane(InterfaceGroup& g, const SurfaceMesh& mesh, const st
         start = t;
         break;
       }
-    std::unordered_map<std::uint32_t, char> seen{{start, 1}};
-    std::vector<std::uint32_t> stack{start};
-    while (!stack.empty()) {
-      const std::uint32_t t = stack.back();
-      stack.pop_back();
-      for (std::uint32_t e : edges_of_triangle[t]) {
-        const std::uint32_t o = edges[e].t0 == t ? edges[e].t1 : edges[e].t0;
-        if (plus_side.count(o) && !in_a.count(o) && seen.emplace(o, 1).second) stack.push_back(o);
-      }
-    }
-    if (seen.size() + in_a.size() != united.size()) return false;
+    const std::size_t side_b =
+        flood_triangles(start, edges, edges_of_triangle,
+                        [&](std::uint32_t, std::uint32_t o) { return plus_side.count(o) && !in_a.count(o); })
+            .size();
+    if (side_b + in_a.size() != united.size()) return false;
   }
   for (std::uint32_t t : united) {
     const bool to_a = in_a.count(t) != 0;
@@ -594,17 +599,8 @@ bool cut_along_fitted_plane(InterfaceGroup& g, const SurfaceMesh& mesh, const st
     }
   }
   for (std::uint32_t t : united) region_of_triangle[t] = in_a.count(t) ? a : b;
-  // The new ring's length and centroid.
   g.edges = loop;
-  g.perimeter = 0;
-  Vec3 weighted{};
-  for (std::uint32_t e : loop) {
-    const Vec3 p = pos[edges[e].u], q = pos[edges[e].v];
-    const double len = norm(q - p);
-    g.perimeter += len;
-    weighted = weighted + (0.5 * len) * (p + q);
-  }
-  g.centroid = g.perimeter > 0 ? (1.0 / g.perimeter) * weighted : g.centroid;
+  measure_ring(g, edges, pos);
   g.ring = true;
   return true;
 }
@@ -828,10 +824,7 @@ CableModel build_cable_model(const SurfaceMesh& mesh, const CableOptions& option
   UnionFind forest(R);
   std::vector<char> in_tree(groups.size(), 0);
   for (std::size_t g : by_perimeter) {
-    const int a = forest.find(compact[groups[g].a]), b = forest.find(compact[groups[g].b]);
-    if (a == b) continue;
-    forest.parent[std::max(a, b)] = std::min(a, b);
-    in_tree[g] = 1;
+    if (forest.unite(compact[groups[g].a], compact[groups[g].b])) in_tree[g] = 1;
   }
   std::vector<std::vector<std::size_t>> tree_groups(R), all_groups(R);
   for (std::size_t g = 0; g < groups.size(); ++g) {

@@ -447,27 +447,19 @@ int main(int argc, char** argv) {
       cab.command = command_line(argc, argv);
       const ops::CableRunResult r = ops::reduce_to_cables(meshes, cab, progress);
       ops::write_cable_outputs(r, meshes, cab_out, cab);
-      std::size_t failed = 0, sections = 0, cuts = 0;
-      double mesh_area = 0, mesh_volume = 0, cable_area = 0, cable_volume = 0;
       for (const auto& o : r.objects) {
-        if (o.failed) {
-          ++failed;
-          std::cerr << "object '" << o.name << "': not reduced: " << o.failure << "\n";
-          continue;
-        }
-        for (const std::string& w : o.model.warnings) std::cerr << "warning: object '" << o.name << "': " << w << "\n";
-        sections += o.model.sections.size();
-        cuts += o.model.cycles_cut;
-        mesh_area += o.model.mesh_area, mesh_volume += o.model.mesh_volume;
-        cable_area += o.model.cable_area(), cable_volume += o.model.cable_volume();
+        if (o.failed) std::cerr << "object '" << o.name << "': not reduced: " << o.failure << "\n";
+        else
+          for (const std::string& w : o.model.warnings) std::cerr << "warning: object '" << o.name << "': " << w << "\n";
       }
+      const ops::CableTotals t = ops::cable_totals(r);
       const double s2 = scale * scale, s3 = s2 * scale;
-      std::cout << r.objects.size() << " objects: " << r.objects.size() - failed << " reduced, " << failed << " failed; "
-                << sections << " sections, " << cuts << " cycle(s) cut; mesh area " << mesh_area * s2 << " um2, volume "
-                << mesh_volume * s3 << " um3; cable area " << cable_area * s2 << " um2, volume " << cable_volume * s3
+      std::cout << r.objects.size() << " objects: " << t.reduced << " reduced, " << t.failed << " failed; " << t.sections
+                << " sections, " << t.cycles_cut << " cycle(s) cut; mesh area " << t.mesh_area * s2 << " um2, volume "
+                << t.mesh_volume * s3 << " um3; cable area " << t.cable_area * s2 << " um2, volume " << t.cable_volume * s3
                 << " um3; " << r.wall_seconds << " s; report in " << (fs::path(cab_out) / "report.json").string() << "\n";
       if (!r.not_selected.empty()) std::cout << r.not_selected.size() << " object(s) not selected by --objects\n";
-      return failed ? 1 : 0;
+      return t.failed ? 1 : 0;
     });
   }
   if (*verify) {
@@ -677,14 +669,12 @@ int main(int argc, char** argv) {
       co.command = command_line(argc, argv);
       const ops::CableRunResult cables = ops::reduce_to_cables(certified, co, progress);
       ops::write_cable_outputs(cables, certified, fs::path(pipe_out) / "cables", co);
-      std::size_t reduced = 0, sections = 0;
-      double cable_area = 0, mesh_area = 0;
       for (const auto& c : cables.objects)
-        if (!c.failed) ++reduced, sections += c.model.sections.size(), cable_area += c.model.cable_area(),
-                       mesh_area += c.model.mesh_area;
-        else summary += "  no cable model: " + c.name + ": " + c.failure + "\n";
-      summary += "cable models (NEURON hoc, SWC): " + std::to_string(reduced) + " objects, " + std::to_string(sections) +
-                 " sections, cable area / mesh area " + std::to_string(mesh_area > 0 ? cable_area / mesh_area : 0.0) +
+        if (c.failed) summary += "  no cable model: " + c.name + ": " + c.failure + "\n";
+      const ops::CableTotals ct = ops::cable_totals(cables);
+      summary += "cable models (NEURON hoc, SWC): " + std::to_string(ct.reduced) + " objects, " + std::to_string(ct.sections) +
+                 " sections, cable area / mesh area " +
+                 std::to_string(ct.mesh_area > 0 ? ct.cable_area / ct.mesh_area : 0.0) +
                  ", in " + std::to_string(cables.wall_seconds) + " s\n";
       summary += "wrote: info.json, series/" + s.name + ".ser (RECONSTRUCT copy), surfaces.obj, report.json, report.csv, "
                  "cables/ (NAME.hoc, NAME.swc, NAME_regions.csv, NAME_sections.ply, report.json)\n";

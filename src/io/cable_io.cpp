@@ -55,9 +55,7 @@ struct SwcPoint {
 /// [1/4, 4] times the equivalent cylinder's radius.
 std::vector<SwcPoint> swc_points(const CableModel& model, double scale, int tree_root) {
   std::vector<SwcPoint> pts;
-  std::vector<int> root_of(model.sections.size());
-  for (std::size_t i = 0; i < model.sections.size(); ++i)
-    root_of[i] = model.sections[i].parent < 0 ? static_cast<int>(i) : root_of[model.sections[i].parent];
+  const std::vector<int> root_of = model.section_roots();
   // Per section: the 1-based ids of its points and the full axis (microns) they lie on, with
   // the point ids along it (a section's first point may be its parent's).
   std::vector<std::vector<Vec3>> full_axis(model.sections.size());
@@ -175,9 +173,8 @@ std::string cable_hoc(const CableModel& model, const std::string& object_name, d
 std::vector<int> cable_trees(const CableModel& model) {
   std::vector<int> roots;
   std::vector<double> area(model.sections.size(), 0.0);
-  std::vector<int> root_of(model.sections.size());
+  const std::vector<int> root_of = model.section_roots();
   for (std::size_t i = 0; i < model.sections.size(); ++i) {
-    root_of[i] = model.sections[i].parent < 0 ? static_cast<int>(i) : root_of[model.sections[i].parent];
     if (model.sections[i].parent < 0) roots.push_back(static_cast<int>(i));
     area[root_of[i]] += model.sections[i].area;
   }

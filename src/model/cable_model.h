@@ -54,6 +54,13 @@ struct CableModel {
   double seconds_contraction = 0, seconds_regions = 0, seconds_fitting = 0;
   std::vector<std::string> warnings;
 
+  /// For each section, the root section of its tree (parents come before their children).
+  std::vector<int> section_roots() const {
+    std::vector<int> root(sections.size());
+    for (std::size_t i = 0; i < sections.size(); ++i)
+      root[i] = sections[i].parent < 0 ? static_cast<int>(i) : root[static_cast<std::size_t>(sections[i].parent)];
+    return root;
+  }
   /// Sum of pi d L over the sections (NEURON's area() summed).
   double cable_area() const {
     double a = 0;

@@ -82,6 +82,22 @@ CableRunResult reduce_to_cables(const std::vector<NamedMesh>& meshes, const Cabl
   return result;
 }
 
+CableTotals cable_totals(const CableRunResult& result) {
+  CableTotals t;
+  for (const CableObjectResult& o : result.objects) {
+    if (o.failed) {
+      ++t.failed;
+      continue;
+    }
+    ++t.reduced;
+    t.sections += o.model.sections.size();
+    t.cycles_cut += o.model.cycles_cut;
+    t.mesh_area += o.model.mesh_area, t.mesh_volume += o.model.mesh_volume;
+    t.cable_area += o.model.cable_area(), t.cable_volume += o.model.cable_volume();
+  }
+  return t;
+}
+
 CableRunResult cable_result_of(const std::vector<std::pair<std::string, std::shared_ptr<const CableModel>>>& models,
                                double microns_per_unit) {
   CableRunResult result;
@@ -139,8 +155,7 @@ std::string cable_report_json(const CableRunResult& result, const CableRunOption
     const CableModel& m = r.model;
     const double ma = m.mesh_area * s * s, mv = m.mesh_volume * s * s * s;
     const double ca = m.cable_area() * s * s, cv = m.cable_volume() * s * s * s;
-    std::size_t roots = 0;
-    for (const auto& sec : m.sections) roots += sec.parent < 0;
+    const std::size_t roots = cable_trees(m).size();
     o["failed"] = false;
     o["mesh_area_um2"] = ma;
     o["mesh_volume_um3"] = mv;

@@ -43,6 +43,13 @@ struct CableRunResult {
   double microns_per_unit = 1.0;
 };
 
+/// Sums over the objects of a run (areas and volumes in the meshes' units).
+struct CableTotals {
+  std::size_t reduced = 0, failed = 0, sections = 0, cycles_cut = 0;
+  double mesh_area = 0, mesh_volume = 0, cable_area = 0, cable_volume = 0;
+};
+CableTotals cable_totals(const CableRunResult& result);
+
 /// Reduces the selected meshes. An object that cannot be reduced (open, non-manifold, inward)
 /// is marked failed with the reason and the others go on; Cancelled stops the run.
 CableRunResult reduce_to_cables(const std::vector<NamedMesh>& meshes, const CableRunOptions& options,
