@@ -48,6 +48,7 @@ add_library(um_algo STATIC
   algo/forest_separation.cpp
   algo/contact_regions.cpp
   algo/cable.cpp
+  algo/mesh_repair.cpp
 )
 # Clipper (libpolyclipping-dev): integer polygon Booleans and offsets for the 2-D curation.
 find_library(POLYCLIPPING_LIBRARY polyclipping REQUIRED)
@@ -63,6 +64,7 @@ add_library(um_ops STATIC
   ops/curate.cpp
   ops/export.cpp
   ops/cable.cpp
+  ops/mesh_ops.cpp
 )
 target_link_libraries(um_ops PUBLIC um_core um_algo um_io PRIVATE nlohmann_json::nlohmann_json)
 

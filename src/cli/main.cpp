@@ -9,6 +9,7 @@
 #include <iostream>
 #include <new>
 #include <optional>
+#include <regex>
 #include <set>
 #include <sstream>
 
@@ -28,6 +29,7 @@
 #include "ops/curate.h"
 #include "ops/export.h"
 #include "ops/info.h"
+#include "ops/mesh_ops.h"
 #include "ops/reconstruct.h"
 
 namespace fs = std::filesystem;
@@ -91,6 +93,46 @@ void print_export(const ops::ExportResult& w, const ops::ExportOptions& eo, cons
     if (eo.contact_distance > 0) std::cout << " within " << eo.contact_distance << ", listed in contacts.csv";
     std::cout << ")\n";
   }
+}
+
+/// The meshes of an INPUT that is a mesh file, or the certified surfaces of a series
+/// (reconstructed first; objects whose surface does not certify are named on stderr and
+/// skipped). `microns_per_unit` gets the input's unit in microns when it is not set (> 0):
+/// .mesh files are in nanometres, series say their unit, other mesh files are taken as microns.
+/// `objects_regex` selects the objects of a series, and of a mesh file when `filter_mesh_files`.
+std::vector<NamedMesh> read_mesh_input(const std::string& input, const std::string& objects_regex, std::size_t threads,
+                                       const Common& common, Progress& progress, double& microns_per_unit_out,
+                                       bool filter_mesh_files = true) {
+  static const std::set<std::string> mesh_exts{".obj", ".off", ".ply", ".stl", ".mesh", ".mdl"};
+  std::string ext = fs::path(input).extension().string();
+  for (char& c : ext) c = static_cast<char>(std::tolower(static_cast<unsigned char>(c)));
+  std::vector<NamedMesh> meshes;
+  if (mesh_exts.count(ext)) {
+    meshes = read_meshes(input);
+    if (filter_mesh_files && !objects_regex.empty()) {
+      const std::regex re(objects_regex, std::regex::ECMAScript);
+      std::vector<NamedMesh> kept;
+      for (auto& m : meshes)
+        if (std::regex_search(m.name, re)) kept.push_back(std::move(m));
+      meshes.swap(kept);
+    }
+    if (microns_per_unit_out <= 0) microns_per_unit_out = ext == ".mesh" ? 0.001 : 1.0;
+    return meshes;
+  }
+  const Series s = read_any(input, progress, common.label_options());
+  ops::ReconstructOptions ro;
+  ro.objects_regex = objects_regex;
+  ro.threads = threads;
+  const ops::ReconstructResult r = ops::reconstruct(s, ro, progress);
+  for (const auto& o : r.objects) {
+    if (o.certified()) meshes.push_back({o.name, o.tiled.mesh});
+    else std::cerr << "object '" << o.name << "': skipped, its surface is not certified: " << o.first_problem() << "\n";
+  }
+  if (microns_per_unit_out <= 0) microns_per_unit_out = s.units.empty() ? 1.0 : microns_per_unit(s.units);
+  if (microns_per_unit_out <= 0)
+    throw InvalidInput(input, 0, "the series unit '" + s.units + "' cannot be converted to microns",
+                       "give --microns-per-unit S");
+  return meshes;
 }
 
 /// Runs a command, turning errors into messages and exit codes: 0 ok, 1 bad input or a failed
@@ -272,6 +314,35 @@ int main(int argc, char** argv) {
       ->capture_default_str();
   add_input_options(cable_cmd, common);
 
+  // repair
+  std::string rep_in, rep_out;
+  RepairOptions rep_opts;
+  bool rep_no_fair = false;
+  auto* repair_cmd = app.add_subcommand(
+      "repair", "Repair meshes made elsewhere: weld near-duplicate vertices, remove degenerate and repeated triangles, "
+                "split non-manifold vertices, make orientation consistent, remove self-intersections, fill holes, "
+                "orient outward; certify before and after. Writes OUT and OUT's stem + .repair.json");
+  repair_cmd->add_option("MESH", rep_in, "A mesh file (.obj .off .ply .stl .mesh .mdl)")->required();
+  repair_cmd->add_option("-o,--output", rep_out, "Output mesh (.obj for several objects, or .off .ply .stl)")->required();
+  repair_cmd->add_option("--merge-distance", rep_opts.merge_distance,
+                         "Weld vertices closer than this, in mesh units (default: 1e-6 of the bounding box diagonal, at most 1e-3 of the mean edge length); only vertices on holes are welded");
+  repair_cmd->add_flag("--no-fair", rep_no_fair, "Fill holes flat (triangulate and refine) instead of fairing the patches");
+  repair_cmd->add_flag("--keep-self-intersections", [&](std::int64_t) { rep_opts.remove_self_intersections = false; },
+                       "Do not remove self-intersections");
+  repair_cmd->add_flag("--keep-holes", [&](std::int64_t) { rep_opts.fill_holes = false; }, "Do not fill holes");
+
+  // quality
+  std::vector<std::string> qual_in;
+  bool qual_json = false;
+  std::string qual_objects;
+  auto* quality_cmd = app.add_subcommand(
+      "quality", "Triangle quality per object as the dissertation reports it: minimum and maximum angles and their "
+                 "means (Table 6.2), circumradius over twice the inradius (Fig. 6.11b), Q of eq. 3.7");
+  quality_cmd->add_option("MESH", qual_in, "Mesh files or series (reconstructed first)")->required();
+  quality_cmd->add_flag("--json", qual_json, "Print a JSON array, one entry per object");
+  quality_cmd->add_option("--objects", qual_objects, "Only objects whose name matches this regular expression");
+  add_input_options(quality_cmd, common);
+
   // verify
   std::vector<std::string> verify_paths;
   bool verify_json = false;
@@ -415,31 +486,39 @@ int main(int argc, char** argv) {
       return 0;
     });
   }
+  if (*repair_cmd) {
+    return guarded([&]() -> int {
+      double scale = 0;
+      const std::vector<NamedMesh> meshes = read_mesh_input(rep_in, "", 0, common, progress, scale);
+      rep_opts.fair_holes = !rep_no_fair;
+      std::vector<ops::RepairedObject> reports;
+      const std::vector<NamedMesh> repaired = ops::repair_meshes(meshes, rep_opts, reports, progress);
+      ops::write_mesh_file(repaired, rep_out);
+      const fs::path report = ops::report_path_for(rep_out, "repair");
+      io::write_file(report, ops::repair_json(reports, command_line(argc, argv)));
+      std::cout << ops::repair_summary(reports) << "wrote " << rep_out << "; report in " << report.string() << "\n";
+      for (const auto& r : reports)
+        if (!r.report.ok()) return 1;
+      return 0;
+    });
+  }
+  if (*quality_cmd) {
+    return guarded([&]() -> int {
+      std::vector<NamedMesh> all;
+      for (const std::string& in : qual_in) {
+        double scale = 0;
+        for (auto& m : read_mesh_input(in, qual_objects, 0, common, progress, scale)) all.push_back(std::move(m));
+      }
+      std::cout << (qual_json ? ops::quality_table_json(all) + "\n" : ops::quality_table_text(all));
+      return 0;
+    });
+  }
   if (*cable_cmd) {
     return guarded([&]() -> int {
-      static const std::set<std::string> mesh_exts{".obj", ".off", ".ply", ".stl", ".mesh", ".mdl"};
-      std::string ext = fs::path(cab_in).extension().string();
-      for (char& c : ext) c = static_cast<char>(std::tolower(static_cast<unsigned char>(c)));
-      std::vector<NamedMesh> meshes;
       double scale = cab_scale;
-      if (mesh_exts.count(ext)) {
-        meshes = read_meshes(cab_in);
-        if (scale <= 0) scale = ext == ".mesh" ? 0.001 : 1.0;
-      } else {
-        const Series s = read_any(cab_in, progress, common.label_options());
-        ops::ReconstructOptions ro;
-        ro.objects_regex = cab.objects_regex;
-        ro.threads = cab.threads;
-        const ops::ReconstructResult r = ops::reconstruct(s, ro, progress);
-        for (const auto& o : r.objects) {
-          if (o.certified()) meshes.push_back({o.name, o.tiled.mesh});
-          else std::cerr << "object '" << o.name << "': skipped, its surface is not certified: " << o.first_problem() << "\n";
-        }
-        if (scale <= 0) scale = s.units.empty() ? 1.0 : microns_per_unit(s.units);
-        if (scale <= 0)
-          throw InvalidInput(cab_in, 0, "the series unit '" + s.units + "' cannot be converted to microns",
-                             "give --microns-per-unit S");
-      }
+      // In a mesh file the regex selects objects in reduce_to_cables, which lists those left out.
+      std::vector<NamedMesh> meshes =
+          read_mesh_input(cab_in, cab.objects_regex, cab.threads, common, progress, scale, false);
       cab.microns_per_unit = scale;
       cab.write_hoc = cab_format != "swc";
       cab.write_swc = cab_format != "hoc";

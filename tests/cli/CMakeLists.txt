@@ -250,3 +250,18 @@ if(SYSTEM_SH)
       PASS_REGULAR_EXPRESSION "object 'a001': not reduced: edge [0-9]+-[0-9]+ is a boundary edge.*verify.*exit status 1")
   endif()
 endif()
+
+# repair: the broken Kinney neuropil meshes (soups, cracks, bow-ties, self-intersections) fail
+# verify before and pass after; repairing the result again changes nothing.
+if(SYSTEM_SH)
+  set(KINNEY ${DATA}/meshes/neuropil_kinney)
+  add_test(NAME cli.repair_kinney_meshes
+           COMMAND ${SYSTEM_SH} ${CMAKE_CURRENT_SOURCE_DIR}/repair_and_verify.sh ${CLI} ${CMAKE_CURRENT_BINARY_DIR}/repair_out
+                   ${KINNEY}/meshheal/a001.mesh ${KINNEY}/meshheal/a003.mesh ${KINNEY}/meshheal/a004.mesh
+                   ${KINNEY}/meshheal/a006.mesh ${KINNEY}/meshheal/a023.mesh ${KINNEY}/meshheal/d000.mesh
+                   ${KINNEY}/meshfuse/g.mesh ${KINNEY}/meshheal/a001_healed.mesh)
+  set_tests_properties(cli.repair_kinney_meshes PROPERTIES LABELS cli SKIP_RETURN_CODE 77)
+  add_test(NAME cli.quality_table COMMAND ${CLI} -q quality ${PROJECT_SOURCE_DIR}/sample_data/phantom/phantom.ser --objects "^(d01|a01)$")
+  set_tests_properties(cli.quality_table PROPERTIES LABELS cli
+    PASS_REGULAR_EXPRESSION "object +triangles +min-ang.*\nd01 +[0-9]+ +[0-9.]+ .*\na01 ")
+endif()

@@ -1,5 +1,5 @@
 #pragma once
-// Closed, manifold, outward test surfaces from implicit functions (inside where f < 0) by
+// Closed, manifold, outward test surfaces: boxes, and surfaces from implicit functions (inside where f < 0) by
 // marching tetrahedra on a cubic grid: each cube is cut into the six tetrahedra around its main
 // diagonal, so neighbouring cubes share their faces' triangulations and the surface is
 // watertight. Grid values that fall exactly on the level are nudged outward, so no surface
@@ -14,6 +14,18 @@
 #include "model/surface_mesh.h"
 
 namespace um::test {
+
+/// An axis-aligned box as a closed, outward mesh of 12 triangles.
+inline SurfaceMesh box_mesh(Vec3 lo, Vec3 hi) {
+  SurfaceMesh m;
+  for (int i = 0; i < 8; ++i) m.add_vertex({i & 1 ? hi.x : lo.x, i & 2 ? hi.y : lo.y, i & 4 ? hi.z : lo.z});
+  const int quads[6][4] = {{0, 2, 3, 1}, {4, 5, 7, 6}, {0, 1, 5, 4}, {2, 6, 7, 3}, {0, 4, 6, 2}, {1, 3, 7, 5}};
+  for (const auto& q : quads) {
+    m.add_triangle(q[0], q[1], q[2]);
+    m.add_triangle(q[0], q[2], q[3]);
+  }
+  return m;
+}
 
 /// The same closed manifold mesh with every component's triangles turned to agree with their
 /// neighbours and face outward (positive volume per component).

@@ -7,6 +7,7 @@
 #include "algo/verify.h"
 #include "core/errors.h"
 #include "io/mesh_io.h"
+#include "implicit_mesh.h"
 #include "test_support.h"
 
 namespace fs = std::filesystem;
@@ -325,20 +326,7 @@ TEST(MeshQuality, EquilateralAndRightIsosceles) {
   EXPECT_NEAR(q.q_min, 6 / std::sqrt(3.0) * inradius / std::sqrt(2.0), 1e-12);
 }
 
-namespace {
-// An axis-aligned box as a closed, outward triangle mesh.
-SurfaceMesh box_mesh(Vec3 lo, Vec3 hi) {
-  SurfaceMesh m;
-  for (int i = 0; i < 8; ++i)
-    m.add_vertex({i & 1 ? hi.x : lo.x, i & 2 ? hi.y : lo.y, i & 4 ? hi.z : lo.z});
-  const int quads[6][4] = {{0, 2, 3, 1}, {4, 5, 7, 6}, {0, 1, 5, 4}, {2, 6, 7, 3}, {0, 4, 6, 2}, {1, 3, 7, 5}};
-  for (const auto& q : quads) {
-    m.add_triangle(q[0], q[1], q[2]);
-    m.add_triangle(q[0], q[2], q[3]);
-  }
-  return m;
-}
-}  // namespace
+using test::box_mesh;
 
 // The forest certificate: the gap between two boxes is measured exactly, an overlap is counted
 // as intersecting triangle pairs, a box inside another is delta away from its walls, and the

@@ -1,0 +1,167 @@
+#include "ops/mesh_ops.h"
+
+#include <nlohmann/json.hpp>
+
+#include <cctype>
+#include <cstdio>
+#include <sstream>
+
+#include "core/errors.h"
+#include "ops/reconstruct.h"
+
+namespace um::ops {
+
+namespace fs = std::filesystem;
+
+void write_mesh_file(const std::vector<NamedMesh>& meshes, const fs::path& path) {
+  std::string ext = path.extension().string();
+  for (char& c : ext) c = static_cast<char>(std::tolower(static_cast<unsigned char>(c)));
+  if (!path.parent_path().empty()) fs::create_directories(path.parent_path());
+  if (ext == ".obj") {
+    std::vector<const NamedMesh*> ms;
+    for (const auto& m : meshes) ms.push_back(&m);
+    write_obj(ms, path);
+    return;
+  }
+  if (ext != ".off" && ext != ".ply" && ext != ".stl")
+    throw InvalidInput(path.string(), 0, "unknown mesh format '" + ext + "'", "name the output .obj, .off, .ply or .stl");
+  if (meshes.size() != 1)
+    throw InvalidInput(path.string(), 0,
+                       std::to_string(meshes.size()) + " objects cannot go into one " + ext + " file",
+                       "name the output .obj: it keeps one group per object");
+  if (ext == ".off") write_off(meshes[0], path);
+  else if (ext == ".ply") write_ply(meshes[0], path);
+  else write_stl(meshes[0], path);
+}
+
+fs::path report_path_for(const fs::path& output, const std::string& what) {
+  return output.parent_path() / (output.stem().string() + "." + what + ".json");
+}
+
+std::vector<NamedMesh> repair_meshes(const std::vector<NamedMesh>& meshes, const RepairOptions& options,
+                                     std::vector<RepairedObject>& reports, Progress& progress) {
+  std::vector<NamedMesh> out;
+  reports.clear();
+  progress.set_total_weight(static_cast<double>(std::max<std::size_t>(1, meshes.size())));
+  for (std::size_t i = 0; i < meshes.size(); ++i) {
+    progress.begin_stage("repairing " + meshes[i].name, 1);
+    Progress inner;
+    inner.follow_cancellation_of(&progress);
+    RepairedObject r;
+    r.name = meshes[i].name;
+    out.push_back({meshes[i].name, repair_mesh(meshes[i].mesh, options, r.report, inner)});
+    reports.push_back(std::move(r));
+    progress.advance(1);
+  }
+  return out;
+}
+
+namespace {
+
+nlohmann::ordered_json certificate_json(const MeshCertificate& c) {
+  nlohmann::ordered_json j;
+  j["ok"] = c.ok();
+  j["triangles"] = c.triangles;
+  j["vertices"] = c.vertices;
+  j["components"] = c.components;
+  j["closed"] = c.closed;
+  j["manifold"] = c.manifold;
+  j["oriented_outward"] = c.oriented_outward;
+  j["boundary_edges"] = c.boundary_edges;
+  j["non_manifold_edges"] = c.non_manifold_edges;
+  j["non_manifold_vertices"] = c.non_manifold_vertices;
+  j["self_intersecting_pairs"] = c.self_intersecting_pairs;
+  j["degenerate_triangles"] = c.degenerate_triangles;
+  if (c.closed && c.manifold) j["genus"] = c.genus;
+  j["area"] = c.area;
+  j["volume"] = c.volume;
+  j["problems"] = c.problems;
+  return j;
+}
+
+}  // namespace
+
+std::string repair_json(const std::vector<RepairedObject>& reports, const std::string& command) {
+  nlohmann::ordered_json root;
+  root["command"] = command;
+  nlohmann::ordered_json arr = nlohmann::ordered_json::array();
+  for (const auto& o : reports) {
+    const RepairReport& r = o.report;
+    nlohmann::ordered_json j;
+    j["object"] = o.name;
+    j["ok"] = r.ok();
+    j["before"] = certificate_json(r.before);
+    j["after"] = certificate_json(r.after);
+    j["merge_distance"] = r.merge_distance;
+    j["vertices_welded"] = r.vertices_welded;
+    j["collapsed_triangles_removed"] = r.collapsed_triangles_removed;
+    j["degenerate_triangles_removed"] = r.degenerate_triangles_removed;
+    j["duplicate_triangles_removed"] = r.duplicate_triangles_removed;
+    j["vertices_split"] = r.vertices_split;
+    j["triangles_reoriented"] = r.triangles_reoriented;
+    j["self_intersecting_pairs_found"] = r.self_intersecting_pairs_found;
+    j["self_intersection_rounds"] = r.self_intersection_rounds;
+    j["holes_found"] = r.holes_found;
+    j["holes_filled"] = r.holes_filled;
+    j["hole_triangles_added"] = r.hole_triangles_added;
+    j["holes_not_faired"] = r.holes_not_faired;
+    j["flat_components_removed"] = r.flat_components_removed;
+    j["actions"] = r.actions;
+    j["remaining"] = r.remaining;
+    arr.push_back(std::move(j));
+  }
+  root["objects"] = std::move(arr);
+  return root.dump(2, ' ', false, nlohmann::ordered_json::error_handler_t::replace);
+}
+
+std::string repair_summary(const std::vector<RepairedObject>& reports) {
+  std::ostringstream s;
+  for (const auto& o : reports) {
+    const RepairReport& r = o.report;
+    s << (r.ok() ? "PASS " : "FAIL ") << o.name << ": " << r.before.triangles << " -> " << r.after.triangles
+      << " triangles; before: " << (r.before.ok() ? "certified" : "not certified") << " (" << r.before.boundary_edges
+      << " boundary edges, " << r.before.non_manifold_vertices + r.before.non_manifold_edges
+      << " non-manifold vertices/edges, " << r.before.self_intersecting_pairs << " self-intersecting pairs)\n";
+    if (r.actions.empty()) s << "  nothing to do\n";
+    for (const auto& a : r.actions) s << "  " << a << "\n";
+    for (const auto& a : r.remaining) s << "  remaining: " << a << "\n";
+    if (!r.ok())
+      for (const auto& p : r.after.problems) s << "  problem: " << p << "\n";
+  }
+  return s.str();
+}
+
+std::string quality_table_json(const std::vector<NamedMesh>& meshes) {
+  nlohmann::ordered_json arr = nlohmann::ordered_json::array();
+  for (const auto& m : meshes) {
+    nlohmann::ordered_json j;
+    j["object"] = m.name;
+    j["triangles"] = m.mesh.num_triangles();
+    j["vertices"] = m.mesh.num_vertices();
+    const nlohmann::ordered_json q = nlohmann::ordered_json::parse(quality_json(measure_quality(m.mesh)));
+    for (auto it = q.begin(); it != q.end(); ++it) j[it.key()] = it.value();
+    arr.push_back(std::move(j));
+  }
+  return arr.dump(2, ' ', false, nlohmann::ordered_json::error_handler_t::replace);
+}
+
+std::string quality_table_text(const std::vector<NamedMesh>& meshes) {
+  std::ostringstream s;
+  char line[512];
+  std::snprintf(line, sizeof line, "%-24s %9s %8s %9s %8s %9s %7s %7s %8s %8s %6s\n", "object", "triangles",
+                "min-ang", "mean-min", "max-ang", "mean-max", "Q-min", "Q-mean", "ratio-md", "ratio-mx", "<=2");
+  s << line;
+  for (const auto& m : meshes) {
+    const MeshQuality q = measure_quality(m.mesh);
+    std::string name = m.name.size() > 24 ? m.name.substr(0, 21) + "..." : m.name;
+    std::snprintf(line, sizeof line, "%-24s %9zu %8.3f %9.3f %8.3f %9.3f %7.4f %7.4f %8.4f %8.3g %5.1f%%\n",
+                  name.c_str(), m.mesh.num_triangles(), q.min_angle_deg, q.mean_min_angle_deg, q.max_angle_deg,
+                  q.mean_max_angle_deg, q.q_min, q.q_mean, q.ratio_median, q.ratio_max,
+                  100 * q.fraction_ratio_at_most[1]);
+    s << line;
+    if (q.degenerate) s << "  " << q.degenerate << " degenerate triangle(s) left out\n";
+  }
+  return s.str();
+}
+
+}  // namespace um::ops

@@ -1,0 +1,45 @@
+#pragma once
+// Operations on finished meshes, shared by the CLI and the app (issue 7): repair of meshes made
+// elsewhere and the quality table, with their reports; writing a set of named meshes to one
+// file chosen by its extension.
+#include <filesystem>
+#include <string>
+#include <vector>
+
+#include "algo/mesh_quality.h"
+#include "algo/mesh_repair.h"
+#include "core/progress.h"
+#include "io/mesh_io.h"
+
+namespace um::ops {
+
+/// Writes the meshes to `path` by its extension: .obj (one `o` group per object), or .off,
+/// .ply, .stl for a single object. Throws InvalidInput naming the path when the extension is
+/// unknown or a single-object format is given several objects; IoError.
+void write_mesh_file(const std::vector<NamedMesh>& meshes, const std::filesystem::path& path);
+
+/// The file beside `output` that holds an operation's report: `<stem>.<what>.json`.
+std::filesystem::path report_path_for(const std::filesystem::path& output, const std::string& what);
+
+struct RepairedObject {
+  std::string name;
+  RepairReport report;
+};
+
+/// Repairs every mesh (in input order). Objects are independent; Cancelled stops the run.
+std::vector<NamedMesh> repair_meshes(const std::vector<NamedMesh>& meshes, const RepairOptions& options,
+                                     std::vector<RepairedObject>& reports, Progress& progress);
+
+/// JSON array, one entry per object: before/after certificate figures, each step's counts,
+/// the actions taken and what remains.
+std::string repair_json(const std::vector<RepairedObject>& reports, const std::string& command);
+
+/// One line per object ("PASS name: ..." / "FAIL name: ...") and its actions, indented.
+std::string repair_summary(const std::vector<RepairedObject>& reports);
+
+/// The quality table (Table 6.2, Fig. 6.11b, eq. 3.7) of every mesh as JSON, and as text
+/// with one row per object.
+std::string quality_table_json(const std::vector<NamedMesh>& meshes);
+std::string quality_table_text(const std::vector<NamedMesh>& meshes);
+
+}  // namespace um::ops
