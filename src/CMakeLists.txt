@@ -49,6 +49,7 @@ add_library(um_algo STATIC
   algo/contact_regions.cpp
   algo/cable.cpp
   algo/mesh_repair.cpp
+  algo/mesh_improve.cpp
 )
 # Clipper (libpolyclipping-dev): integer polygon Booleans and offsets for the 2-D curation.
 find_library(POLYCLIPPING_LIBRARY polyclipping REQUIRED)

@@ -19,6 +19,7 @@
 #include <unordered_map>
 
 #include "algo/detail/cgal_surface_mesh.h"
+#include "algo/detail/grid_cell.h"
 
 namespace um {
 
@@ -75,20 +76,9 @@ std::vector<std::size_t> weld(const std::vector<Vec3>& P, const std::vector<bool
   std::vector<std::size_t> parent(P.size());
   for (std::size_t i = 0; i < P.size(); ++i) parent[i] = i;
   const double cell = distance > 0 ? distance : 1.0;
-  struct Key {
-    long long x, y, z;
-    bool operator==(const Key& o) const { return x == o.x && y == o.y && z == o.z; }
-  };
-  struct KeyHash {
-    std::size_t operator()(const Key& k) const {
-      return std::hash<long long>()(k.x * 73856093LL ^ k.y * 19349663LL ^ k.z * 83492791LL);
-    }
-  };
-  auto key_of = [&](const Vec3& p) {
-    return Key{static_cast<long long>(std::floor(p.x / cell)), static_cast<long long>(std::floor(p.y / cell)),
-               static_cast<long long>(std::floor(p.z / cell))};
-  };
-  std::unordered_map<Key, std::vector<std::size_t>, KeyHash> grid;
+  using Key = detail::GridCell;
+  auto key_of = [&](const Vec3& p) { return detail::grid_cell(p, cell); };
+  std::unordered_map<Key, std::vector<std::size_t>, detail::GridCellHash> grid;
   grid.reserve(P.size());
   for (std::size_t i = 0; i < P.size(); ++i)
     if (candidate[i]) grid[key_of(P[i])].push_back(i);

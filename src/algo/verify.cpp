@@ -1,5 +1,7 @@
 #include "algo/verify.h"
 
+#include "algo/detail/triangle_pairs.h"
+
 #include <CGAL/Exact_predicates_inexact_constructions_kernel.h>
 #include <CGAL/box_intersection_d.h>
 #include <CGAL/intersections.h>
@@ -80,36 +82,7 @@ double solid_angle(Vec3 p, Vec3 a, Vec3 b, Vec3 c) {
 /// Whether two non-degenerate triangles meet other than in what they share by index.
 bool triangles_intersect(const SurfaceMesh::Triangle& s, const SurfaceMesh::Triangle& t,
                          const std::vector<Vec3>& P) {
-  int shared = 0;
-  int si[3] = {-1, -1, -1};  // for each corner of s, the matching corner of t
-  for (int i = 0; i < 3; ++i)
-    for (int j = 0; j < 3; ++j)
-      if (s[i] == t[j]) {
-        si[i] = j;
-        ++shared;
-      }
-  const T3 ts(pt(P[s[0]]), pt(P[s[1]]), pt(P[s[2]]));
-  const T3 tt(pt(P[t[0]]), pt(P[t[1]]), pt(P[t[2]]));
-  if (shared == 0) return CGAL::do_intersect(ts, tt);
-  if (shared == 3) return true;  // the same triangle twice
-  if (shared == 2) {
-    int a = 0;
-    while (si[a] >= 0) ++a;  // s's own corner
-    int b = 0;
-    while (b == si[(a + 1) % 3] || b == si[(a + 2) % 3]) ++b;  // t's own corner
-    const P3 u = pt(P[s[(a + 1) % 3]]), w = pt(P[s[(a + 2) % 3]]);
-    const P3 pa = pt(P[s[a]]), pb = pt(P[t[b]]);
-    // Triangles in different planes meet only along their common edge; coplanar ones overlap
-    // when the two free corners lie on the same side of the edge.
-    return CGAL::coplanar(u, w, pa, pb) && CGAL::coplanar_orientation(u, w, pa, pb) == CGAL::POSITIVE;
-  }
-  // One shared vertex: they meet beyond it iff the opposite edge of one meets the other.
-  int i = 0;
-  while (si[i] < 0) ++i;
-  const int j = si[i];
-  const S3 es(pt(P[s[(i + 1) % 3]]), pt(P[s[(i + 2) % 3]]));
-  const S3 et(pt(P[t[(j + 1) % 3]]), pt(P[t[(j + 2) % 3]]));
-  return CGAL::do_intersect(es, tt) || CGAL::do_intersect(et, ts);
+  return detail::triangles_meet({s, {P[s[0]], P[s[1]], P[s[2]]}}, {t, {P[t[0]], P[t[1]], P[t[2]]}});
 }
 
 }  // namespace

@@ -14,6 +14,7 @@
 #include <sstream>
 
 #include "algo/contour_validity.h"
+#include "algo/curation.h"
 #include "algo/phantom.h"
 #include "algo/contour_reproduction.h"
 #include "algo/forest_certificate.h"
@@ -100,9 +101,12 @@ void print_export(const ops::ExportResult& w, const ops::ExportOptions& eo, cons
 /// skipped). `microns_per_unit` gets the input's unit in microns when it is not set (> 0):
 /// .mesh files are in nanometres, series say their unit, other mesh files are taken as microns.
 /// `objects_regex` selects the objects of a series, and of a mesh file when `filter_mesh_files`.
+/// With `forest_delta` > 0 a series is reconstructed as a forest (curated and separated with
+/// that gap); `tiled_series` then gets the contours that were tiled (the curated ones).
 std::vector<NamedMesh> read_mesh_input(const std::string& input, const std::string& objects_regex, std::size_t threads,
                                        const Common& common, Progress& progress, double& microns_per_unit_out,
-                                       bool filter_mesh_files = true) {
+                                       bool filter_mesh_files = true, double forest_delta = 0,
+                                       std::optional<Series>* tiled_series = nullptr) {
   static const std::set<std::string> mesh_exts{".obj", ".off", ".ply", ".stl", ".mesh", ".mdl"};
   std::string ext = fs::path(input).extension().string();
   for (char& c : ext) c = static_cast<char>(std::tolower(static_cast<unsigned char>(c)));
@@ -123,7 +127,14 @@ std::vector<NamedMesh> read_mesh_input(const std::string& input, const std::stri
   ops::ReconstructOptions ro;
   ro.objects_regex = objects_regex;
   ro.threads = threads;
+  if (forest_delta > 0) {
+    CurationOptions co;
+    co.delta = forest_delta;
+    ro.curation = co;
+    ro.separation_delta = forest_delta;
+  }
   const ops::ReconstructResult r = ops::reconstruct(s, ro, progress);
+  if (tiled_series) *tiled_series = r.curation ? r.curation->series : s;
   for (const auto& o : r.objects) {
     if (o.certified()) meshes.push_back({o.name, o.tiled.mesh});
     else std::cerr << "object '" << o.name << "': skipped, its surface is not certified: " << o.first_problem() << "\n";
@@ -331,6 +342,29 @@ int main(int argc, char** argv) {
                        "Do not remove self-intersections");
   repair_cmd->add_flag("--keep-holes", [&](std::int64_t) { rep_opts.fill_holes = false; }, "Do not fill holes");
 
+  // improve
+  std::string imp_in, imp_out, imp_series, imp_objects;
+  ImproveOptions imp;
+  double imp_decimate = 1;
+  auto* improve_cmd = app.add_subcommand(
+      "improve", "Decimate (Garland-Heckbert) and improve triangle quality (flips, tangential relaxation) while keeping "
+                 "every surface free of self-intersections and, with --delta, every pair of objects at least D apart; "
+                 "certifies the result. Writes OUT and OUT's stem + .improve.json");
+  improve_cmd->add_option("MESH", imp_in, "A mesh file (several objects as OBJ groups) or a series (reconstructed first; "
+                                           "as a forest with --delta)")->required();
+  improve_cmd->add_option("-o,--output", imp_out, "Output mesh (.obj for several objects, or .off .ply .stl)")->required();
+  improve_cmd->add_option("--delta", imp.delta, "Keep every pair of objects at least D apart (mesh units)");
+  improve_cmd->add_option("--decimate", imp_decimate, "Fraction of the triangles to keep (1: no decimation)")
+      ->check(CLI::Range(0.0, 1.0))->capture_default_str();
+  improve_cmd->add_option("--max-error", imp.max_error,
+                          "Stop decimating before a collapse whose quadric error exceeds this distance (mesh units)");
+  improve_cmd->add_option("--iterations", imp.iterations, "Sweeps of flips and relaxation (0: decimation only)")
+      ->capture_default_str();
+  improve_cmd->add_option("--series", imp_series,
+                          "Measure how far the result's slices are from this series' contours (automatic for a series input)");
+  improve_cmd->add_option("--objects", imp_objects, "Only objects whose name matches this regular expression");
+  add_input_options(improve_cmd, common);
+
   // quality
   std::vector<std::string> qual_in;
   bool qual_json = false;
@@ -500,6 +534,23 @@ int main(int argc, char** argv) {
       for (const auto& r : reports)
         if (!r.report.ok()) return 1;
       return 0;
+    });
+  }
+  if (*improve_cmd) {
+    return guarded([&]() -> int {
+      double scale = 0;
+      std::optional<Series> tiled;
+      const std::vector<NamedMesh> meshes = read_mesh_input(imp_in, imp_objects, 0, common, progress, scale, true,
+                                                            imp.delta > 0 ? imp.delta : 0, &tiled);
+      if (!imp_series.empty()) tiled = read_any(imp_series, progress, common.label_options());
+      imp.keep_fraction = imp_decimate;
+      ops::ImproveRun run;
+      const std::vector<NamedMesh> out = ops::improve_run(meshes, imp, tiled ? &*tiled : nullptr, run, progress);
+      ops::write_mesh_file(out, imp_out);
+      const fs::path report = ops::report_path_for(imp_out, "improve");
+      io::write_file(report, ops::improve_json(run, command_line(argc, argv)));
+      std::cout << ops::improve_summary(run) << "wrote " << imp_out << "; report in " << report.string() << "\n";
+      return run.ok() ? 0 : 1;
     });
   }
   if (*quality_cmd) {

@@ -3,9 +3,12 @@
 #include <nlohmann/json.hpp>
 
 #include <cctype>
+#include <chrono>
+#include <iomanip>
 #include <cstdio>
 #include <sstream>
 
+#include "algo/contour_reproduction.h"
 #include "core/errors.h"
 #include "ops/reconstruct.h"
 
@@ -128,6 +131,132 @@ std::string repair_summary(const std::vector<RepairedObject>& reports) {
     if (!r.ok())
       for (const auto& p : r.after.problems) s << "  problem: " << p << "\n";
   }
+  return s.str();
+}
+
+bool ImproveRun::ok() const {
+  for (const auto& o : objects)
+    if (!o.certificate.ok()) return false;
+  return !forest_checked || forest.ok();
+}
+
+std::vector<NamedMesh> improve_run(const std::vector<NamedMesh>& meshes, const ImproveOptions& options,
+                                   const Series* series, ImproveRun& run, Progress& progress) {
+  const auto t0 = std::chrono::steady_clock::now();
+  run = ImproveRun{};
+  run.delta = options.delta;
+  progress.set_total_weight(10);
+  progress.begin_stage("improving", 8);
+  std::vector<const SurfaceMesh*> inputs;
+  for (const auto& m : meshes) inputs.push_back(&m.mesh);
+  std::vector<ImprovedObject> stats;
+  Progress inner;
+  inner.follow_cancellation_of(&progress);
+  struct Forward : Progress {
+    Progress* outer = nullptr;
+    void report(const std::string&, double overall) override { outer->advance(overall); }
+  } forward;
+  forward.outer = &progress;
+  forward.follow_cancellation_of(&progress);
+  std::vector<SurfaceMesh> results = improve_meshes(inputs, options, stats, forward);
+  std::vector<NamedMesh> out;
+  progress.begin_stage("certifying", 2);
+  for (std::size_t i = 0; i < meshes.size(); ++i) {
+    ImprovedMesh im;
+    im.name = meshes[i].name;
+    im.stats = stats[i];
+    im.certificate = certify_mesh(results[i], inner);
+    if (series) {
+      bool has = false;
+      for (const Section& sec : series->sections)
+        for (const Contour& c : sec.contours) has = has || (c.closed && c.name == meshes[i].name);
+      if (has) {
+        const ContourReproduction rep = check_contour_reproduction(results[i], *series, meshes[i].name, {}, inner);
+        im.contours_checked = true;
+        im.contour_deviation = rep.max_deviation;
+        im.contour_deviation_section = rep.worst_section;
+      }
+    }
+    run.objects.push_back(std::move(im));
+    out.push_back({meshes[i].name, std::move(results[i])});
+    progress.advance(double(i + 1) / (meshes.size() + 1));
+  }
+  if (options.delta >= 0 && out.size() > 1) {
+    std::vector<const SurfaceMesh*> ms;
+    for (const auto& m : out) ms.push_back(&m.mesh);
+    run.forest = certify_forest(ms, options.delta, inner);
+    run.forest_checked = true;
+  }
+  run.wall_seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
+  return out;
+}
+
+std::string improve_json(const ImproveRun& run, const std::string& command) {
+  nlohmann::ordered_json root;
+  root["command"] = command;
+  root["ok"] = run.ok();
+  root["delta"] = run.delta;
+  root["wall_seconds"] = run.wall_seconds;
+  nlohmann::ordered_json arr = nlohmann::ordered_json::array();
+  std::vector<std::string> names;
+  for (const auto& o : run.objects) {
+    const ImprovedObject& s = o.stats;
+    names.push_back(o.name);
+    nlohmann::ordered_json j;
+    j["object"] = o.name;
+    j["ok"] = o.certificate.ok();
+    j["improved"] = s.improved;
+    if (!s.skipped.empty()) j["skipped"] = s.skipped;
+    j["triangles_before"] = s.triangles_before;
+    j["triangles_after"] = s.triangles_after;
+    j["collapses"] = s.collapses;
+    j["collapses_refused"] = s.collapses_refused;
+    j["flips"] = s.flips;
+    j["flips_refused"] = s.flips_refused;
+    j["moves"] = s.moves;
+    j["moves_refused"] = s.moves_refused;
+    j["hausdorff"] = s.hausdorff;
+    j["area_before"] = s.area_before;
+    j["area_after"] = s.area_after;
+    j["volume_before"] = s.volume_before;
+    j["volume_after"] = s.volume_after;
+    j["seconds"] = s.seconds;
+    j["quality_before"] = nlohmann::ordered_json::parse(quality_json(s.quality_before));
+    j["quality_after"] = nlohmann::ordered_json::parse(quality_json(s.quality_after));
+    j["certificate"] = certificate_json(o.certificate);
+    if (o.contours_checked) {
+      j["contour_deviation"] = o.contour_deviation;
+      j["contour_deviation_section"] = o.contour_deviation_section;
+    }
+    arr.push_back(std::move(j));
+  }
+  root["objects"] = std::move(arr);
+  if (run.forest_checked) root["forest"] = nlohmann::ordered_json::parse(forest_json(run.forest, names));
+  return root.dump(2, ' ', false, nlohmann::ordered_json::error_handler_t::replace);
+}
+
+std::string improve_summary(const ImproveRun& run) {
+  std::ostringstream s;
+  s << std::setprecision(4);
+  for (const auto& o : run.objects) {
+    const ImprovedObject& st = o.stats;
+    s << (o.certificate.ok() ? "PASS " : "FAIL ") << o.name << ": ";
+    if (!st.improved) {
+      s << "left as it was: " << st.skipped << "\n";
+      continue;
+    }
+    s << st.triangles_before << " -> " << st.triangles_after << " triangles; min angle " << st.quality_before.min_angle_deg
+      << " -> " << st.quality_after.min_angle_deg << " deg, mean min angle " << st.quality_before.mean_min_angle_deg
+      << " -> " << st.quality_after.mean_min_angle_deg << ", Q mean " << st.quality_before.q_mean << " -> "
+      << st.quality_after.q_mean << "; Hausdorff " << st.hausdorff << "; volume " << st.volume_before << " -> "
+      << st.volume_after;
+    if (o.contours_checked) s << "; contours within " << o.contour_deviation;
+    s << "\n  " << st.collapses << " collapses (" << st.collapses_refused << " refused), " << st.flips << " flips ("
+      << st.flips_refused << " refused), " << st.moves << " moves (" << st.moves_refused << " refused); " << st.seconds
+      << " s\n";
+    for (const auto& p : o.certificate.problems) s << "  problem: " << p << "\n";
+  }
+  if (run.forest_checked) s << forest_summary(run.forest) << "\n";
   return s.str();
 }
 

@@ -6,8 +6,11 @@
 #include <string>
 #include <vector>
 
+#include "algo/forest_certificate.h"
+#include "algo/mesh_improve.h"
 #include "algo/mesh_quality.h"
 #include "algo/mesh_repair.h"
+#include "model/series.h"
 #include "core/progress.h"
 #include "io/mesh_io.h"
 
@@ -36,6 +39,32 @@ std::string repair_json(const std::vector<RepairedObject>& reports, const std::s
 
 /// One line per object ("PASS name: ..." / "FAIL name: ...") and its actions, indented.
 std::string repair_summary(const std::vector<RepairedObject>& reports);
+
+struct ImprovedMesh {
+  std::string name;
+  ImprovedObject stats;
+  MeshCertificate certificate;       ///< of the result
+  bool contours_checked = false;     ///< a series was given with an object of this name
+  double contour_deviation = 0;      ///< largest slice-to-contour distance afterwards (series units)
+  int contour_deviation_section = -1;
+};
+
+struct ImproveRun {
+  std::vector<ImprovedMesh> objects;   ///< in input order
+  bool forest_checked = false;         ///< delta >= 0 and more than one object
+  ForestCertificate forest;            ///< of the results, with the options' delta
+  double delta = -1;
+  double wall_seconds = 0;
+  bool ok() const;                     ///< every object certified (and the forest, when checked)
+};
+
+/// Improves the meshes (algo/mesh_improve.h), certifies each result and, with delta >= 0, the
+/// forest; with `series`, measures how far each result's slices are from its contours.
+std::vector<NamedMesh> improve_run(const std::vector<NamedMesh>& meshes, const ImproveOptions& options,
+                                   const Series* series, ImproveRun& run, Progress& progress);
+
+std::string improve_json(const ImproveRun& run, const std::string& command);
+std::string improve_summary(const ImproveRun& run);
 
 /// The quality table (Table 6.2, Fig. 6.11b, eq. 3.7) of every mesh as JSON, and as text
 /// with one row per object.

@@ -26,3 +26,6 @@ endif()
 add_executable(bench_cable bench_cable.cpp)
 target_link_libraries(bench_cable PRIVATE um_ops um_io um_algo)
 target_compile_definitions(bench_cable PRIVATE ULTRAMESH_SHARED_DATA="${ULTRAMESH_SHARED_DATA}")
+
+add_executable(bench_improve bench_improve.cpp)
+target_link_libraries(bench_improve PRIVATE um_io um_algo)

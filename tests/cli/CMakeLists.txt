@@ -265,3 +265,12 @@ if(SYSTEM_SH)
   set_tests_properties(cli.quality_table PROPERTIES LABELS cli
     PASS_REGULAR_EXPRESSION "object +triangles +min-ang.*\nd01 +[0-9]+ +[0-9.]+ .*\na01 ")
 endif()
+
+# improve: the bundled phantom as a forest, decimated and improved with delta kept, certified by
+# improve and again by verify from the written file.
+if(SYSTEM_SH)
+  add_test(NAME cli.improve_forest_sample
+           COMMAND ${SYSTEM_SH} ${CMAKE_CURRENT_SOURCE_DIR}/improve_and_verify.sh ${CLI}
+                   ${PROJECT_SOURCE_DIR}/sample_data/phantom/phantom.ser ${CMAKE_CURRENT_BINARY_DIR}/improve_out 0.01)
+  set_tests_properties(cli.improve_forest_sample PROPERTIES LABELS cli SKIP_RETURN_CODE 77 TIMEOUT 300)
+endif()
