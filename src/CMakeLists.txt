@@ -50,6 +50,7 @@ add_library(um_algo STATIC
   algo/cable.cpp
   algo/mesh_repair.cpp
   algo/mesh_improve.cpp
+  algo/ecs.cpp
 )
 # Clipper (libpolyclipping-dev): integer polygon Booleans and offsets for the 2-D curation.
 find_library(POLYCLIPPING_LIBRARY polyclipping REQUIRED)
@@ -66,6 +67,7 @@ add_library(um_ops STATIC
   ops/export.cpp
   ops/cable.cpp
   ops/mesh_ops.cpp
+  ops/simulation_mesh.cpp
 )
 target_link_libraries(um_ops PUBLIC um_core um_algo um_io PRIVATE nlohmann_json::nlohmann_json)
 

@@ -365,7 +365,22 @@ std::size_t relax_sweep(Mesh& sm, Guard& guard, const Tree& input_surface, Impro
     centroid = (1.0 / area) * centroid;
     const Vec3 nn = (1.0 / norm(normal)) * normal;
     const Vec3 tangent_target = centroid - dot(centroid - p, nn) * nn;
-    const Vec3 q = vec(input_surface.closest_point(point(tangent_target)));
+    const Vec3 on_input = vec(input_surface.closest_point(point(tangent_target)));
+    // The enclosed volume is linear in this vertex's position: V = p . G + const with
+    // G = sum over its triangles (v, a, b) of (a x b) / 6. Removing the move's component along
+    // G keeps the volume exactly (on thin neurites the plain move onto the input surface lost
+    // 3 % of the volume, chords cutting inside).
+    Vec3 gradient{0, 0, 0};
+    for (F f : star) {
+      const IndexedTriangle t = guard.face_triangle(f);
+      int k = 0;
+      while (t.id[k] != v.idx()) ++k;
+      gradient = gradient + (1.0 / 6.0) * cross(t.p[(k + 1) % 3], t.p[(k + 2) % 3]);
+    }
+    Vec3 d = on_input - p;
+    const double g2 = dot(gradient, gradient);
+    if (g2 > 0) d = d - (dot(d, gradient) / g2) * gradient;
+    const Vec3 q = p + d;
     if (!(norm(q - p) > 1e-12 * (1 + norm(p)))) continue;
     // The move must raise the smallest angle of the star and turn no triangle over.
     double before = 180, after = 180;

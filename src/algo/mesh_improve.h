@@ -11,8 +11,9 @@
 //     a. edge flips where the two triangles are nearly coplanar (dihedral angle below a bound)
 //        and the flip raises their smaller minimum angle;
 //     b. tangential relaxation: each vertex moved toward the area-weighted centroid of its
-//        ring, in its tangent plane, then onto the input surface (closest point), when that
-//        raises the smallest angle of its triangles.
+//        ring, in its tangent plane, then onto the input surface (closest point), less the
+//        part of the move that would change the enclosed volume (so relaxation keeps the
+//        volume exactly), when that raises the smallest angle of its triangles.
 // Every collapse, flip and move is tested before it is made (the guard): its new triangles
 // must not meet any other triangle of the object (exact predicates, as the certificate tests)
 // nor come within delta of another object (triangle distances), and no triangle may turn over.

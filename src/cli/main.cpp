@@ -31,6 +31,7 @@
 #include "ops/export.h"
 #include "ops/info.h"
 #include "ops/mesh_ops.h"
+#include "ops/simulation_mesh.h"
 #include "ops/reconstruct.h"
 
 namespace fs = std::filesystem;
@@ -144,6 +145,23 @@ std::vector<NamedMesh> read_mesh_input(const std::string& input, const std::stri
     throw InvalidInput(input, 0, "the series unit '" + s.units + "' cannot be converted to microns",
                        "give --microns-per-unit S");
   return meshes;
+}
+
+/// "X0,Y0,Z0,X1,Y1,Z1" into a box.
+EcsBox parse_box(const std::string& text) {
+  std::vector<double> v;
+  std::stringstream ss(text);
+  std::string tok;
+  while (std::getline(ss, tok, ',')) {
+    try {
+      v.push_back(std::stod(tok));
+    } catch (const std::exception&) {
+      v.clear();
+      break;
+    }
+  }
+  if (v.size() != 6) throw InvalidInput("", 0, "--box must be six numbers X0,Y0,Z0,X1,Y1,Z1", "e.g. --box 0.5,0.5,0.5,2.5,2.5,2");
+  return {{v[0], v[1], v[2]}, {v[3], v[4], v[5]}};
 }
 
 /// Runs a command, turning errors into messages and exit codes: 0 ok, 1 bad input or a failed
@@ -365,6 +383,39 @@ int main(int argc, char** argv) {
   improve_cmd->add_option("--objects", imp_objects, "Only objects whose name matches this regular expression");
   add_input_options(improve_cmd, common);
 
+  // ecs
+  std::string ecs_in, ecs_out, ecs_box_text, ecs_objects;
+  auto* ecs_cmd = app.add_subcommand(
+      "ecs", "The extracellular space inside a box: the box minus the objects as one closed object named 'ecs' "
+             "(regions: the six box faces and each object's wall), with the objects clipped at the box beside it; all "
+             "certified, and box volume = ECS + objects checked. Writes OUT, OUT's stem + .ecs.json and .ecs_regions.ply");
+  ecs_cmd->add_option("MESH", ecs_in, "A mesh file (objects as OBJ groups) or a series (reconstructed as a forest with --delta)")->required();
+  ecs_cmd->add_option("--box", ecs_box_text, "X0,Y0,Z0,X1,Y1,Z1 (mesh units)")->required();
+  ecs_cmd->add_option("-o,--output", ecs_out, "Output .obj")->required();
+  double ecs_delta = 0;
+  ecs_cmd->add_option("--delta", ecs_delta, "For a series: reconstruct it as a forest with this gap first");
+  ecs_cmd->add_option("--objects", ecs_objects, "Only objects whose name matches this regular expression");
+  add_input_options(ecs_cmd, common);
+
+  // tetmesh
+  std::string tet_in, tet_out, tet_box_text, tet_objects;
+  bool tet_ecs = false;
+  double tet_delta = 0;
+  ops::TetOptions tet;
+  auto* tet_cmd = app.add_subcommand(
+      "tetmesh", "Tetrahedral mesh of the objects (and with --ecs of the extracellular space in --box) by Debian's "
+                 "tetgen, run as a separate program; input tetgen would reject is explained first. OUTDIR gets "
+                 "mesh.node, mesh.ele, mesh.face, mesh.vtu (region and boundary_marker arrays), mesh.smesh and report.json");
+  tet_cmd->add_option("MESH", tet_in, "A mesh file (objects as OBJ groups) or a series (reconstructed as a forest with --delta)")->required();
+  tet_cmd->add_option("-o,--output", tet_out, "Output folder")->required();
+  tet_cmd->add_flag("--ecs", tet_ecs, "Also mesh the extracellular space inside --box");
+  tet_cmd->add_option("--box", tet_box_text, "X0,Y0,Z0,X1,Y1,Z1 (mesh units), with --ecs");
+  tet_cmd->add_option("--max-volume", tet.max_volume, "Largest tetrahedron volume (mesh units cubed; tetgen -a)");
+  tet_cmd->add_option("--radius-edge", tet.radius_edge, "Largest radius-edge ratio (tetgen -q; 0: none, the constrained Delaunay tetrahedra alone)")->capture_default_str();
+  tet_cmd->add_option("--delta", tet_delta, "For a series: reconstruct it as a forest with this gap first");
+  tet_cmd->add_option("--objects", tet_objects, "Only objects whose name matches this regular expression");
+  add_input_options(tet_cmd, common);
+
   // quality
   std::vector<std::string> qual_in;
   bool qual_json = false;
@@ -551,6 +602,35 @@ int main(int argc, char** argv) {
       io::write_file(report, ops::improve_json(run, command_line(argc, argv)));
       std::cout << ops::improve_summary(run) << "wrote " << imp_out << "; report in " << report.string() << "\n";
       return run.ok() ? 0 : 1;
+    });
+  }
+  if (*ecs_cmd) {
+    return guarded([&]() -> int {
+      double scale = 0;
+      const EcsBox box = parse_box(ecs_box_text);
+      const std::vector<NamedMesh> meshes = read_mesh_input(ecs_in, ecs_objects, 0, common, progress, scale, true, ecs_delta);
+      const ops::EcsRun run = ops::ecs_run(meshes, box, progress);
+      ops::write_ecs(run, ecs_out, command_line(argc, argv));
+      std::cout << ops::ecs_summary(run) << "wrote " << ecs_out << "; report in "
+                << ops::report_path_for(ecs_out, "ecs").string() << "\n";
+      return run.ok() ? 0 : 1;
+    });
+  }
+  if (*tet_cmd) {
+    return guarded([&]() -> int {
+      if (tet_ecs && tet_box_text.empty()) throw InvalidInput("", 0, "--ecs needs --box X0,Y0,Z0,X1,Y1,Z1");
+      if (!tet_ecs && !tet_box_text.empty()) throw InvalidInput("", 0, "--box is for --ecs", "add --ecs");
+      double scale = 0;
+      const std::vector<NamedMesh> meshes = read_mesh_input(tet_in, tet_objects, 0, common, progress, scale, true, tet_delta);
+      std::optional<ops::EcsRun> ecs;
+      if (tet_ecs) {
+        ecs = ops::ecs_run(meshes, parse_box(tet_box_text), progress);
+        std::cout << ops::ecs_summary(*ecs);
+      }
+      const ops::TetMesh m = ops::tetrahedralize(meshes, ecs ? &*ecs : nullptr, tet, tet_out, command_line(argc, argv), progress);
+      std::cout << ops::tetmesh_summary(m) << "wrote " << (fs::path(tet_out) / "mesh.vtu").string() << " and mesh.node/.ele/.face; report in "
+                << (fs::path(tet_out) / "report.json").string() << "\n";
+      return 0;
     });
   }
   if (*quality_cmd) {

@@ -274,3 +274,12 @@ if(SYSTEM_SH)
                    ${PROJECT_SOURCE_DIR}/sample_data/phantom/phantom.ser ${CMAKE_CURRENT_BINARY_DIR}/improve_out 0.01)
   set_tests_properties(cli.improve_forest_sample PROPERTIES LABELS cli SKIP_RETURN_CODE 77 TIMEOUT 300)
 endif()
+
+# The simulation chain of issue 7 on the bundled phantom: forest -> improve -> ECS -> tetgen.
+if(SYSTEM_SH)
+  add_test(NAME cli.simulation_chain_sample
+           COMMAND ${SYSTEM_SH} ${CMAKE_CURRENT_SOURCE_DIR}/simulation_chain.sh ${CLI}
+                   ${PROJECT_SOURCE_DIR}/sample_data/phantom/phantom.ser ${CMAKE_CURRENT_BINARY_DIR}/chain_out
+                   1,1,1,2,2,2)
+  set_tests_properties(cli.simulation_chain_sample PROPERTIES LABELS cli SKIP_RETURN_CODE 77 TIMEOUT 600)
+endif()
