@@ -38,6 +38,8 @@ int main(int argc, char** argv) {
   QCommandLineOption contact("contact-distance", "Contact distance for --export mdl, series units.", "d", "0.03");
   QCommandLineOption cable_dir("cable", "After --reconstruct: reduce the surfaces to cable models and write them into this folder (as Surfaces > Reduce to cable models, then File > Export cable models).", "dir");
   parser.addOption(cable_dir);
+  QCommandLineOption improve_opt("improve", "After --reconstruct or --forest: improve the surfaces (as Surfaces > Improve), keeping FRACTION of the triangles and the objects DELTA apart.", "FRACTION:DELTA");
+  parser.addOption(improve_opt);
   QCommandLineOption pick("pick", "After --cable: pick triangle T of object NAME as a click in the 3-D view would (its cable section joins the measurements).", "NAME:T");
   parser.addOption(pick);
   parser.addOption(export_dir);
@@ -61,9 +63,10 @@ int main(int argc, char** argv) {
     const QString exp_dir = parser.value(export_dir), exp_format = parser.value(export_format);
     const QString cab_dir = parser.value(cable_dir);
     const QString picked = parser.value(pick);
+    const QString improve_text = parser.value(improve_opt);
     const double contact_distance = parser.value(contact).toDouble();
     window.open_path(args.front(), [&window, first, shot, rec, chosen, csv_path, curate_delta, forest_delta, exp_dir,
-                                    exp_format, contact_distance, cab_dir, picked] {
+                                    exp_format, contact_distance, cab_dir, picked, improve_text] {
       window.go_to_section(first);
       auto finish = [&window, shot, chosen, csv_path, picked] {
         if (!chosen.isEmpty()) window.select_object(chosen);
@@ -88,9 +91,14 @@ int main(int argc, char** argv) {
         if (cab_dir.isEmpty()) return finish();
         window.reduce_to_cables([&window, finish, cab_dir] { window.export_cables(cab_dir, finish); });
       };
-      auto after_reconstruction = [&window, after_export, exp_dir, exp_format, contact_distance] {
+      auto after_improvement = [&window, after_export, exp_dir, exp_format, contact_distance] {
         if (!exp_dir.isEmpty()) window.export_surfaces(exp_dir, exp_format, contact_distance, after_export);
         else after_export();
+      };
+      auto after_reconstruction = [&window, after_improvement, improve_text] {
+        const int colon = improve_text.indexOf(':');
+        if (colon > 0) window.improve_surfaces(improve_text.mid(colon + 1).toDouble(), improve_text.left(colon).toDouble(), after_improvement);
+        else after_improvement();
       };
       auto after_curation = [&window, rec, forest_delta, finish, after_reconstruction] {
         if (forest_delta > 0) window.reconstruct_forest(forest_delta, after_reconstruction);

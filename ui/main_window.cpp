@@ -44,6 +44,7 @@
 #include "io/readers.h"
 #include "io/mdl_io.h"
 #include "ops/cable.h"
+#include "ops/mesh_ops.h"
 #include "ops/curate.h"
 #include "ops/export.h"
 #include "ops/info.h"
@@ -256,6 +257,18 @@ void MainWindow::build_menus() {
   });
 
   surfaces->addSeparator();
+  surfaces->addAction(tr("R&epair surfaces"), this, [this] { repair_surfaces(); });
+  surfaces->addAction(tr("&Improve surfaces (decimate, keep objects apart)..."), this, [this] {
+    bool ok = false;
+    const double keep = QInputDialog::getDouble(this, tr("Improve surfaces"),
+                                                tr("Fraction of the triangles to keep (1: no decimation):"), 0.2, 0.01, 1.0,
+                                                2, &ok);
+    if (!ok) return;
+    const double delta = QInputDialog::getDouble(
+        this, tr("Improve surfaces"),
+        tr("Keep every pair of objects at least this far apart (series units; 0: not watched):"), 0.01, 0, 1e6, 4, &ok);
+    if (ok) improve_surfaces(delta > 0 ? delta : -1, keep);
+  });
   surfaces->addAction(tr("Reduce to &cable models (NEURON)"), this, [this] { reduce_to_cables(); });
   QMenu* view = menuBar()->addMenu(tr("&View"));
   view->addAction(tr("&Fit section"), this, [this] { section_view_->fit_all(); }, QKeySequence(Qt::Key_F));
@@ -801,6 +814,121 @@ void MainWindow::reduce_to_cables(std::function<void()> then) {
                 if (!failed.isEmpty())
                   QMessageBox::warning(this, tr("Cable models"),
                                        tr("%1 object(s) could not be reduced:\n%2").arg(failed.size()).arg(failed.join("\n")));
+                if (then) then();
+              });
+}
+
+namespace {
+
+/// The figures of a surface that was changed after reconstruction (improved or repaired): its
+/// certificate and quality; the contours are no longer reproduced exactly, the deviation says
+/// by how much when it was measured.
+SurfaceFigures changed_surface_figures(const SurfaceMesh& mesh, const MeshCertificate& c, double contour_deviation) {
+  SurfaceFigures f;
+  f.measured = true;
+  f.area = mesh.area();
+  f.volume = mesh.signed_volume();
+  f.genus = c.genus;
+  f.components = c.components;
+  f.triangles = mesh.num_triangles();
+  f.certified = c.ok();
+  f.problem = c.problems.empty() ? std::string() : c.problems.front();
+  f.min_angle_deg = measure_quality(mesh).min_angle_deg;
+  f.contour_deviation = contour_deviation;
+  return f;
+}
+
+}  // namespace
+
+void MainWindow::improve_surfaces(double delta, double keep, std::function<void()> then) {
+  auto snapshot = doc_.snapshot();
+  auto meshes = std::make_shared<std::vector<NamedMesh>>();
+  auto ids = std::make_shared<std::vector<ObjectId>>();
+  for (const auto& [id, o] : snapshot->objects)
+    if (o->mesh) meshes->push_back({o->name, *o->mesh}), ids->push_back(id);
+  if (meshes->empty()) {
+    QMessageBox::information(this, tr("Improve surfaces"), tr("No object has a surface yet: use Surfaces > Reconstruct first."));
+    return;
+  }
+  auto run = std::make_shared<ops::ImproveRun>();
+  auto out = std::make_shared<std::vector<NamedMesh>>();
+  ImproveOptions options;
+  options.delta = delta;
+  options.keep_fraction = keep;
+  tasks_->run(tr("Improving %1 surfaces").arg(meshes->size()),
+              [snapshot, meshes, run, out, options](Progress& progress) {
+                *out = ops::improve_run(*meshes, options, snapshot->series.get(), *run, progress);
+              },
+              [this, snapshot, run, out, ids, delta, then](const QString& error) {
+                if (ended_without_result(error, tr("Improvement cancelled; nothing changed"), tr("Improvement failed"))) return;
+                DocumentState next = *snapshot;
+                std::size_t before = 0, after = 0, certified = 0;
+                for (std::size_t k = 0; k < out->size(); ++k) {
+                  const ops::ImprovedMesh& r = run->objects[k];
+                  auto copy = std::make_shared<Object>(*next.objects.at((*ids)[k]));
+                  copy->mesh = std::make_shared<const SurfaceMesh>((*out)[k].mesh);
+                  copy->cable = nullptr;  // made from the old mesh
+                  copy->figures = changed_surface_figures((*out)[k].mesh, r.certificate, r.contour_deviation);
+                  if (run->forest_checked) {
+                    copy->figures.forest_checked = true;
+                    copy->figures.forest_delta = delta;
+                    for (const ForestPair& p : run->forest.failing) {
+                      if (p.a == k) copy->figures.forest_failing.push_back({run->objects[p.b].name, p.min_gap});
+                      if (p.b == k) copy->figures.forest_failing.push_back({run->objects[p.a].name, p.min_gap});
+                    }
+                  }
+                  next.objects[(*ids)[k]] = copy;
+                  before += r.stats.triangles_before;
+                  after += r.stats.triangles_after;
+                  certified += r.certificate.ok() ? 1 : 0;
+                }
+                doc_.commit(std::move(next), kChangeMeshes, "improve surfaces");
+                QString text = tr("Improved %1 surfaces: %2 -> %3 triangles, %4 certified")
+                                   .arg(out->size()).arg(before).arg(after).arg(certified);
+                if (run->forest_checked)
+                  text += run->forest.ok() ? tr("; forest kept %1 apart").arg(delta) : tr("; forest NOT certified");
+                text += tr(" (Edit > Undo restores them)");
+                std::fprintf(stderr, "%s\n", qPrintable(text));
+                status_->setText(text);
+                if (then) then();
+              });
+}
+
+void MainWindow::repair_surfaces(std::function<void()> then) {
+  auto snapshot = doc_.snapshot();
+  auto meshes = std::make_shared<std::vector<NamedMesh>>();
+  auto ids = std::make_shared<std::vector<ObjectId>>();
+  for (const auto& [id, o] : snapshot->objects)
+    if (o->mesh) meshes->push_back({o->name, *o->mesh}), ids->push_back(id);
+  if (meshes->empty()) {
+    QMessageBox::information(this, tr("Repair surfaces"), tr("No object has a surface yet."));
+    return;
+  }
+  auto reports = std::make_shared<std::vector<ops::RepairedObject>>();
+  auto out = std::make_shared<std::vector<NamedMesh>>();
+  tasks_->run(tr("Repairing %1 surfaces").arg(meshes->size()),
+              [meshes, reports, out](Progress& progress) {
+                *out = ops::repair_meshes(*meshes, RepairOptions{}, *reports, progress);
+              },
+              [this, snapshot, reports, out, ids, then](const QString& error) {
+                if (ended_without_result(error, tr("Repair cancelled; nothing changed"), tr("Repair failed"))) return;
+                DocumentState next = *snapshot;
+                std::size_t changed = 0, certified = 0;
+                for (std::size_t k = 0; k < out->size(); ++k) {
+                  const RepairReport& r = (*reports)[k].report;
+                  certified += r.ok() ? 1 : 0;
+                  if (r.actions.empty()) continue;
+                  auto copy = std::make_shared<Object>(*next.objects.at((*ids)[k]));
+                  copy->mesh = std::make_shared<const SurfaceMesh>((*out)[k].mesh);
+                  copy->cable = nullptr;
+                  copy->figures = changed_surface_figures((*out)[k].mesh, r.after, copy->figures.contour_deviation);
+                  next.objects[(*ids)[k]] = copy;
+                  ++changed;
+                }
+                if (changed) doc_.commit(std::move(next), kChangeMeshes, "repair surfaces");
+                const QString text = tr("Repaired %1 of %2 surfaces; %3 certified").arg(changed).arg(out->size()).arg(certified);
+                std::fprintf(stderr, "%s\n", qPrintable(text));
+                status_->setText(text);
                 if (then) then();
               });
 }

@@ -55,6 +55,11 @@ class MainWindow : public QMainWindow {
   /// Surfaces > Reduce to cable models: every object with a surface, in the background, one
   /// undo step; objects that cannot be reduced are listed.
   void reduce_to_cables(std::function<void()> then = {});
+  /// Surfaces > Improve: decimate to `keep` of the triangles (1: none) and improve the
+  /// triangles, keeping every pair of objects at least `delta` apart (< 0: not watched).
+  void improve_surfaces(double delta, double keep, std::function<void()> then = {});
+  /// Surfaces > Repair: ops::repair_meshes on every surface.
+  void repair_surfaces(std::function<void()> then = {});
   /// File > Export cable models: NAME.hoc, NAME.swc, NAME_regions.csv, NAME_sections.ply and
   /// report.json into `dir`, as `ultramesh-cli cable` writes them.
   void export_cables(const QString& dir, std::function<void()> then = {});

@@ -170,6 +170,11 @@ if(TARGET ultramesh AND XVFB_RUN AND SYSTEM_SH)
                    ${PROJECT_SOURCE_DIR}/sample_data/phantom/phantom.ser ${CMAKE_CURRENT_BINARY_DIR}/gui_forest)
   set_tests_properties(gui.forest_matches_cli PROPERTIES LABELS gui TIMEOUT 180
                        PASS_REGULAR_EXPRESSION "forest matches")
+  add_test(NAME gui.improve_matches_cli
+           COMMAND ${SYSTEM_SH} ${CMAKE_CURRENT_SOURCE_DIR}/gui_improve.sh ${XVFB_RUN} $<TARGET_FILE:ultramesh> ${CLI}
+                   ${PROJECT_SOURCE_DIR}/sample_data/phantom/phantom.ser ${CMAKE_CURRENT_BINARY_DIR}/gui_improve)
+  set_tests_properties(gui.improve_matches_cli PROPERTIES LABELS gui TIMEOUT 300
+                       PASS_REGULAR_EXPRESSION "improvement matches")
 endif()
 
 # z-only separation on a real window of excel (103 objects, 31 sections).
