@@ -398,9 +398,7 @@ void MainWindow::ask_and_export() {
 
 void MainWindow::export_surfaces(const QString& dir, const QString& format, double contact_distance,
                                  std::function<void()> then) {
-  auto meshes = std::make_shared<std::vector<NamedMesh>>();
-  for (const auto& [id, o] : doc_.state().objects)
-    if (o->mesh) meshes->push_back({o->name, *o->mesh});
+  auto meshes = surfaces_of(doc_.state()).meshes;
   ops::ExportOptions eo;
   if (format == "mdl") {
     try {
@@ -429,6 +427,13 @@ void MainWindow::export_surfaces(const QString& dir, const QString& format, doub
                 status_->setText(text);
                 if (then) then();
               });
+}
+
+MainWindow::SurfaceSet MainWindow::surfaces_of(const DocumentState& state) {
+  SurfaceSet set;
+  for (const auto& [id, o] : state.objects)
+    if (o->mesh) set.meshes->push_back({o->name, *o->mesh}), set.ids->push_back(id);
+  return set;
 }
 
 SurfaceFigures MainWindow::figures_of(const ops::ObjectReport& r) {
@@ -777,10 +782,9 @@ void MainWindow::dropEvent(QDropEvent* e) {
 
 void MainWindow::reduce_to_cables(std::function<void()> then) {
   auto snapshot = doc_.snapshot();
-  auto meshes = std::make_shared<std::vector<NamedMesh>>();
-  auto ids = std::make_shared<std::vector<ObjectId>>();
-  for (const auto& [id, o] : snapshot->objects)
-    if (o->mesh) meshes->push_back({o->name, *o->mesh}), ids->push_back(id);
+  const SurfaceSet surfaces = surfaces_of(*snapshot);
+  const auto meshes = surfaces.meshes;
+  const auto ids = surfaces.ids;
   if (meshes->empty()) {
     QMessageBox::information(this, tr("Cable models"), tr("No object has a surface yet: use Surfaces > Reconstruct first."));
     return;
@@ -842,10 +846,9 @@ SurfaceFigures changed_surface_figures(const SurfaceMesh& mesh, const MeshCertif
 
 void MainWindow::improve_surfaces(double delta, double keep, std::function<void()> then) {
   auto snapshot = doc_.snapshot();
-  auto meshes = std::make_shared<std::vector<NamedMesh>>();
-  auto ids = std::make_shared<std::vector<ObjectId>>();
-  for (const auto& [id, o] : snapshot->objects)
-    if (o->mesh) meshes->push_back({o->name, *o->mesh}), ids->push_back(id);
+  const SurfaceSet surfaces = surfaces_of(*snapshot);
+  const auto meshes = surfaces.meshes;
+  const auto ids = surfaces.ids;
   if (meshes->empty()) {
     QMessageBox::information(this, tr("Improve surfaces"), tr("No object has a surface yet: use Surfaces > Reconstruct first."));
     return;
@@ -896,10 +899,9 @@ void MainWindow::improve_surfaces(double delta, double keep, std::function<void(
 
 void MainWindow::repair_surfaces(std::function<void()> then) {
   auto snapshot = doc_.snapshot();
-  auto meshes = std::make_shared<std::vector<NamedMesh>>();
-  auto ids = std::make_shared<std::vector<ObjectId>>();
-  for (const auto& [id, o] : snapshot->objects)
-    if (o->mesh) meshes->push_back({o->name, *o->mesh}), ids->push_back(id);
+  const SurfaceSet surfaces = surfaces_of(*snapshot);
+  const auto meshes = surfaces.meshes;
+  const auto ids = surfaces.ids;
   if (meshes->empty()) {
     QMessageBox::information(this, tr("Repair surfaces"), tr("No object has a surface yet."));
     return;

@@ -6,8 +6,10 @@
 #include <memory>
 #include <set>
 #include <string>
+#include <vector>
 
 #include "algo/curation.h"
+#include "io/mesh_io.h"
 #include "model/document.h"
 #include "ops/reconstruct.h"
 
@@ -76,6 +78,13 @@ class MainWindow : public QMainWindow {
   /// colour and visibility kept by name; objects whose contours did not change keep their
   /// surface and figures.
   DocumentState state_after_curation(const CurationResult& result) const;
+  /// The objects of `state` that have a surface, in document order: copies of their meshes
+  /// (named) and their ids, shared so that a background task and its completion can hold them.
+  struct SurfaceSet {
+    std::shared_ptr<std::vector<NamedMesh>> meshes = std::make_shared<std::vector<NamedMesh>>();
+    std::shared_ptr<std::vector<ObjectId>> ids = std::make_shared<std::vector<ObjectId>>();
+  };
+  static SurfaceSet surfaces_of(const DocumentState& state);
   /// Figures of a reconstructed object (area, volume, genus, certificate).
   static SurfaceFigures figures_of(const ops::ObjectReport& r);
   /// "certified" or "not certified", and after a forest reconstruction "; apart" or how many

@@ -13,6 +13,7 @@
 #include <tuple>
 
 #include "algo/detail/cgal_surface_mesh.h"
+#include "algo/detail/union_find.h"
 #include "core/errors.h"
 
 namespace um {
@@ -156,25 +157,20 @@ EcsResult extracellular_space(const std::vector<const SurfaceMesh*>& objects, co
   CGAL::Side_of_triangle_mesh<EMesh, EK> inside_objects(objs), inside_box(boxm);
   std::vector<int> box_patch_side(nbp, 2), obj_patch_side(nop, 2);  // 2: not yet
   std::vector<int> box_patch_object(nbp, -1);
-  for (EF f : boxm.faces()) {
-    int& s = box_patch_side[box_patch[f]];
-    if (s != 2) continue;
-    const EK::Point_3 c = centroid(boxm, f);
-    const CGAL::Bounded_side side = inside_objects(c);
-    if (side == CGAL::ON_BOUNDARY)
-      throw InvalidInput("", 0, "an object's surface lies on a face of the box",
-                         "move the box a little so that no object surface is flat on one of its faces");
-    s = side == CGAL::ON_BOUNDED_SIDE ? 1 : 0;
-  }
-  for (EF f : objs.faces()) {
-    int& s = obj_patch_side[obj_patch[f]];
-    if (s != 2) continue;
-    const CGAL::Bounded_side side = inside_box(centroid(objs, f));
-    if (side == CGAL::ON_BOUNDARY)
-      throw InvalidInput("", 0, "an object's surface lies on a face of the box",
-                         "move the box a little so that no object surface is flat on one of its faces");
-    s = side == CGAL::ON_BOUNDED_SIDE ? 1 : 0;
-  }
+  // Inside (1) or outside (0) the other mesh, per patch; an exact tie means coplanar pieces.
+  auto classify = [](const EMesh& m, const auto& patch, auto& side_of_other, std::vector<int>& sides) {
+    for (EF f : m.faces()) {
+      int& s = sides[patch[f]];
+      if (s != 2) continue;
+      const CGAL::Bounded_side side = side_of_other(centroid(m, f));
+      if (side == CGAL::ON_BOUNDARY)
+        throw InvalidInput("", 0, "an object's surface lies on a face of the box",
+                           "move the box a little so that no object surface is flat on one of its faces");
+      s = side == CGAL::ON_BOUNDED_SIDE ? 1 : 0;
+    }
+  };
+  classify(boxm, box_patch, inside_objects, box_patch_side);
+  classify(objs, obj_patch, inside_box, obj_patch_side);
   progress.throw_if_cancelled();
   // A box patch inside the objects belongs to the object it cuts: its boundary runs along the
   // intersection curve, whose vertices the object's mesh has too (same exact position).
@@ -289,22 +285,16 @@ Vec3 point_inside(const SurfaceMesh& mesh) {
 }
 
 std::vector<Vec3> points_inside_each_piece(const SurfaceMesh& mesh) {
-  // Components by shared vertices (union-find over the triangles' corners).
-  std::vector<std::uint32_t> parent(mesh.num_vertices());
-  for (std::uint32_t i = 0; i < parent.size(); ++i) parent[i] = i;
-  auto root = [&](std::uint32_t v) {
-    while (parent[v] != v) v = parent[v] = parent[parent[v]];
-    return v;
-  };
-  for (const auto& t : mesh.triangles())
-    for (int k = 1; k < 3; ++k) {
-      const std::uint32_t a = root(t[0]), b = root(t[k]);
-      if (a != b) parent[std::max(a, b)] = std::min(a, b);
-    }
+  // Components by shared vertices.
+  detail::UnionFind sets(mesh.num_vertices());
+  for (const auto& t : mesh.triangles()) {
+    sets.unite(t[0], t[1]);
+    sets.unite(t[0], t[2]);
+  }
   std::map<std::uint32_t, SurfaceMesh> pieces;
   std::map<std::uint32_t, std::map<std::uint32_t, std::uint32_t>> local;
   for (const auto& t : mesh.triangles()) {
-    const std::uint32_t r = root(t[0]);
+    const std::uint32_t r = static_cast<std::uint32_t>(sets.find(t[0]));
     SurfaceMesh& piece = pieces[r];
     auto& index = local[r];
     std::uint32_t c[3];

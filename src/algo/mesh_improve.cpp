@@ -410,7 +410,6 @@ std::size_t relax_sweep(Mesh& sm, Guard& guard, const Tree& input_surface, Impro
   return moves;
 }
 
-double mean_edge(const Mesh& sm) { return mean_live_edge(sm); }
 
 /// The largest distance from a vertex of `from` to the surface of `to`.
 double one_sided_distance(const Mesh& from, const Tree& to) {
@@ -483,14 +482,14 @@ std::vector<SurfaceMesh> improve_meshes(const std::vector<const SurfaceMesh*>& m
       const Box3 b = input.bounding_box();
       obstacles.region = padded(b, std::max(options.delta, 0.05 * norm(b.hi - b.lo)));
       collect_obstacles(current, i, padded(obstacles.region, options.delta), obstacles,
-                        std::max(options.delta, 2 * mean_edge(sm)));
+                        std::max(options.delta, 2 * mean_live_edge(sm)));
     }
 
     const bool decimate = options.keep_fraction < 1 || options.max_error >= 0;
     const double share = decimate ? 0.5 : 0.0;
     if (decimate) {
       progress.begin_stage("object " + std::to_string(i + 1) + ": decimating", weight * share);
-      Guard guard(sm, 2 * mean_edge(sm), &obstacles);
+      Guard guard(sm, 2 * mean_live_edge(sm), &obstacles);
       const std::size_t initial_edges = sm.number_of_edges();
       CollapseStop stop;
       stop.target_edges = static_cast<std::size_t>(std::max(0.0, options.keep_fraction) * initial_edges);
@@ -514,7 +513,7 @@ std::vector<SurfaceMesh> improve_meshes(const std::vector<const SurfaceMesh*>& m
     }
     if (options.iterations > 0) {
       progress.begin_stage("object " + std::to_string(i + 1) + ": improving triangles", weight * (1 - share));
-      Guard guard(sm, 2 * mean_edge(sm), &obstacles);
+      Guard guard(sm, 2 * mean_live_edge(sm), &obstacles);
       for (int it = 0; it < options.iterations; ++it) {
         const std::size_t f = flip_sweep(sm, guard, options.max_flip_dihedral_deg, st, progress);
         const std::size_t m = relax_sweep(sm, guard, input_tree, st, progress);

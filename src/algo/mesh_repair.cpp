@@ -20,6 +20,7 @@
 
 #include "algo/detail/cgal_surface_mesh.h"
 #include "algo/detail/grid_cell.h"
+#include "algo/detail/union_find.h"
 
 namespace um {
 
@@ -50,11 +51,6 @@ double default_merge_distance(const SurfaceMesh& m) {
   return std::min(1e-6 * diagonal, 1e-3 * mean_edge_length(m));
 }
 
-std::size_t find_root(std::vector<std::size_t>& parent, std::size_t v) {
-  while (parent[v] != v) v = parent[v] = parent[parent[v]];
-  return v;
-}
-
 /// Vertices on an edge that only one triangle uses: the only ones a weld may move, so that a
 /// closed mesh with short edges (marching tetrahedra make edges far below the mean) is left
 /// as it is.
@@ -73,8 +69,7 @@ std::vector<bool> boundary_vertices(const SurfaceMesh& m) {
 /// Exact duplicates are found by the same grid; distance 0 welds only equal positions.
 std::vector<std::size_t> weld(const std::vector<Vec3>& P, const std::vector<bool>& candidate, double distance,
                               Progress& progress) {
-  std::vector<std::size_t> parent(P.size());
-  for (std::size_t i = 0; i < P.size(); ++i) parent[i] = i;
+  detail::UnionFind sets(P.size());
   const double cell = distance > 0 ? distance : 1.0;
   using Key = detail::GridCell;
   auto key_of = [&](const Vec3& p) { return detail::grid_cell(p, cell); };
@@ -97,13 +92,13 @@ std::vector<std::size_t> weld(const std::vector<Vec3>& P, const std::vector<bool
             const Vec3 d = P[j] - P[i];
             const bool close = distance > 0 ? dot(d, d) <= d2 : (P[j].x == P[i].x && P[j].y == P[i].y && P[j].z == P[i].z);
             if (!close) continue;
-            const std::size_t a = find_root(parent, i), b = find_root(parent, j);
-            if (a != b) parent[std::max(a, b)] = std::min(a, b);
+            sets.unite(i, j);
           }
         }
   }
-  for (std::size_t i = 0; i < P.size(); ++i) parent[i] = find_root(parent, i);
-  return parent;
+  std::vector<std::size_t> representative(P.size());
+  for (std::size_t i = 0; i < P.size(); ++i) representative[i] = sets.find(i);
+  return representative;
 }
 
 std::string plural(std::size_t n, const char* one, const char* many) {

@@ -1,6 +1,7 @@
 #include "algo/verify.h"
 
 #include "algo/detail/triangle_pairs.h"
+#include "algo/detail/union_find.h"
 
 #include <CGAL/Exact_predicates_inexact_constructions_kernel.h>
 #include <CGAL/box_intersection_d.h>
@@ -30,22 +31,7 @@ using Box = CGAL::Box_intersection_d::Box_with_info_d<double, 3, std::uint32_t>;
 
 constexpr double kPi = 3.14159265358979323846;
 
-class UnionFind {
- public:
-  explicit UnionFind(std::size_t n) : p_(n) { std::iota(p_.begin(), p_.end(), std::size_t{0}); }
-  std::size_t find(std::size_t x) {
-    while (p_[x] != x) x = p_[x] = p_[p_[x]];
-    return x;
-  }
-  void unite(std::size_t a, std::size_t b) {
-    a = find(a);
-    b = find(b);
-    if (a != b) p_[std::max(a, b)] = std::min(a, b);
-  }
-
- private:
-  std::vector<std::size_t> p_;
-};
+using detail::UnionFind;
 
 struct HalfEdge {
   std::uint64_t key;  // (min << 32) | max

@@ -5,6 +5,7 @@
 #include <cctype>
 #include <chrono>
 #include <iomanip>
+#include <set>
 #include <cstdio>
 #include <sstream>
 
@@ -159,6 +160,11 @@ std::vector<NamedMesh> improve_run(const std::vector<NamedMesh>& meshes, const I
   forward.outer = &progress;
   forward.follow_cancellation_of(&progress);
   std::vector<SurfaceMesh> results = improve_meshes(inputs, options, stats, forward);
+  std::set<std::string> traced;  // objects of the series with a closed contour
+  if (series)
+    for (const Section& sec : series->sections)
+      for (const Contour& c : sec.contours)
+        if (c.closed) traced.insert(c.name);
   std::vector<NamedMesh> out;
   progress.begin_stage("certifying", 2);
   for (std::size_t i = 0; i < meshes.size(); ++i) {
@@ -167,10 +173,7 @@ std::vector<NamedMesh> improve_run(const std::vector<NamedMesh>& meshes, const I
     im.stats = stats[i];
     im.certificate = certify_mesh(results[i], inner);
     if (series) {
-      bool has = false;
-      for (const Section& sec : series->sections)
-        for (const Contour& c : sec.contours) has = has || (c.closed && c.name == meshes[i].name);
-      if (has) {
+      if (traced.count(meshes[i].name)) {
         const ContourReproduction rep = check_contour_reproduction(results[i], *series, meshes[i].name, {}, inner);
         im.contours_checked = true;
         im.contour_deviation = rep.max_deviation;

@@ -397,8 +397,12 @@ TetMesh tetrahedralize(const std::vector<NamedMesh>& objects, const EcsRun* ecs,
       if (it == renamed.end()) {
         const Vec3 c = 0.25 * (out.nodes[t[0]] + out.nodes[t[1]] + out.nodes[t[2]] + out.nodes[t[3]]);
         int to = ecs ? 1 : 0;
-        for (std::size_t k = 0; k < region_surfaces.size(); ++k)
-          if (region_surfaces[k] && contains_point(*region_surfaces[k], c)) to = out.regions[k].attribute;
+        for (std::size_t k = 0; k < region_surfaces.size(); ++k) {
+          if (!region_surfaces[k]) continue;
+          const Box3 b = region_surfaces[k]->bounding_box();  // spares building a tree per surface
+          if (c.x < b.lo.x || c.y < b.lo.y || c.z < b.lo.z || c.x > b.hi.x || c.y > b.hi.y || c.z > b.hi.z) continue;
+          if (contains_point(*region_surfaces[k], c)) to = out.regions[k].attribute;
+        }
         it = renamed.emplace(attr, to).first;
       }
       attr = it->second;
