@@ -2,10 +2,13 @@
 #include <QApplication>
 #include <QCommandLineParser>
 #include <QSurfaceFormat>
+#include <QDialog>
+#include <QPointer>
 #include <QTimer>
 #include <QVTKOpenGLNativeWidget.h>
 #include <cstdio>
 
+#include "core/errors.h"
 #include "main_window.h"
 
 int main(int argc, char** argv) {
@@ -42,6 +45,18 @@ int main(int argc, char** argv) {
   parser.addOption(improve_opt);
   QCommandLineOption pick("pick", "After --cable: pick triangle T of object NAME as a click in the 3-D view would (its cable section joins the measurements).", "NAME:T");
   parser.addOption(pick);
+  QCommandLineOption ecs_opt("ecs", "After --improve (or --reconstruct/--forest): build the extracellular space in this box (as Surfaces > Extracellular space).", "X0,Y0,Z0,X1,Y1,Z1");
+  parser.addOption(ecs_opt);
+  QCommandLineOption ecs_export("ecs-export", "After --ecs: write the space and the clipped objects to this OBJ (as File > Export extracellular space).", "obj");
+  parser.addOption(ecs_export);
+  QCommandLineOption tetmesh_opt("tetmesh", "After --ecs (or the surfaces): tetrahedralize with tetgen into this folder (as Surfaces > Tetrahedral mesh; with --ecs the space too).", "dir");
+  parser.addOption(tetmesh_opt);
+  QCommandLineOption radius_edge_opt("radius-edge", "For --tetmesh: tetgen's largest radius-edge ratio (0: no quality refinement).", "r", "2");
+  parser.addOption(radius_edge_opt);
+  QCommandLineOption quality_shot("quality-screenshot", "With --screenshot: also open Surfaces > Mesh quality and save a PNG of its window.", "png");
+  parser.addOption(quality_shot);
+  QCommandLineOption quality_csv("quality-csv", "With --screenshot: also write the quality table (Surfaces > Mesh quality) as CSV.", "csv");
+  parser.addOption(quality_csv);
   parser.addOption(export_dir);
   parser.addOption(export_format);
   parser.addOption(contact);
@@ -55,57 +70,96 @@ int main(int argc, char** argv) {
   const int first = parser.value(section).toInt();
   const QString shot = parser.value(screenshot);
   if (!args.isEmpty()) {
-    const bool rec = parser.isSet(reconstruct);
-    const double curate_delta = parser.isSet(curate_opt) ? parser.value(curate_opt).toDouble() : 0.0;
-    const double forest_delta = parser.isSet(forest_opt) ? parser.value(forest_opt).toDouble() : 0.0;
-    const QString chosen = parser.value(select);
-    const QString csv_path = parser.value(csv);
-    const QString exp_dir = parser.value(export_dir), exp_format = parser.value(export_format);
-    const QString cab_dir = parser.value(cable_dir);
-    const QString picked = parser.value(pick);
-    const QString improve_text = parser.value(improve_opt);
-    const double contact_distance = parser.value(contact).toDouble();
-    window.open_path(args.front(), [&window, first, shot, rec, chosen, csv_path, curate_delta, forest_delta, exp_dir,
-                                    exp_format, contact_distance, cab_dir, picked, improve_text] {
-      window.go_to_section(first);
-      auto finish = [&window, shot, chosen, csv_path, picked] {
-        if (!chosen.isEmpty()) window.select_object(chosen);
-        const int colon = picked.lastIndexOf(':');
-        if (colon > 0) window.pick_surface(picked.left(colon), 0, picked.mid(colon + 1).toLong());
-        if (!csv_path.isEmpty()) {
-          std::FILE* f = std::fopen(qPrintable(csv_path), "w");
-          if (f) {
-            const std::string text = window.measurements_csv();
-            std::fwrite(text.data(), 1, text.size(), f);
-            std::fclose(f);
-          }
-        }
-        if (!shot.isEmpty())
-          QTimer::singleShot(800, &window, [&window, shot] {
+    // What the command line asks for, run in the order of the menus once the series is open.
+    struct Script {
+      int first = 0;
+      QString shot, chosen, csv_path, quality_path, exp_dir, exp_format, cab_dir, picked, improve_text;
+      QString ecs_box, ecs_path, tet_dir, quality_shot;
+      bool rec = false;
+      double curate_delta = 0, forest_delta = 0, contact_distance = 0, radius_edge = 2;
+    } script;
+    script.first = first;
+    script.shot = shot;
+    script.rec = parser.isSet(reconstruct);
+    script.curate_delta = parser.isSet(curate_opt) ? parser.value(curate_opt).toDouble() : 0.0;
+    script.forest_delta = parser.isSet(forest_opt) ? parser.value(forest_opt).toDouble() : 0.0;
+    script.chosen = parser.value(select);
+    script.csv_path = parser.value(csv);
+    script.quality_path = parser.value(quality_csv);
+    script.quality_shot = parser.value(quality_shot);
+    script.exp_dir = parser.value(export_dir);
+    script.exp_format = parser.value(export_format);
+    script.cab_dir = parser.value(cable_dir);
+    script.picked = parser.value(pick);
+    script.improve_text = parser.value(improve_opt);
+    script.contact_distance = parser.value(contact).toDouble();
+    script.ecs_box = parser.value(ecs_opt);
+    script.ecs_path = parser.value(ecs_export);
+    script.tet_dir = parser.value(tetmesh_opt);
+    script.radius_edge = parser.value(radius_edge_opt).toDouble();
+    window.open_path(args.front(), [&window, script] {
+      window.go_to_section(script.first);
+      auto write_text = [](const QString& path, const std::string& text) {
+        std::FILE* f = std::fopen(qPrintable(path), "w");
+        if (!f) return std::fprintf(stderr, "cannot write %s\n", qPrintable(path)), void();
+        std::fwrite(text.data(), 1, text.size(), f);
+        std::fclose(f);
+      };
+      auto finish = [&window, script, write_text] {
+        if (!script.chosen.isEmpty()) window.select_object(script.chosen);
+        const int colon = script.picked.lastIndexOf(':');
+        if (colon > 0) window.pick_surface(script.picked.left(colon), 0, script.picked.mid(colon + 1).toLong());
+        if (!script.csv_path.isEmpty()) write_text(script.csv_path, window.measurements_csv());
+        if (!script.quality_path.isEmpty()) write_text(script.quality_path, window.quality_csv());
+        QPointer<QDialog> quality = script.quality_shot.isEmpty() ? nullptr : window.show_quality();
+        if (!script.shot.isEmpty())
+          QTimer::singleShot(800, &window, [&window, shot = script.shot, quality, quality_shot = script.quality_shot] {
+            if (quality) {
+              const bool saved = quality->grab().save(quality_shot);
+              std::fprintf(stderr, saved ? "saved %s\n" : "cannot save %s\n", qPrintable(quality_shot));
+            }
             const bool ok = window.grab().save(shot);
             std::fprintf(stderr, ok ? "saved %s\n" : "cannot save %s\n", qPrintable(shot));
             QApplication::exit(ok ? 0 : 1);
           });
       };
-      auto after_export = [&window, finish, cab_dir] {
-        if (cab_dir.isEmpty()) return finish();
-        window.reduce_to_cables([&window, finish, cab_dir] { window.export_cables(cab_dir, finish); });
+      auto after_export = [&window, finish, script] {
+        if (script.cab_dir.isEmpty()) return finish();
+        window.reduce_to_cables([&window, finish, script] { window.export_cables(script.cab_dir, finish); });
       };
-      auto after_improvement = [&window, after_export, exp_dir, exp_format, contact_distance] {
-        if (!exp_dir.isEmpty()) window.export_surfaces(exp_dir, exp_format, contact_distance, after_export);
+      auto after_simulation = [&window, after_export, script] {
+        if (!script.exp_dir.isEmpty()) window.export_surfaces(script.exp_dir, script.exp_format, script.contact_distance, after_export);
         else after_export();
       };
-      auto after_reconstruction = [&window, after_improvement, improve_text] {
-        const int colon = improve_text.indexOf(':');
-        if (colon > 0) window.improve_surfaces(improve_text.mid(colon + 1).toDouble(), improve_text.left(colon).toDouble(), after_improvement);
+      auto after_ecs = [&window, after_simulation, script] {
+        if (!script.ecs_path.isEmpty()) window.export_extracellular_space(script.ecs_path);
+        if (script.tet_dir.isEmpty()) return after_simulation();
+        um::ops::TetOptions options;
+        options.radius_edge = script.radius_edge;
+        window.tetrahedralize(script.tet_dir, !script.ecs_box.isEmpty(), options, after_simulation);
+      };
+      auto after_improvement = [&window, after_ecs, script] {
+        if (script.ecs_box.isEmpty()) return after_ecs();
+        try {
+          window.build_extracellular_space(um::ops::parse_ecs_box(script.ecs_box.toStdString()), after_ecs);
+        } catch (const um::Error& e) {
+          std::fprintf(stderr, "--ecs: %s\n", e.what());
+          QApplication::exit(1);
+        }
+      };
+      auto after_reconstruction = [&window, after_improvement, script] {
+        const int colon = script.improve_text.indexOf(':');
+        if (colon > 0)
+          window.improve_surfaces(script.improve_text.mid(colon + 1).toDouble(), script.improve_text.left(colon).toDouble(),
+                                  after_improvement);
         else after_improvement();
       };
-      auto after_curation = [&window, rec, forest_delta, finish, after_reconstruction] {
-        if (forest_delta > 0) window.reconstruct_forest(forest_delta, after_reconstruction);
-        else if (rec) window.reconstruct_surfaces(after_reconstruction);
+      auto after_curation = [&window, finish, after_reconstruction, script] {
+        if (script.forest_delta > 0) window.reconstruct_forest(script.forest_delta, after_reconstruction);
+        else if (script.rec) window.reconstruct_surfaces(after_reconstruction);
         else finish();
       };
-      if (curate_delta > 0) window.curate_contours(curate_delta, after_curation);
+      if (script.curate_delta > 0) window.curate_contours(script.curate_delta, after_curation);
       else after_curation();
     });
   } else if (!shot.isEmpty()) {

@@ -1,6 +1,7 @@
 #include "main_window.h"
 
 #include <QAction>
+#include <QCheckBox>
 #include <QComboBox>
 #include <QDialog>
 #include <QDialogButtonBox>
@@ -215,6 +216,16 @@ void MainWindow::build_menus() {
     const QString dir = QFileDialog::getExistingDirectory(this, tr("Folder to write the cable models into"));
     if (!dir.isEmpty()) export_cables(dir);
   });
+  file->addAction(tr("Export extracellular &space..."), this, [this] {
+    if (!ecs_) {
+      QMessageBox::information(this, tr("Export extracellular space"),
+                               tr("No extracellular space yet: use Surfaces > Extracellular space first."));
+      return;
+    }
+    const QString path = QFileDialog::getSaveFileName(this, tr("Export extracellular space"), "ecs.obj",
+                                                      tr("OBJ (the space and the clipped objects) (*.obj)"));
+    if (!path.isEmpty()) export_extracellular_space(path);
+  });
   QAction* quit = file->addAction(tr("&Quit"), qApp, &QApplication::closeAllWindows);
   quit->setShortcut(QKeySequence::Quit);
 
@@ -269,6 +280,30 @@ void MainWindow::build_menus() {
         tr("Keep every pair of objects at least this far apart (series units; 0: not watched):"), 0.01, 0, 1e6, 4, &ok);
     if (ok) improve_surfaces(delta > 0 ? delta : -1, keep);
   });
+  surfaces->addAction(tr("Mesh &quality..."), this, [this] { show_quality(); });
+  surfaces->addSeparator();
+  surfaces->addAction(tr("E&xtracellular space..."), this, [this] {
+    const SurfaceSet set = surfaces_of(doc_.state());
+    if (set.meshes->empty()) {
+      QMessageBox::information(this, tr("Extracellular space"), tr("No object has a surface yet: use Surfaces > Reconstruct first."));
+      return;
+    }
+    const EcsBox suggested = ecs_box_ ? *ecs_box_ : ops::box_around(*set.meshes, 0.02);
+    bool ok = false;
+    const QString text = QInputDialog::getText(
+        this, tr("Extracellular space"),
+        tr("The box X0,Y0,Z0,X1,Y1,Z1 (series units). Its space minus the objects becomes one closed\n"
+           "surface with a region per box face and per object wall; objects are cut at the box:"),
+        QLineEdit::Normal, QString::fromStdString(ops::ecs_box_text(suggested)), &ok);
+    if (!ok) return;
+    try {
+      build_extracellular_space(ops::parse_ecs_box(text.toStdString()));
+    } catch (const Error& e) {
+      QMessageBox::warning(this, tr("Extracellular space"), QString::fromStdString(e.what()));
+    }
+  });
+  surfaces->addAction(tr("&Tetrahedral mesh (TetGen)..."), this, [this] { ask_and_tetrahedralize(); });
+  surfaces->addSeparator();
   surfaces->addAction(tr("Reduce to &cable models (NEURON)"), this, [this] { reduce_to_cables(); });
   QMenu* view = menuBar()->addMenu(tr("&View"));
   view->addAction(tr("&Fit section"), this, [this] { section_view_->fit_all(); }, QKeySequence(Qt::Key_F));
@@ -603,6 +638,11 @@ void MainWindow::on_document_changed(std::uint32_t mask) {
     section_box_->setValue(s.sections.empty() ? 0 : s.sections.front().index);
     section_box_->blockSignals(false);
     info_->setPlainText(QString::fromStdString(ops::info_text(s, 200)));
+  }
+  if ((mask & (kChangeMeshes | kChangeSeries)) && ecs_) {
+    // The space was built from the surfaces before this change.
+    ecs_ = nullptr;
+    view3d_->set_extracellular_space(nullptr, {});
   }
   if (mask & (kChangeMeshes | kChangeObjects | kChangeSeries)) {
     std::vector<View3D::Surface> surfaces;
@@ -962,6 +1002,222 @@ void MainWindow::export_cables(const QString& dir, std::function<void()> then) {
   std::fprintf(stderr, "%s\n", qPrintable(text));
   status_->setText(text);
   if (then) then();
+}
+
+namespace {
+
+struct QualityRow {
+  std::string name;
+  std::size_t triangles = 0, vertices = 0;
+  MeshQuality quality;
+};
+
+std::vector<QualityRow> quality_rows(const DocumentState& state) {
+  std::vector<QualityRow> rows;
+  for (const auto& [id, o] : state.objects)
+    if (o->mesh) rows.push_back({o->name, o->mesh->num_triangles(), o->mesh->num_vertices(), measure_quality(*o->mesh)});
+  return rows;
+}
+
+}  // namespace
+
+std::string MainWindow::quality_csv() const {
+  // The keys of `ultramesh-cli quality --json`, so a script reads both alike.
+  std::string out = "object,triangles,vertices,min_angle_deg,mean_min_angle_deg,max_angle_deg,mean_max_angle_deg,"
+                    "q_min,q_mean,ratio_median,ratio_mean,ratio_max,fraction_ratio_at_most_2,degenerate\n";
+  char line[512];
+  for (const QualityRow& r : quality_rows(doc_.state())) {
+    const MeshQuality& q = r.quality;
+    std::snprintf(line, sizeof line, ",%zu,%zu,%.17g,%.17g,%.17g,%.17g,%.17g,%.17g,%.17g,%.17g,%.17g,%.17g,%zu\n",
+                  r.triangles, r.vertices, q.min_angle_deg, q.mean_min_angle_deg, q.max_angle_deg, q.mean_max_angle_deg,
+                  q.q_min, q.q_mean, q.ratio_median, q.ratio_mean, q.ratio_max, q.fraction_ratio_at_most[1], q.degenerate);
+    out += ops::csv_field(r.name) + line;
+  }
+  return out;
+}
+
+QDialog* MainWindow::show_quality() {
+  const std::vector<QualityRow> rows = quality_rows(doc_.state());
+  if (rows.empty()) {
+    QMessageBox::information(this, tr("Mesh quality"), tr("No object has a surface yet: use Surfaces > Reconstruct first."));
+    return nullptr;
+  }
+  auto* dialog = new QDialog(this);
+  dialog->setAttribute(Qt::WA_DeleteOnClose);
+  dialog->setWindowTitle(tr("Mesh quality (%1 surfaces)").arg(rows.size()));
+  auto* layout = new QVBoxLayout(dialog);
+  auto* note = new QLabel(tr("Angles in degrees (Table 6.2); ratio = circumradius / (2 inradius), 1 for an equilateral "
+                             "triangle (Fig. 6.11b); Q = (6/\u221a3) inradius / longest edge (eq. 3.7), 1 at best."));
+  note->setWordWrap(true);
+  layout->addWidget(note);
+  auto* table = new QTreeWidget;
+  table->setRootIsDecorated(false);
+  const QStringList headers{tr("Object"), tr("Triangles"), tr("Min angle"), tr("Mean min"), tr("Max angle"),
+                            tr("Mean max"), tr("Q min"), tr("Q mean"), tr("Ratio median"), tr("Ratio max"),
+                            tr("Ratio \u2264 2")};
+  table->setColumnCount(headers.size());
+  table->setHeaderLabels(headers);
+  for (const QualityRow& r : rows) {
+    const MeshQuality& q = r.quality;
+    auto* it = new QTreeWidgetItem;
+    it->setText(0, QString::fromStdString(r.name));
+    it->setData(1, Qt::DisplayRole, static_cast<qulonglong>(r.triangles));
+    const double values[] = {q.min_angle_deg, q.mean_min_angle_deg, q.max_angle_deg, q.mean_max_angle_deg, q.q_min,
+                             q.q_mean, q.ratio_median, q.ratio_max, q.fraction_ratio_at_most[1]};
+    for (int c = 0; c < 9; ++c) it->setData(2 + c, Qt::DisplayRole, std::round(values[c] * 1e4) / 1e4);
+    if (q.degenerate) it->setToolTip(0, tr("%1 degenerate triangle(s) left out").arg(q.degenerate));
+    // Slivers flagged as Table 6.2 would: a smallest angle under 5 degrees.
+    if (q.min_angle_deg < 5) it->setForeground(2, QBrush(QColor(200, 60, 40)));
+    table->addTopLevelItem(it);
+  }
+  table->setSortingEnabled(true);
+  table->sortByColumn(0, Qt::AscendingOrder);
+  for (int c = 0; c < headers.size(); ++c) table->resizeColumnToContents(c);
+  layout->addWidget(table);
+  auto* buttons = new QHBoxLayout;
+  auto* csv_button = new QPushButton(tr("Export CSV..."));
+  auto* close_button = new QPushButton(tr("Close"));
+  buttons->addWidget(csv_button);
+  buttons->addStretch(1);
+  buttons->addWidget(close_button);
+  layout->addLayout(buttons);
+  connect(close_button, &QPushButton::clicked, dialog, &QDialog::close);
+  connect(csv_button, &QPushButton::clicked, dialog, [this, dialog] {
+    const QString path = QFileDialog::getSaveFileName(dialog, tr("Export quality table"), "quality.csv", tr("CSV (*.csv)"));
+    if (path.isEmpty()) return;
+    QFile f(path);
+    const std::string text = quality_csv();
+    if (!f.open(QIODevice::WriteOnly) || f.write(text.data(), static_cast<qint64>(text.size())) < 0)
+      QMessageBox::warning(dialog, tr("Export quality table"), tr("Cannot write %1").arg(path));
+  });
+  dialog->resize(1150, 420);
+  dialog->show();
+  return dialog;
+}
+
+void MainWindow::build_extracellular_space(const EcsBox& box, std::function<void()> then) {
+  auto snapshot = doc_.snapshot();
+  const SurfaceSet surfaces = surfaces_of(*snapshot);
+  const auto meshes = surfaces.meshes;
+  if (meshes->empty()) {
+    QMessageBox::information(this, tr("Extracellular space"), tr("No object has a surface yet: use Surfaces > Reconstruct first."));
+    return;
+  }
+  ecs_box_ = box;
+  auto run = std::make_shared<ops::EcsRun>();
+  tasks_->run(tr("Building the extracellular space of %1 objects").arg(meshes->size()),
+              [meshes, run, box](Progress& progress) { *run = ops::ecs_run(*meshes, box, progress); },
+              [this, snapshot, run, then](const QString& error) {
+                if (ended_without_result(error, tr("Extracellular space cancelled"), tr("Extracellular space failed"))) return;
+                if (doc_.snapshot() != snapshot) {
+                  status_->setText(tr("The surfaces changed while the extracellular space was built; build it again"));
+                  return;
+                }
+                ecs_ = run;
+                view3d_->set_extracellular_space(std::make_shared<const SurfaceMesh>(run->result.ecs), run->result.ecs_region);
+                const EcsResult& r = run->result;
+                const QString text =
+                    tr("Extracellular space: volume %1 (%2 % of the box), %3 triangles, %4; %5 objects inside, %6 outside")
+                        .arg(r.ecs_volume, 0, 'g', 6)
+                        .arg(100 * r.ecs_volume / r.box_volume, 0, 'f', 1)
+                        .arg(r.ecs.num_triangles())
+                        .arg(run->ok() ? tr("certified") : tr("NOT certified"))
+                        .arg(r.clipped.size())
+                        .arg(r.outside.size());
+                std::fprintf(stderr, "%s\n", qPrintable(text));
+                status_->setText(text);
+                if (!run->ok())
+                  QMessageBox::warning(this, tr("Extracellular space"), QString::fromStdString(ops::ecs_summary(*run)));
+                if (then) then();
+              });
+}
+
+void MainWindow::export_extracellular_space(const QString& path, std::function<void()> then) {
+  if (!ecs_) {
+    QMessageBox::information(this, tr("Export extracellular space"), tr("No extracellular space yet."));
+    return;
+  }
+  try {
+    ops::write_ecs(*ecs_, path.toStdString(), "the Ultramesh app");
+  } catch (const Error& e) {
+    QMessageBox::warning(this, tr("Export extracellular space"), QString::fromStdString(e.what()));
+    return;
+  }
+  const QString text = tr("Exported the extracellular space to %1").arg(path);
+  std::fprintf(stderr, "%s\n", qPrintable(text));
+  status_->setText(text);
+  if (then) then();
+}
+
+void MainWindow::ask_and_tetrahedralize() {
+  if (surfaces_of(doc_.state()).meshes->empty()) {
+    QMessageBox::information(this, tr("Tetrahedral mesh"), tr("No object has a surface yet: use Surfaces > Reconstruct first."));
+    return;
+  }
+  QDialog dialog(this);
+  dialog.setWindowTitle(tr("Tetrahedral mesh (TetGen)"));
+  auto* form = new QFormLayout(&dialog);
+  auto* with_ecs = new QCheckBox(tr("Mesh the extracellular space too (Surfaces > Extracellular space)"));
+  with_ecs->setChecked(ecs_ != nullptr);
+  with_ecs->setEnabled(ecs_ != nullptr);
+  form->addRow(with_ecs);
+  auto* radius_edge = new QDoubleSpinBox;
+  radius_edge->setRange(0, 100);
+  radius_edge->setDecimals(2);
+  radius_edge->setValue(2.0);
+  radius_edge->setSpecialValueText(tr("none (no quality refinement)"));
+  radius_edge->setToolTip(tr("tetgen -q: the largest radius-edge ratio of a tetrahedron. Refinement can take long on "
+                             "large packed regions; 0 keeps the constrained Delaunay mesh."));
+  form->addRow(tr("Largest radius-edge ratio:"), radius_edge);
+  auto* max_volume = new QLineEdit;
+  max_volume->setPlaceholderText(tr("no bound"));
+  max_volume->setToolTip(tr("tetgen -a: the largest tetrahedron volume, series units cubed"));
+  form->addRow(tr("Largest tetrahedron volume:"), max_volume);
+  auto* buttons = new QDialogButtonBox(QDialogButtonBox::Ok | QDialogButtonBox::Cancel, &dialog);
+  form->addRow(buttons);
+  QObject::connect(buttons, &QDialogButtonBox::accepted, &dialog, &QDialog::accept);
+  QObject::connect(buttons, &QDialogButtonBox::rejected, &dialog, &QDialog::reject);
+  if (dialog.exec() != QDialog::Accepted) return;
+  ops::TetOptions options;
+  options.radius_edge = radius_edge->value();
+  if (!max_volume->text().trimmed().isEmpty()) {
+    bool ok = false;
+    options.max_volume = max_volume->text().toDouble(&ok);
+    if (!ok || options.max_volume <= 0) {
+      QMessageBox::warning(this, tr("Tetrahedral mesh"), tr("'%1' is not a positive volume").arg(max_volume->text()));
+      return;
+    }
+  }
+  const QString dir = QFileDialog::getExistingDirectory(this, tr("Folder to write the tetrahedral mesh into"));
+  if (!dir.isEmpty()) tetrahedralize(dir, with_ecs->isChecked(), options);
+}
+
+void MainWindow::tetrahedralize(const QString& dir, bool with_ecs, const ops::TetOptions& options, std::function<void()> then) {
+  const SurfaceSet surfaces = surfaces_of(doc_.state());
+  const auto meshes = surfaces.meshes;
+  if (with_ecs && !ecs_) {
+    QMessageBox::information(this, tr("Tetrahedral mesh"), tr("No extracellular space yet: use Surfaces > Extracellular space first."));
+    return;
+  }
+  const std::shared_ptr<const ops::EcsRun> ecs = with_ecs ? ecs_ : nullptr;
+  auto mesh = std::make_shared<ops::TetMesh>();
+  const std::string outdir = dir.toStdString();
+  tasks_->run(with_ecs ? tr("TetGen: the extracellular space and %1 objects").arg(ecs->result.clipped.size())
+                       : tr("TetGen: %1 objects").arg(meshes->size()),
+              [meshes, ecs, options, outdir, mesh](Progress& progress) {
+                *mesh = ops::tetrahedralize(*meshes, ecs.get(), options, outdir, "the Ultramesh app", progress);
+              },
+              [this, mesh, dir, then](const QString& error) {
+                if (ended_without_result(error, tr("Tetrahedral mesh cancelled (tetgen stopped)"), tr("Tetrahedral mesh failed")))
+                  return;
+                const QString text = tr("Tetrahedral mesh: %1 tetrahedra in %2 regions, %3 boundary faces, in %4 s; "
+                                        "written to %5")
+                                         .arg(mesh->tets.size()).arg(mesh->regions.size()).arg(mesh->faces.size())
+                                         .arg(mesh->seconds, 0, 'f', 1).arg(dir);
+                std::fprintf(stderr, "%s\n", qPrintable(text));
+                status_->setText(text);
+                if (then) then();
+              });
 }
 
 void MainWindow::pick_surface(const QString& name, double z, long triangle) {

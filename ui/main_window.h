@@ -4,6 +4,7 @@
 #include <QMainWindow>
 #include <functional>
 #include <memory>
+#include <optional>
 #include <set>
 #include <string>
 #include <vector>
@@ -12,7 +13,9 @@
 #include "io/mesh_io.h"
 #include "model/document.h"
 #include "ops/reconstruct.h"
+#include "ops/simulation_mesh.h"
 
+class QDialog;
 class QLineEdit;
 class QPlainTextEdit;
 class QSlider;
@@ -62,6 +65,22 @@ class MainWindow : public QMainWindow {
   void improve_surfaces(double delta, double keep, std::function<void()> then = {});
   /// Surfaces > Repair: ops::repair_meshes on every surface.
   void repair_surfaces(std::function<void()> then = {});
+  /// Surfaces > Mesh quality: the quality table (Table 6.2 angles, r_c/2r_i of Fig. 6.11b, Q of
+  /// eq. 3.7) of every surface, as `ultramesh-cli quality` prints it, in a sortable window.
+  /// Returns the window (null when no object has a surface).
+  QDialog* show_quality();
+  /// The quality table of every surface as CSV (what the window's Export CSV writes).
+  std::string quality_csv() const;
+  /// Surfaces > Extracellular space: the box minus the objects (ops::ecs_run, certified, the
+  /// volumes checked) in the background; shown translucent in the 3-D view and kept for
+  /// File > Export extracellular space and Surfaces > Tetrahedral mesh until a surface changes.
+  void build_extracellular_space(const EcsBox& box, std::function<void()> then = {});
+  /// Writes the ECS and the clipped objects (ops::write_ecs: OBJ, .ecs.json, .ecs_regions.ply).
+  void export_extracellular_space(const QString& path, std::function<void()> then = {});
+  /// Surfaces > Tetrahedral mesh: tetgen on the objects, or with `with_ecs` on the ECS and the
+  /// clipped objects, into `dir` (mesh.node/.ele/.face/.vtu, report.json), in the background;
+  /// Cancel kills tetgen.
+  void tetrahedralize(const QString& dir, bool with_ecs, const ops::TetOptions& options, std::function<void()> then = {});
   /// File > Export cable models: NAME.hoc, NAME.swc, NAME_regions.csv, NAME_sections.ply and
   /// report.json into `dir`, as `ultramesh-cli cable` writes them.
   void export_cables(const QString& dir, std::function<void()> then = {});
@@ -92,6 +111,8 @@ class MainWindow : public QMainWindow {
   static QString state_text(const SurfaceFigures& f);
   /// File > Export surfaces: the format, the contact distance and the folder, then the export.
   void ask_and_export();
+  /// The tetrahedral-mesh dialog: ECS or not, the bounds, the folder; then tetrahedralize.
+  void ask_and_tetrahedralize();
   /// After a background task: a cancellation goes to the status bar, an error to a message box;
   /// true when either happened (the task left no result).
   bool ended_without_result(const QString& error, const QString& when_cancelled, const QString& failure_title);
@@ -118,6 +139,10 @@ class MainWindow : public QMainWindow {
   QAction* undo_;
   QAction* redo_;
   QLabel* status_;
+  /// The extracellular space last built, of the surfaces as they were then (null when none or
+  /// when a surface has changed since), and the box last asked for.
+  std::shared_ptr<const ops::EcsRun> ecs_;
+  std::optional<EcsBox> ecs_box_;
   /// The cable section last clicked in the 3-D view: object and section (-1: none).
   std::pair<ObjectId, std::int32_t> picked_section_{0, -1};
 };

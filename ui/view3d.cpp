@@ -7,6 +7,7 @@
 #include <vtkCellData.h>
 #include <vtkCellPicker.h>
 #include <vtkGenericOpenGLRenderWindow.h>
+#include <vtkOutlineSource.h>
 #include <vtkPlaneSource.h>
 #include <vtkPoints.h>
 #include <vtkPolyData.h>
@@ -29,8 +30,15 @@ View3D::View3D(QWidget* parent) : QVTKOpenGLNativeWidget(parent) {
   current_actor_ = vtkSmartPointer<vtkActor>::New();
   plane_actor_ = vtkSmartPointer<vtkActor>::New();
   surface_actor_ = vtkSmartPointer<vtkActor>::New();
-  for (auto& a : {stack_actor_, current_actor_, plane_actor_, surface_actor_}) renderer_->AddActor(a);
+  ecs_actor_ = vtkSmartPointer<vtkActor>::New();
+  ecs_outline_actor_ = vtkSmartPointer<vtkActor>::New();
+  for (auto& a : {stack_actor_, current_actor_, plane_actor_, surface_actor_, ecs_actor_, ecs_outline_actor_})
+    renderer_->AddActor(a);
   surface_actor_->VisibilityOff();
+  for (auto& a : {ecs_actor_, ecs_outline_actor_}) {
+    a->VisibilityOff();
+    a->SetPickable(false);
+  }
   current_actor_->SetPickable(false);
   plane_actor_->SetPickable(false);
 }
@@ -103,6 +111,44 @@ void View3D::set_surfaces(const std::vector<Surface>& surfaces) {
   surface_actor_->SetVisibility(polys->GetNumberOfCells() > 0);
   // With surfaces shown, the contour stack fades to a hint.
   stack_actor_->GetProperty()->SetOpacity(polys->GetNumberOfCells() > 0 ? 0.15 : 0.55);
+  renderWindow()->Render();
+}
+
+void View3D::set_extracellular_space(std::shared_ptr<const SurfaceMesh> ecs, std::vector<std::int32_t> region) {
+  if (!ecs || region.size() != ecs->num_triangles()) {
+    ecs_actor_->VisibilityOff();
+    ecs_outline_actor_->VisibilityOff();
+    renderWindow()->Render();
+    return;
+  }
+  auto points = vtkSmartPointer<vtkPoints>::New();
+  for (const Vec3& p : ecs->positions()) points->InsertNextPoint(p.x, p.y, p.z);
+  auto polys = vtkSmartPointer<vtkCellArray>::New();
+  for (std::size_t k = 0; k < ecs->num_triangles(); ++k) {
+    if (region[k] < 0 || region[k] >= 6) continue;  // a wall: the object's own surface is drawn
+    const auto& t = ecs->triangles()[k];
+    const vtkIdType ids[3] = {t[0], t[1], t[2]};
+    polys->InsertNextCell(3, ids);
+  }
+  auto poly = vtkSmartPointer<vtkPolyData>::New();
+  poly->SetPoints(points);
+  poly->SetPolys(polys);
+  auto mapper = vtkSmartPointer<vtkPolyDataMapper>::New();
+  mapper->SetInputData(poly);
+  ecs_actor_->SetMapper(mapper);
+  vtkProperty* property = ecs_actor_->GetProperty();
+  property->SetColor(0.55, 0.75, 0.95);
+  property->SetOpacity(0.3);
+  ecs_actor_->SetVisibility(polys->GetNumberOfCells() > 0);
+  // The box's twelve edges, so its extent reads at any opacity.
+  auto outline = vtkSmartPointer<vtkOutlineSource>::New();
+  outline->SetBounds(poly->GetBounds());
+  auto outline_mapper = vtkSmartPointer<vtkPolyDataMapper>::New();
+  outline_mapper->SetInputConnection(outline->GetOutputPort());
+  ecs_outline_actor_->SetMapper(outline_mapper);
+  ecs_outline_actor_->GetProperty()->SetColor(0.75, 0.88, 1.0);
+  ecs_outline_actor_->GetProperty()->SetLineWidth(2);
+  ecs_outline_actor_->SetVisibility(polys->GetNumberOfCells() > 0);
   renderWindow()->Render();
 }
 

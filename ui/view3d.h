@@ -40,6 +40,10 @@ class View3D : public QVTKOpenGLNativeWidget {
     std::shared_ptr<const CableModel> cable;
   };
   void set_surfaces(const std::vector<Surface>& surfaces);
+  /// The extracellular space: its triangles on the box faces (regions 0..5 of algo/ecs.h) drawn
+  /// translucent over the objects, with their edges, so the box and the cut are visible; the
+  /// walls coincide with the object surfaces and are not drawn again. Null hides it.
+  void set_extracellular_space(std::shared_ptr<const SurfaceMesh> ecs, std::vector<std::int32_t> region);
   void reset_camera();
 
  signals:
@@ -59,7 +63,7 @@ class View3D : public QVTKOpenGLNativeWidget {
   std::set<std::string> hidden_;
   int current_ = -1;
   vtkSmartPointer<vtkRenderer> renderer_;
-  vtkSmartPointer<vtkActor> stack_actor_, current_actor_, plane_actor_, surface_actor_;
+  vtkSmartPointer<vtkActor> stack_actor_, current_actor_, plane_actor_, surface_actor_, ecs_actor_, ecs_outline_actor_;
   std::vector<std::pair<int, std::string>> cell_owner_;  // per line cell: section, object
   std::vector<std::uint32_t> surface_owner_;  // per surface triangle: index into surface_names_
   std::vector<std::size_t> surface_first_cell_;  // per surface: its first triangle's cell

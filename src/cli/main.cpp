@@ -147,23 +147,6 @@ std::vector<NamedMesh> read_mesh_input(const std::string& input, const std::stri
   return meshes;
 }
 
-/// "X0,Y0,Z0,X1,Y1,Z1" into a box.
-EcsBox parse_box(const std::string& text) {
-  std::vector<double> v;
-  std::stringstream ss(text);
-  std::string tok;
-  while (std::getline(ss, tok, ',')) {
-    try {
-      v.push_back(std::stod(tok));
-    } catch (const std::exception&) {
-      v.clear();
-      break;
-    }
-  }
-  if (v.size() != 6) throw InvalidInput("", 0, "--box must be six numbers X0,Y0,Z0,X1,Y1,Z1", "e.g. --box 0.5,0.5,0.5,2.5,2.5,2");
-  return {{v[0], v[1], v[2]}, {v[3], v[4], v[5]}};
-}
-
 /// Runs a command, turning errors into messages and exit codes: 0 ok, 1 bad input or a failed
 /// check, 3 internal error, 130 cancelled.
 int guarded(const std::function<int()>& command) {
@@ -607,7 +590,7 @@ int main(int argc, char** argv) {
   if (*ecs_cmd) {
     return guarded([&]() -> int {
       double scale = 0;
-      const EcsBox box = parse_box(ecs_box_text);
+      const EcsBox box = ops::parse_ecs_box(ecs_box_text);
       const std::vector<NamedMesh> meshes = read_mesh_input(ecs_in, ecs_objects, 0, common, progress, scale, true, ecs_delta);
       const ops::EcsRun run = ops::ecs_run(meshes, box, progress);
       ops::write_ecs(run, ecs_out, command_line(argc, argv));
@@ -624,7 +607,7 @@ int main(int argc, char** argv) {
       const std::vector<NamedMesh> meshes = read_mesh_input(tet_in, tet_objects, 0, common, progress, scale, true, tet_delta);
       std::optional<ops::EcsRun> ecs;
       if (tet_ecs) {
-        ecs = ops::ecs_run(meshes, parse_box(tet_box_text), progress);
+        ecs = ops::ecs_run(meshes, ops::parse_ecs_box(tet_box_text), progress);
         std::cout << ops::ecs_summary(*ecs);
       }
       const ops::TetMesh m = ops::tetrahedralize(meshes, ecs ? &*ecs : nullptr, tet, tet_out, command_line(argc, argv), progress);

@@ -37,6 +37,46 @@ bool EcsRun::ok() const {
   return result.volume_mismatch() <= 1e-3;
 }
 
+EcsBox parse_ecs_box(const std::string& text) {
+  std::vector<double> v;
+  std::stringstream ss(text);
+  std::string token;
+  while (std::getline(ss, token, ',')) {
+    try {
+      std::size_t used = 0;
+      v.push_back(std::stod(token, &used));
+      if (token.find_first_not_of(" \t", used) != std::string::npos) throw std::invalid_argument(token);
+    } catch (const std::exception&) {
+      throw InvalidInput("", 0, "the box must be six numbers X0,Y0,Z0,X1,Y1,Z1; '" + token + "' is not a number",
+                         "e.g. 0.5,0.5,0.5,2.5,2.5,2");
+    }
+  }
+  if (v.size() != 6)
+    throw InvalidInput("", 0, "the box must be six numbers X0,Y0,Z0,X1,Y1,Z1, not " + std::to_string(v.size()),
+                       "e.g. 0.5,0.5,0.5,2.5,2.5,2");
+  return {{v[0], v[1], v[2]}, {v[3], v[4], v[5]}};
+}
+
+std::string ecs_box_text(const EcsBox& box) {
+  std::ostringstream s;
+  s << std::setprecision(17) << box.lo.x << "," << box.lo.y << "," << box.lo.z << "," << box.hi.x << "," << box.hi.y
+    << "," << box.hi.z;
+  return s.str();
+}
+
+EcsBox box_around(const std::vector<NamedMesh>& objects, double margin) {
+  Vec3 lo{HUGE_VAL, HUGE_VAL, HUGE_VAL}, hi{-HUGE_VAL, -HUGE_VAL, -HUGE_VAL};
+  for (const NamedMesh& o : objects)
+    for (const Vec3& p : o.mesh.positions()) {
+      lo = {std::min(lo.x, p.x), std::min(lo.y, p.y), std::min(lo.z, p.z)};
+      hi = {std::max(hi.x, p.x), std::max(hi.y, p.y), std::max(hi.z, p.z)};
+    }
+  if (!(lo.x <= hi.x)) return {{0, 0, 0}, {1, 1, 1}};
+  const double pad = margin * std::sqrt((hi.x - lo.x) * (hi.x - lo.x) + (hi.y - lo.y) * (hi.y - lo.y) +
+                                        (hi.z - lo.z) * (hi.z - lo.z));
+  return {{lo.x - pad, lo.y - pad, lo.z - pad}, {hi.x + pad, hi.y + pad, hi.z + pad}};
+}
+
 EcsRun ecs_run(const std::vector<NamedMesh>& objects, const EcsBox& box, Progress& progress) {
   EcsRun run;
   std::vector<const SurfaceMesh*> ms;

@@ -27,6 +27,14 @@ struct EcsRun {
   bool ok() const;                    ///< all certified and the volumes tile the box within 0.1 %
 };
 
+/// "X0,Y0,Z0,X1,Y1,Z1" (mesh units) into a box; throws InvalidInput saying what is wrong.
+EcsBox parse_ecs_box(const std::string& text);
+/// The box as parse_ecs_box reads it (shortest round-trip numbers).
+std::string ecs_box_text(const EcsBox& box);
+/// A box around all the objects, `margin` (a fraction of the bounding box's diagonal) larger on
+/// every side: the default the app offers (the ECS then surrounds every object, none is cut).
+EcsBox box_around(const std::vector<NamedMesh>& objects, double margin);
+
 /// Builds the ECS and certifies it and the clipped objects.
 EcsRun ecs_run(const std::vector<NamedMesh>& objects, const EcsBox& box, Progress& progress);
 

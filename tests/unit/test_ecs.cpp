@@ -5,6 +5,7 @@
 // the objects with their regions and markers, and input it would reject is explained first.
 #include <gtest/gtest.h>
 
+#include <cmath>
 #include <filesystem>
 #include <set>
 
@@ -73,6 +74,37 @@ TEST(Ecs, BadBoxAndFlatContactAreExplained) {
   } catch (const InvalidInput& e) {
     EXPECT_NE(std::string(e.what()).find("move the box"), std::string::npos) << e.what();
   }
+}
+
+TEST(Ecs, BoxTextReadsBackAndBadTextIsExplained) {
+  const EcsBox box{{0.1, -2, 1e-7}, {1.0 / 3, 5, 2.5}};
+  const EcsBox back = ops::parse_ecs_box(ops::ecs_box_text(box));
+  EXPECT_EQ(back.lo.x, box.lo.x);
+  EXPECT_EQ(back.lo.z, box.lo.z);
+  EXPECT_EQ(back.hi.x, box.hi.x);
+  EXPECT_EQ(ops::parse_ecs_box(" 1, 2,3,4,5 ,6").hi.z, 6);
+  for (const char* bad : {"1,2,3,4,5", "1,2,3,4,5,6,7", "1,2,x,4,5,6", "1,2,3,4,5,6cm", ""}) {
+    try {
+      ops::parse_ecs_box(bad);
+      ADD_FAILURE() << "'" << bad << "' accepted";
+    } catch (const InvalidInput& e) {
+      EXPECT_NE(std::string(e.what()).find("six numbers"), std::string::npos) << e.what();
+    }
+  }
+}
+
+TEST(Ecs, BoxAroundHoldsEveryObjectWithItsMargin) {
+  const auto objects = three_boxes();
+  const EcsBox box = ops::box_around(objects, 0.02);
+  const double diagonal = std::sqrt(3 * 6.0 * 6.0);  // (1,1,1)..(7,7,7)
+  EXPECT_NEAR(box.lo.x, 1 - 0.02 * diagonal, 1e-12);
+  EXPECT_NEAR(box.hi.z, 7 + 0.02 * diagonal, 1e-12);
+  // Nothing touches a face, so the space is built with no object cut.
+  NullProgress p;
+  const ops::EcsRun run = ops::ecs_run(objects, box, p);
+  EXPECT_TRUE(run.ok());
+  EXPECT_EQ(run.result.clipped.size(), 3u);
+  EXPECT_TRUE(run.result.outside.empty());
 }
 
 TEST(Ecs, PointInsideThinObject) {
