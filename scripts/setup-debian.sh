@@ -7,7 +7,7 @@ PACKAGES="build-essential cmake ninja-build ccache pkg-config git
   libcgal-dev libgmp-dev libmpfr-dev libboost-dev libeigen3-dev
   libvtk9-dev libvtk9-qt-dev
   libhdf5-dev libtiff-dev zlib1g-dev
-  libpugixml-dev nlohmann-json3-dev libcli11-dev libpolyclipping-dev
+  libpugixml-dev nlohmann-json3-dev libcli11-dev libpolyclipping-dev liblbfgs-dev
   libgtest-dev libgmock-dev
   tetgen
   xvfb xauth libgl1-mesa-dri

@@ -51,13 +51,18 @@ add_library(um_algo STATIC
   algo/mesh_repair.cpp
   algo/mesh_improve.cpp
   algo/ecs.cpp
+  algo/curvature.cpp
+  algo/cvt.cpp
+  algo/remesh.cpp
 )
 # Clipper (libpolyclipping-dev): integer polygon Booleans and offsets for the 2-D curation.
 find_library(POLYCLIPPING_LIBRARY polyclipping REQUIRED)
 # Eigen (libeigen3-dev): the sparse solver of CGAL's mean curvature flow skeletonization.
 find_package(Eigen3 3.3 REQUIRED NO_MODULE)
 include(CGAL_Eigen3_support)
-target_link_libraries(um_algo PUBLIC um_core PRIVATE CGAL::CGAL CGAL::Eigen3_support ${POLYCLIPPING_LIBRARY})
+# liblbfgs (liblbfgs-dev): L-BFGS on the CVT energy, the optimiser of Liu et al. 2009.
+find_library(LBFGS_LIBRARY lbfgs REQUIRED)
+target_link_libraries(um_algo PUBLIC um_core PRIVATE CGAL::CGAL CGAL::Eigen3_support ${POLYCLIPPING_LIBRARY} ${LBFGS_LIBRARY})
 
 # um_ops: operations described once for the CLI and the GUI.
 add_library(um_ops STATIC

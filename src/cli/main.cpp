@@ -366,6 +366,29 @@ int main(int argc, char** argv) {
   improve_cmd->add_option("--objects", imp_objects, "Only objects whose name matches this regular expression");
   add_input_options(improve_cmd, common);
 
+  // remesh
+  std::string rem_in, rem_out, rem_objects, rem_method = "uniform";
+  RemeshOptions rem;
+  double rem_delta = -1;
+  auto* remesh_cmd = app.add_subcommand(
+      "remesh", "Remesh to about N vertices (issue 8): centroidal Voronoi tessellation restricted to the surface (exact "
+                "per triangle, Lloyd then L-BFGS) with density 1 (uniform), 1/lfs^2 (lfs) or sqrt(curvature) "
+                "(curvature, no segmentation yet), or CGAL's isotropic remeshing; prints Table 3.1's columns per object "
+                "(errors, H_mean, H_RMS, Q, angles) and writes OUT and OUT's stem + .remesh.json");
+  remesh_cmd->add_option("MESH", rem_in, "A closed mesh file (several objects as OBJ groups) or a series (reconstructed first)")
+      ->required();
+  remesh_cmd->add_option("-o,--output", rem_out, "Output mesh (.obj for several objects, or .off .ply .stl)")->required();
+  remesh_cmd->add_option("--samples", rem.samples, "Vertices wanted (shared out over the objects by area)")
+      ->capture_default_str()->check(CLI::Range(4, 100000000));
+  remesh_cmd->add_option("--method", rem_method, "uniform, lfs, curvature or isotropic")->capture_default_str();
+  remesh_cmd->add_option("--seed", rem.seed, "Seed of the initial sampling (the same seed gives the same mesh)")
+      ->capture_default_str();
+  remesh_cmd->add_option("--lloyd", rem.lloyd_iterations, "Lloyd iterations first")->capture_default_str();
+  remesh_cmd->add_option("--lbfgs", rem.lbfgs_iterations, "L-BFGS iterations then (0: Lloyd only)")->capture_default_str();
+  remesh_cmd->add_option("--delta", rem_delta, "Certify the remeshed objects as a forest with this gap (mesh units)");
+  remesh_cmd->add_option("--objects", rem_objects, "Only objects whose name matches this regular expression");
+  add_input_options(remesh_cmd, common);
+
   // ecs
   std::string ecs_in, ecs_out, ecs_box_text, ecs_objects;
   auto* ecs_cmd = app.add_subcommand(
@@ -584,6 +607,22 @@ int main(int argc, char** argv) {
       const fs::path report = ops::report_path_for(imp_out, "improve");
       io::write_file(report, ops::improve_json(run, command_line(argc, argv)));
       std::cout << ops::improve_summary(run) << "wrote " << imp_out << "; report in " << report.string() << "\n";
+      return run.ok() ? 0 : 1;
+    });
+  }
+  if (*remesh_cmd) {
+    return guarded([&]() -> int {
+      double scale = 0;
+      rem.method = parse_remesh_method(rem_method);
+      const std::vector<NamedMesh> meshes =
+          read_mesh_input(rem_in, rem_objects, 0, common, progress, scale, true, rem_delta > 0 ? rem_delta : 0);
+      if (meshes.empty()) throw InvalidInput(rem_in, 0, "no object to remesh", "check --objects");
+      ops::RemeshRun run;
+      const std::vector<NamedMesh> out = ops::remesh_run(meshes, rem, rem_delta, run, progress);
+      ops::write_mesh_file(out, rem_out);
+      const fs::path report = ops::report_path_for(rem_out, "remesh");
+      io::write_file(report, ops::remesh_json(run, command_line(argc, argv)));
+      std::cout << ops::remesh_summary(run) << "wrote " << rem_out << "; report in " << report.string() << "\n";
       return run.ok() ? 0 : 1;
     });
   }

@@ -296,4 +296,149 @@ std::string quality_table_text(const std::vector<NamedMesh>& meshes) {
   return s.str();
 }
 
+bool RemeshRun::ok() const {
+  for (const RemeshedObject& o : objects)
+    if (!o.certificate.ok() || o.result.quality.errors > 0) return false;
+  return !forest_checked || forest.ok();
+}
+
+std::vector<NamedMesh> remesh_run(const std::vector<NamedMesh>& meshes, const RemeshOptions& options, double delta,
+                                  RemeshRun& run, Progress& progress) {
+  const auto t0 = std::chrono::steady_clock::now();
+  run = RemeshRun{};
+  run.options = options;
+  run.delta = delta;
+  std::vector<double> area(meshes.size());
+  double total = 0;
+  for (std::size_t i = 0; i < meshes.size(); ++i) total += area[i] = meshes[i].mesh.area();
+  std::vector<NamedMesh> out;
+  progress.set_total_weight(static_cast<double>(meshes.size()) + 1);
+  for (std::size_t i = 0; i < meshes.size(); ++i) {
+    progress.begin_stage("remeshing " + meshes[i].name, 1);
+    RemeshedObject o;
+    o.name = meshes[i].name;
+    o.samples = meshes.size() == 1 ? options.samples
+                                   : std::max<std::size_t>(8, static_cast<std::size_t>(std::llround(
+                                                                  static_cast<double>(options.samples) * area[i] / total)));
+    RemeshOptions mine = options;
+    mine.samples = o.samples;
+    Progress inner;
+    inner.follow_cancellation_of(&progress);
+    try {
+      o.result = remesh(meshes[i].mesh, mine, inner);
+    } catch (const InvalidInput& e) {
+      throw InvalidInput("", 0, "object '" + meshes[i].name + "': " + e.what());
+    }
+    o.input_quality = measure_quality(meshes[i].mesh);
+    o.certificate = certify_mesh(o.result.mesh, inner);
+    out.push_back({o.name, o.result.mesh});
+    run.objects.push_back(std::move(o));
+  }
+  progress.begin_stage("forest certificate", 1);
+  if (delta >= 0 && out.size() > 1) {
+    std::vector<const SurfaceMesh*> ms;
+    for (const NamedMesh& m : out) ms.push_back(&m.mesh);
+    Progress inner;
+    inner.follow_cancellation_of(&progress);
+    run.forest = certify_forest(ms, delta, inner);
+    run.forest_checked = true;
+  }
+  run.wall_seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
+  return out;
+}
+
+std::string remesh_json(const RemeshRun& run, const std::string& command) {
+  nlohmann::ordered_json root;
+  root["command"] = command;
+  root["method"] = remesh_method_name(run.options.method);
+  root["samples"] = run.options.samples;
+  root["seed"] = run.options.seed;
+  root["lloyd_iterations"] = run.options.lloyd_iterations;
+  root["lbfgs_iterations"] = run.options.lbfgs_iterations;
+  root["ok"] = run.ok();
+  root["wall_seconds"] = run.wall_seconds;
+  nlohmann::ordered_json arr = nlohmann::ordered_json::array();
+  for (const RemeshedObject& o : run.objects) {
+    const RemeshResult& r = o.result;
+    const RemeshQuality& q = r.quality;
+    nlohmann::ordered_json j;
+    j["object"] = o.name;
+    j["samples"] = o.samples;
+    j["vertices"] = q.vertices;
+    j["triangles"] = q.triangles;
+    j["errors"] = q.errors;
+    j["non_manifold_edges"] = q.nonmanifold_edges;
+    j["non_manifold_vertices"] = q.nonmanifold_vertices;
+    j["h_mean"] = q.h_mean;
+    j["h_rms"] = q.h_rms;
+    j["h_max"] = q.h_max;
+    j["distance_samples"] = q.distance_samples;
+    j["q_min"] = q.q_min;
+    j["q_mean"] = q.q_mean;
+    j["min_angle_deg"] = q.min_angle_deg;
+    j["mean_min_angle_deg"] = q.mean_min_angle_deg;
+    j["input"] = {{"triangles", o.input_quality.triangles},
+                  {"q_min", o.input_quality.q_min},
+                  {"q_mean", o.input_quality.q_mean},
+                  {"min_angle_deg", o.input_quality.min_angle_deg},
+                  {"mean_min_angle_deg", o.input_quality.mean_min_angle_deg}};
+    if (run.options.method != RemeshMethod::isotropic) {
+      j["cvt"] = {{"energy_initial", r.cvt.energy_initial},
+                  {"energy_final", r.cvt.energy_final},
+                  {"lloyd_iterations", r.cvt.lloyd_done},
+                  {"lbfgs_iterations", r.cvt.lbfgs_done},
+                  {"evaluations", r.cvt.evaluations},
+                  {"cells_not_disks", r.cvt.topology.cells_not_disks.size()},
+                  {"empty_cells", r.cvt.topology.empty_cells},
+                  {"repeated_triangles", r.cvt.topology.repeated_triangles}};
+    } else {
+      j["edge_length"] = r.edge_length;
+    }
+    j["seconds"] = {{"density", r.density_seconds}, {"remesh", r.remesh_seconds}, {"measure", r.measure_seconds}};
+    j["certificate"] = certificate_json(o.certificate);
+    arr.push_back(std::move(j));
+  }
+  root["objects"] = std::move(arr);
+  if (run.forest_checked) {
+    std::vector<std::string> names;
+    for (const RemeshedObject& o : run.objects) names.push_back(o.name);
+    root["forest"] = nlohmann::ordered_json::parse(forest_json(run.forest, names));
+  }
+  return root.dump(2, ' ', false, nlohmann::ordered_json::error_handler_t::replace);
+}
+
+std::string remesh_summary(const RemeshRun& run) {
+  std::ostringstream s;
+  char line[512];
+  std::snprintf(line, sizeof line, "%-20s %-9s %7s %7s %6s %8s %8s %6s %6s %6s %6s %5s %7s\n", "object", "method", "samples",
+                "tris", "errors", "Hmean*1e3", "Hrms*1e3", "Qmin", "Qave", "θmin", "θminav", "!disk", "seconds");
+  s << line;
+  for (const RemeshedObject& o : run.objects) {
+    const RemeshQuality& q = o.result.quality;
+    std::string name = o.name.size() > 20 ? o.name.substr(0, 17) + "..." : o.name;
+    std::snprintf(line, sizeof line, "%-20s %-9s %7zu %7zu %6zu %8.3f %8.3f %6.3f %6.3f %6.1f %6.1f %5zu %7.2f\n", name.c_str(),
+                  remesh_method_name(run.options.method), o.samples, q.triangles, q.errors, 1e3 * q.h_mean, 1e3 * q.h_rms,
+                  q.q_min, q.q_mean, q.min_angle_deg, q.mean_min_angle_deg, o.result.cvt.topology.cells_not_disks.size(),
+                  o.result.density_seconds + o.result.remesh_seconds);
+    s << line;
+    if (!o.certificate.ok())
+      s << "  FAIL " << o.name << ": " << (o.certificate.problems.empty() ? "not certified" : o.certificate.problems.front())
+        << "\n";
+  }
+  if (run.forest_checked) {
+    s << "forest (delta " << run.delta << "): " << (run.forest.ok() ? "PASS" : "FAIL");
+    if (!run.forest.ok()) {
+      s << "; " << run.forest.failing.size() << " pair(s) too close or intersecting:";
+      std::size_t shown = 0;
+      for (const ForestPair& p : run.forest.failing) {
+        if (++shown > 10) break;
+        s << " " << run.objects[p.a].name << "/" << run.objects[p.b].name;
+      }
+      s << " (remeshing does not keep the gap yet: use improve --delta for forests)";
+    }
+    s << "\n";
+  }
+  return s.str();
+}
+
 }  // namespace um::ops

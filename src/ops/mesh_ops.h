@@ -10,6 +10,7 @@
 #include "algo/mesh_improve.h"
 #include "algo/mesh_quality.h"
 #include "algo/mesh_repair.h"
+#include "algo/remesh.h"
 #include "model/series.h"
 #include "core/progress.h"
 #include "io/mesh_io.h"
@@ -70,5 +71,33 @@ std::string improve_summary(const ImproveRun& run);
 /// with one row per object.
 std::string quality_table_json(const std::vector<NamedMesh>& meshes);
 std::string quality_table_text(const std::vector<NamedMesh>& meshes);
+
+struct RemeshedObject {
+  std::string name;
+  std::size_t samples = 0;          ///< asked for this object
+  RemeshResult result;              ///< its mesh, quality (Table 3.1) and CVT figures
+  MeshQuality input_quality;
+  MeshCertificate certificate;      ///< of the result
+};
+
+struct RemeshRun {
+  std::vector<RemeshedObject> objects;  ///< in input order
+  RemeshOptions options;
+  bool forest_checked = false;          ///< delta >= 0 and more than one object
+  ForestCertificate forest;             ///< of the results, with `delta`
+  double delta = -1;
+  double wall_seconds = 0;
+  /// Every object certified and without topological errors (and the forest, when checked).
+  bool ok() const;
+};
+
+/// Remeshes every mesh with `options` (its `samples` shared out over the objects by area, at
+/// least 8 each); certifies each result and, with delta >= 0 and several objects, the forest
+/// (objects whose new surfaces come closer than delta are listed, not rolled back).
+std::vector<NamedMesh> remesh_run(const std::vector<NamedMesh>& meshes, const RemeshOptions& options, double delta,
+                                  RemeshRun& run, Progress& progress);
+std::string remesh_json(const RemeshRun& run, const std::string& command);
+/// Table 3.1's rows, one per object, and what failed.
+std::string remesh_summary(const RemeshRun& run);
 
 }  // namespace um::ops

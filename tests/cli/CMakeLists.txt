@@ -286,6 +286,14 @@ if(SYSTEM_SH)
   set_tests_properties(cli.improve_forest_sample PROPERTIES LABELS cli SKIP_RETURN_CODE 77 TIMEOUT 300)
 endif()
 
+# Remeshing (issue 8) on the phantom's dendrite.
+if(SYSTEM_SH)
+  add_test(NAME cli.remesh_sample
+           COMMAND ${SYSTEM_SH} ${CMAKE_CURRENT_SOURCE_DIR}/remesh_and_verify.sh ${CLI}
+                   ${PROJECT_SOURCE_DIR}/sample_data/phantom/phantom.ser ${CMAKE_CURRENT_BINARY_DIR}/remesh_out)
+  set_tests_properties(cli.remesh_sample PROPERTIES LABELS cli TIMEOUT 300 PASS_REGULAR_EXPRESSION "remesh passed")
+endif()
+
 # The simulation chain of issue 7 on the bundled phantom: forest -> improve -> ECS -> tetgen.
 if(SYSTEM_SH)
   add_test(NAME cli.simulation_chain_sample

@@ -1,0 +1,82 @@
+#pragma once
+// Centroidal Voronoi tessellation on a triangle surface (issue 8, dissertation §3.3): the
+// restricted Voronoi diagram (RVD) of seeds on the surface, computed exactly per triangle as in
+// Yan et al. 2009 (each triangle clipped by the bisector planes of the seeds whose cells meet
+// it), the CVT energy of eq. 3.4 with a density linear over each triangle, its gradient, its
+// minimisation by Lloyd iterations then L-BFGS (liblbfgs, Liu et al. 2009), and the restricted
+// Delaunay triangulation (RDT, the dual of the RVD) as the output surface.
+//
+// Topology: the RDT is homeomorphic to the surface when every restricted Voronoi cell is a
+// topological disk (the topological ball property, Theorem 6). The RVD reports the cells that
+// are not (several pieces, or a piece with a hole), and the output's faces with non-manifold
+// edges or vertices are counted by the caller (algo/remesh.h).
+//
+// Units: positions in mesh units; the density is relative (any positive scale). Determinism:
+// for a given mesh, density, options and seed the result is the same on any number of threads
+// (sums are made per fixed chunk of triangles and added in chunk order).
+#include <array>
+#include <cstdint>
+#include <vector>
+
+#include "core/progress.h"
+#include "model/surface_mesh.h"
+
+namespace um {
+
+struct CvtOptions {
+  std::size_t samples = 1000;        ///< seeds: vertices of the output
+  int lloyd_iterations = 5;          ///< first, to get close
+  int lbfgs_iterations = 30;         ///< then L-BFGS (0: Lloyd only)
+  int lbfgs_memory = 7;              ///< Hessian updates kept (m of Liu et al.)
+  std::uint64_t seed = 1;            ///< of the initial sampling
+  bool project_seeds = true;         ///< output vertices moved onto the input surface
+  std::size_t threads = 0;           ///< 0: one per core
+};
+
+/// Sums over the restricted Voronoi cells.
+struct RvdSums {
+  std::vector<double> mass;    ///< ∫_{R_i} ρ dσ per seed
+  std::vector<Vec3> moment;    ///< ∫_{R_i} ρ x dσ per seed
+  double energy = 0;           ///< eq. 3.4: Σ_i ∫_{R_i} ρ |x - z_i|² dσ
+  /// dF/dz_i = 2 (mass_i z_i - moment_i).
+  Vec3 gradient(std::size_t i, const Vec3& z) const {
+    return 2.0 * (mass[i] * z - moment[i]);
+  }
+};
+
+/// The combinatorics of the RVD: its dual triangles and the cells that break the topological
+/// ball property.
+struct RvdTopology {
+  /// One triangle per RVD vertex where three cells meet inside a triangle of the surface,
+  /// oriented like the surface; a triple met more than once is kept once and counted.
+  std::vector<std::array<std::uint32_t, 3>> triangles;
+  std::size_t repeated_triangles = 0;
+  std::vector<std::uint32_t> cells_not_disks;   ///< seeds whose cell has several pieces or a hole
+  std::size_t empty_cells = 0;                  ///< seeds whose cell misses the surface
+};
+
+/// The RVD of `seeds` on `mesh` (closed, manifold, certified) with `density` per mesh vertex
+/// (> 0, interpolated linearly over each triangle). With `topology`, also its combinatorics.
+/// Throws InvalidInput when the mesh has a boundary or non-manifold edge.
+RvdSums restricted_voronoi(const SurfaceMesh& mesh, const std::vector<double>& density, const std::vector<Vec3>& seeds,
+                           RvdTopology* topology, std::size_t threads = 0);
+
+/// `n` points on the surface drawn with probability proportional to the density times the
+/// area (deterministic for `seed`).
+std::vector<Vec3> sample_surface(const SurfaceMesh& mesh, const std::vector<double>& density, std::size_t n,
+                                 std::uint64_t seed);
+
+struct CvtResult {
+  SurfaceMesh mesh;                ///< the RDT over the seeds that have a cell
+  std::vector<Vec3> seeds;         ///< optimised (before projection)
+  double energy_initial = 0, energy_final = 0;
+  int lloyd_done = 0, lbfgs_done = 0, evaluations = 0;
+  RvdTopology topology;            ///< of the final RVD (its triangles are `mesh`'s, renumbered)
+};
+
+/// Samples, optimises and triangulates. Throws InvalidInput (mesh not closed and manifold,
+/// density not positive, fewer than 4 samples), Cancelled.
+CvtResult centroidal_voronoi_remesh(const SurfaceMesh& mesh, const std::vector<double>& density, const CvtOptions& options,
+                                    Progress& progress);
+
+}  // namespace um

@@ -1,0 +1,49 @@
+#pragma once
+// Internal to um_algo (.cpp files only; it brings CGAL in): an AABB tree over the triangles of
+// one SurfaceMesh, for closest points and distances (EPICK: exact predicates, double
+// constructions). The tree keeps its own copy of the triangles.
+#include <CGAL/AABB_traits.h>
+#include <CGAL/AABB_tree.h>
+#include <CGAL/AABB_triangle_primitive.h>
+#include <CGAL/Exact_predicates_inexact_constructions_kernel.h>
+
+#include <cmath>
+#include <vector>
+
+#include "model/surface_mesh.h"
+
+namespace um::detail {
+
+class TriangleTree {
+ public:
+  /// Precondition: the mesh has at least one triangle.
+  explicit TriangleTree(const SurfaceMesh& mesh) {
+    const auto& p = mesh.positions();
+    triangles_.reserve(mesh.num_triangles());
+    for (const auto& t : mesh.triangles())
+      triangles_.emplace_back(point(p[t[0]]), point(p[t[1]]), point(p[t[2]]));
+    tree_.insert(triangles_.cbegin(), triangles_.cend());
+    tree_.build();
+    tree_.accelerate_distance_queries();
+  }
+  TriangleTree(const TriangleTree&) = delete;
+  TriangleTree& operator=(const TriangleTree&) = delete;
+
+  Vec3 closest_point(const Vec3& q) const {
+    const Point c = tree_.closest_point(point(q));
+    return {c.x(), c.y(), c.z()};
+  }
+  double distance(const Vec3& q) const { return std::sqrt(tree_.squared_distance(point(q))); }
+
+ private:
+  using K = CGAL::Exact_predicates_inexact_constructions_kernel;
+  using Point = K::Point_3;
+  using Triangle = K::Triangle_3;
+  using Primitive = CGAL::AABB_triangle_primitive<K, std::vector<Triangle>::const_iterator>;
+  using Tree = CGAL::AABB_tree<CGAL::AABB_traits<K, Primitive>>;
+  static Point point(const Vec3& v) { return Point(v.x, v.y, v.z); }
+  std::vector<Triangle> triangles_;
+  Tree tree_;
+};
+
+}  // namespace um::detail

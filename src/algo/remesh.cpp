@@ -1,0 +1,233 @@
+#include "algo/remesh.h"
+
+#include <CGAL/Polygon_mesh_processing/remesh.h>
+
+#include <algorithm>
+#include <chrono>
+#include <cmath>
+#include <map>
+#include <numeric>
+
+#include "algo/curvature.h"
+#include "algo/detail/cgal_surface_mesh.h"
+#include "algo/detail/triangle_tree.h"
+#include "algo/detail/union_find.h"
+#include "algo/mesh_quality.h"
+#include "core/errors.h"
+#include "core/parallel.h"
+
+namespace um {
+
+namespace PMP = CGAL::Polygon_mesh_processing;
+using detail::CgalPoint;
+using detail::CgalSurfaceMesh;
+
+RemeshMethod parse_remesh_method(const std::string& name) {
+  if (name == "uniform") return RemeshMethod::uniform;
+  if (name == "lfs") return RemeshMethod::lfs;
+  if (name == "curvature") return RemeshMethod::curvature;
+  if (name == "isotropic") return RemeshMethod::isotropic;
+  if (name == "kcvt")
+    throw InvalidInput("", 0, "--method kcvt (segmentation, CVT per region, stitching) is not built yet",
+                       "use curvature (the same density over the whole surface), uniform, lfs or isotropic");
+  throw InvalidInput("", 0, "unknown remeshing method '" + name + "'", "use uniform, lfs, curvature or isotropic");
+}
+
+const char* remesh_method_name(RemeshMethod m) {
+  switch (m) {
+    case RemeshMethod::uniform: return "uniform";
+    case RemeshMethod::lfs: return "lfs";
+    case RemeshMethod::curvature: return "curvature";
+    case RemeshMethod::isotropic: return "isotropic";
+  }
+  return "?";
+}
+
+namespace {
+
+double seconds_since(std::chrono::steady_clock::time_point t0) {
+  return std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
+}
+
+/// Area of each vertex's share of its triangles (a third of each).
+std::vector<double> vertex_areas(const SurfaceMesh& mesh) {
+  std::vector<double> area(mesh.num_vertices(), 0);
+  const auto& pos = mesh.positions();
+  for (const auto& t : mesh.triangles()) {
+    const double a = 0.5 * norm(cross(pos[t[1]] - pos[t[0]], pos[t[2]] - pos[t[0]])) / 3;
+    for (int k = 0; k < 3; ++k) area[t[k]] += a;
+  }
+  return area;
+}
+
+/// Marks the faces with a non-manifold edge or vertex; counts both.
+void count_errors(const SurfaceMesh& mesh, RemeshQuality& q) {
+  const auto& tris = mesh.triangles();
+  std::vector<char> bad(tris.size(), 0);
+  // Undirected edge -> (face, +1 when the face runs a -> b with a < b, else -1).
+  std::map<std::pair<std::uint32_t, std::uint32_t>, std::vector<std::pair<std::uint32_t, int>>> edges;
+  for (std::uint32_t f = 0; f < tris.size(); ++f)
+    for (int k = 0; k < 3; ++k) {
+      const std::uint32_t a = tris[f][k], b = tris[f][(k + 1) % 3];
+      edges[{std::min(a, b), std::max(a, b)}].push_back({f, a < b ? 1 : -1});
+    }
+  for (const auto& [e, faces] : edges) {
+    const bool ok = faces.size() == 2 && faces[0].second != faces[1].second;
+    if (ok) continue;
+    ++q.nonmanifold_edges;
+    for (const auto& [f, dir] : faces) bad[f] = 1;
+  }
+  // A vertex is manifold when its faces form one fan through the edges around it.
+  std::vector<std::vector<std::uint32_t>> faces_of(mesh.num_vertices());
+  for (std::uint32_t f = 0; f < tris.size(); ++f)
+    for (std::uint32_t v : tris[f]) faces_of[v].push_back(f);
+  for (std::uint32_t v = 0; v < faces_of.size(); ++v) {
+    const auto& fs = faces_of[v];
+    if (fs.size() < 2) {
+      if (fs.size() == 1) {
+        ++q.nonmanifold_vertices;
+        bad[fs[0]] = 1;
+      }
+      continue;
+    }
+    detail::UnionFind uf(fs.size());
+    for (std::size_t a = 0; a < fs.size(); ++a)
+      for (std::size_t b = a + 1; b < fs.size(); ++b) {
+        int shared = 0;
+        for (std::uint32_t x : tris[fs[a]])
+          for (std::uint32_t y : tris[fs[b]])
+            if (x == y && x != v) ++shared;
+        if (shared > 0) uf.unite(a, b);
+      }
+    bool one = true;
+    for (std::size_t a = 1; a < fs.size(); ++a) one = one && uf.find(a) == uf.find(0);
+    if (one) continue;
+    ++q.nonmanifold_vertices;
+    for (std::uint32_t f : fs) bad[f] = 1;
+  }
+  q.errors = static_cast<std::size_t>(std::count(bad.begin(), bad.end(), 1));
+}
+
+}  // namespace
+
+RemeshQuality measure_remesh(const SurfaceMesh& input, const SurfaceMesh& output, std::size_t samples, std::uint64_t seed) {
+  RemeshQuality q;
+  q.vertices = output.num_vertices();
+  q.triangles = output.num_triangles();
+  count_errors(output, q);
+  const MeshQuality mq = measure_quality(output);
+  q.q_min = mq.q_min;
+  q.q_mean = mq.q_mean;
+  q.min_angle_deg = mq.min_angle_deg;
+  q.mean_min_angle_deg = mq.mean_min_angle_deg;
+  if (output.num_triangles() == 0) {
+    q.h_mean = q.h_rms = q.h_max = HUGE_VAL;
+    return q;
+  }
+  Box3 box;
+  for (const Vec3& p : input.positions()) box.extend(p);
+  const double diagonal = norm(box.hi - box.lo);
+  const detail::TriangleTree tree(output);
+  const std::vector<double> ones(input.num_vertices(), 1.0);
+  std::vector<Vec3> points = sample_surface(input, ones, std::max(samples, input.num_vertices()), seed);
+  points.insert(points.end(), input.positions().begin(), input.positions().end());
+  double sum = 0, sum2 = 0, worst = 0;
+  for (const Vec3& p : points) {
+    const double d = tree.distance(p);
+    sum += d;
+    sum2 += d * d;
+    worst = std::max(worst, d);
+  }
+  q.distance_samples = points.size();
+  q.h_mean = sum / points.size() / diagonal;
+  q.h_rms = std::sqrt(sum2 / points.size()) / diagonal;
+  q.h_max = worst / diagonal;
+  return q;
+}
+
+std::vector<double> remesh_density(const SurfaceMesh& mesh, RemeshMethod method, Progress& progress) {
+  std::vector<double> rho(mesh.num_vertices(), 1.0);
+  if (method == RemeshMethod::lfs) {
+    const std::vector<double> lfs = local_feature_size(mesh, progress);
+    // A pole on the surface (a sliver's circumcentre) would give an infinite density: the
+    // smallest lfs counted is a thousandth of the median.
+    std::vector<double> sorted = lfs;
+    std::nth_element(sorted.begin(), sorted.begin() + sorted.size() / 2, sorted.end());
+    const double floor = std::max(1e-300, 1e-3 * sorted[sorted.size() / 2]);
+    for (std::size_t v = 0; v < rho.size(); ++v) {
+      const double l = std::max(lfs[v], floor);
+      rho[v] = 1 / (l * l);
+    }
+  } else if (method == RemeshMethod::curvature) {
+    const std::vector<VertexCurvature> k = vertex_curvatures(mesh, progress);
+    const std::vector<double> area = vertex_areas(mesh);
+    double weighted = 0, total = 0;
+    for (std::size_t v = 0; v < rho.size(); ++v) {
+      rho[v] = std::sqrt(k[v].kappa());
+      weighted += rho[v] * area[v];
+      total += area[v];
+    }
+    const double floor = total > 0 && weighted > 0 ? 0.05 * weighted / total : 1.0;
+    for (double& r : rho) r = std::max(r, floor);
+  }
+  return rho;
+}
+
+RemeshResult remesh(const SurfaceMesh& mesh, const RemeshOptions& options, Progress& progress) {
+  RemeshResult out;
+  progress.set_total_weight(10);
+  auto t0 = std::chrono::steady_clock::now();
+  if (options.method == RemeshMethod::isotropic) {
+    progress.begin_stage("isotropic remeshing", 8);
+    double area = 0;
+    for (double a : vertex_areas(mesh)) area += a;
+    // F ≈ 2V on a closed surface and an equilateral triangle of side L has area √3/4 L².
+    double length = std::sqrt(2 * area / (std::sqrt(3.0) * static_cast<double>(std::max<std::size_t>(options.samples, 4))));
+    CgalSurfaceMesh result;
+    for (int pass = 0; pass < 2; ++pass) {
+      progress.throw_if_cancelled();
+      CgalSurfaceMesh m;
+      try {
+        m = detail::to_cgal(mesh);
+      } catch (const std::invalid_argument&) {
+        throw InvalidInput("", 0, "the surface is not manifold", "repair it first (ultramesh-cli repair)");
+      }
+      PMP::isotropic_remeshing(faces(m), length, m, CGAL::parameters::number_of_iterations(options.isotropic_iterations));
+      m.collect_garbage();
+      result = std::move(m);
+      out.edge_length = length;
+      // One correction: the vertex count goes with 1 / L².
+      const double ratio = static_cast<double>(result.number_of_vertices()) / static_cast<double>(options.samples);
+      if (std::abs(ratio - 1) < 0.05) break;
+      length *= std::sqrt(ratio);
+      progress.advance(0.5);
+    }
+    out.mesh = detail::from_cgal(result);
+    out.remesh_seconds = seconds_since(t0);
+  } else {
+    progress.begin_stage("density", 1);
+    const std::vector<double> rho = remesh_density(mesh, options.method, progress);
+    out.density_seconds = seconds_since(t0);
+    t0 = std::chrono::steady_clock::now();
+    progress.begin_stage("centroidal Voronoi tessellation", 7);
+    CvtOptions cvt;
+    cvt.samples = options.samples;
+    cvt.seed = options.seed;
+    cvt.lloyd_iterations = options.lloyd_iterations;
+    cvt.lbfgs_iterations = options.lbfgs_iterations;
+    cvt.threads = options.threads;
+    Progress inner;
+    inner.follow_cancellation_of(&progress);
+    out.cvt = centroidal_voronoi_remesh(mesh, rho, cvt, inner);
+    out.mesh = std::move(out.cvt.mesh);
+    out.cvt.mesh = SurfaceMesh();
+    out.remesh_seconds = seconds_since(t0);
+  }
+  progress.begin_stage("measuring", 1);
+  t0 = std::chrono::steady_clock::now();
+  out.quality = measure_remesh(mesh, out.mesh);
+  out.measure_seconds = seconds_since(t0);
+  return out;
+}
+
+}  // namespace um

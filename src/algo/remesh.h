@@ -1,0 +1,75 @@
+#pragma once
+// Surface remeshing to a given vertex count (issue 8, dissertation chapter 3) and the quality
+// table of Table 3.1 for any input/output pair.
+//
+// Methods:
+//   uniform     CVT with ρ = 1 (algo/cvt.h)
+//   lfs         CVT with ρ = 1 / lfs² (lfs from the Voronoi poles, algo/curvature.h)
+//   curvature   CVT with ρ = √κ over the whole surface, without the segmentation of §3.4
+//               (κ from jet fitting; floored at 5 % of its area-weighted mean so flat parts
+//               keep some seeds)
+//   isotropic   CGAL's isotropic remeshing with the edge length that gives about `samples`
+//               vertices (the alternative a user would pick)
+// κCVT proper (segmentation, CVT per region, stitching) is not built yet.
+#include <string>
+#include <vector>
+
+#include "algo/cvt.h"
+#include "core/progress.h"
+#include "model/surface_mesh.h"
+
+namespace um {
+
+enum class RemeshMethod { uniform, lfs, curvature, isotropic };
+
+/// "uniform", "lfs", "curvature", "isotropic"; throws InvalidInput for anything else (and
+/// says that "kcvt" is not built yet).
+RemeshMethod parse_remesh_method(const std::string& name);
+const char* remesh_method_name(RemeshMethod m);
+
+struct RemeshOptions {
+  RemeshMethod method = RemeshMethod::uniform;
+  std::size_t samples = 1000;       ///< vertices wanted
+  std::uint64_t seed = 1;
+  int lloyd_iterations = 5;
+  int lbfgs_iterations = 30;
+  int isotropic_iterations = 5;
+  std::size_t threads = 0;
+};
+
+/// Table 3.1's columns, plus the counts behind them.
+struct RemeshQuality {
+  std::size_t vertices = 0, triangles = 0;
+  /// Faces with a non-manifold edge (not exactly two faces, or two faces that disagree on
+  /// its direction) or a non-manifold vertex (its faces are not one fan): Table 3.1's errors.
+  std::size_t errors = 0;
+  std::size_t nonmanifold_edges = 0, nonmanifold_vertices = 0;
+  /// One-way distance from the input to the output over the input's bounding-box diagonal:
+  /// mean and root mean square over `distance_samples` points spread over the input by area.
+  double h_mean = 0, h_rms = 0, h_max = 0;
+  std::size_t distance_samples = 0;
+  double q_min = 0, q_mean = 0;                 ///< eq. 3.7
+  double min_angle_deg = 0, mean_min_angle_deg = 0;
+};
+
+/// Measures `output` against `input`. `samples` points (at least the input's vertices) are
+/// drawn deterministically.
+RemeshQuality measure_remesh(const SurfaceMesh& input, const SurfaceMesh& output, std::size_t samples = 50000,
+                             std::uint64_t seed = 7);
+
+struct RemeshResult {
+  SurfaceMesh mesh;
+  RemeshQuality quality;
+  CvtResult cvt;                   ///< the CVT's figures (CVT methods only; its mesh moved to `mesh`)
+  double density_seconds = 0, remesh_seconds = 0, measure_seconds = 0;
+  double edge_length = 0;          ///< isotropic: the target edge length used
+};
+
+/// Remeshes a closed, manifold surface. Throws InvalidInput (not closed or not manifold:
+/// repair first), Cancelled.
+RemeshResult remesh(const SurfaceMesh& mesh, const RemeshOptions& options, Progress& progress);
+
+/// The density a CVT method uses, per vertex of `mesh` (the isotropic method has none).
+std::vector<double> remesh_density(const SurfaceMesh& mesh, RemeshMethod method, Progress& progress);
+
+}  // namespace um

@@ -1,0 +1,290 @@
+// CVT remeshing (issue 8): the restricted Voronoi diagram's sums are exact (mass = area,
+// moments and energy against closed forms), its gradient matches finite differences, the
+// restricted Delaunay triangulation of a well-sampled sphere is a closed manifold of good
+// triangles, a thin box under-sampled breaks the topological ball property and says so, the
+// curvature and local feature size of a sphere are 1/R and R, runs are deterministic on any
+// number of threads, and the shared watertight meshes remesh with every method.
+#include <gtest/gtest.h>
+
+#include <cmath>
+#include <map>
+
+#include "algo/curvature.h"
+#include "algo/cvt.h"
+#include "algo/remesh.h"
+#include "algo/verify.h"
+#include "core/errors.h"
+#include "implicit_mesh.h"
+#include "io/mesh_io.h"
+#include "test_support.h"
+
+using namespace um;
+
+namespace {
+
+/// An icosahedron subdivided `levels` times, its vertices on the sphere of radius r.
+SurfaceMesh icosphere(int levels, double r) {
+  const double t = (1 + std::sqrt(5.0)) / 2;
+  std::vector<Vec3> v{{-1, t, 0}, {1, t, 0}, {-1, -t, 0}, {1, -t, 0}, {0, -1, t}, {0, 1, t},
+                      {0, -1, -t}, {0, 1, -t}, {t, 0, -1}, {t, 0, 1}, {-t, 0, -1}, {-t, 0, 1}};
+  std::vector<std::array<std::uint32_t, 3>> f{{0, 11, 5}, {0, 5, 1}, {0, 1, 7}, {0, 7, 10}, {0, 10, 11},
+                                              {1, 5, 9}, {5, 11, 4}, {11, 10, 2}, {10, 7, 6}, {7, 1, 8},
+                                              {3, 9, 4}, {3, 4, 2}, {3, 2, 6}, {3, 6, 8}, {3, 8, 9},
+                                              {4, 9, 5}, {2, 4, 11}, {6, 2, 10}, {8, 6, 7}, {9, 8, 1}};
+  for (int l = 0; l < levels; ++l) {
+    std::map<std::pair<std::uint32_t, std::uint32_t>, std::uint32_t> mid;
+    auto middle = [&](std::uint32_t a, std::uint32_t b) {
+      const auto key = std::make_pair(std::min(a, b), std::max(a, b));
+      const auto it = mid.find(key);
+      if (it != mid.end()) return it->second;
+      v.push_back(0.5 * (v[a] + v[b]));
+      return mid[key] = static_cast<std::uint32_t>(v.size() - 1);
+    };
+    std::vector<std::array<std::uint32_t, 3>> g;
+    for (const auto& c : f) {
+      const std::uint32_t ab = middle(c[0], c[1]), bc = middle(c[1], c[2]), ca = middle(c[2], c[0]);
+      g.push_back({c[0], ab, ca});
+      g.push_back({c[1], bc, ab});
+      g.push_back({c[2], ca, bc});
+      g.push_back({ab, bc, ca});
+    }
+    f = std::move(g);
+  }
+  SurfaceMesh m;
+  for (const Vec3& p : v) m.add_vertex((r / norm(p)) * p);
+  for (const auto& c : f) m.add_triangle(c[0], c[1], c[2]);
+  return m;
+}
+
+/// A box split into a grid of (2n x 2n) triangles per face... as two triangles per face:
+/// box_mesh; refined by midpoint subdivision so that cells see many triangles.
+SurfaceMesh subdivided(SurfaceMesh m, int levels) {
+  for (int l = 0; l < levels; ++l) {
+    std::map<std::pair<std::uint32_t, std::uint32_t>, std::uint32_t> mid;
+    SurfaceMesh out;
+    for (const Vec3& p : m.positions()) out.add_vertex(p);
+    auto middle = [&](std::uint32_t a, std::uint32_t b) {
+      const auto key = std::make_pair(std::min(a, b), std::max(a, b));
+      const auto it = mid.find(key);
+      if (it != mid.end()) return it->second;
+      return mid[key] = out.add_vertex(0.5 * (m.positions()[a] + m.positions()[b]));
+    };
+    for (const auto& c : m.triangles()) {
+      const std::uint32_t ab = middle(c[0], c[1]), bc = middle(c[1], c[2]), ca = middle(c[2], c[0]);
+      out.add_triangle(c[0], ab, ca);
+      out.add_triangle(c[1], bc, ab);
+      out.add_triangle(c[2], ca, bc);
+      out.add_triangle(ab, bc, ca);
+    }
+    m = std::move(out);
+  }
+  return m;
+}
+
+std::vector<double> ones(const SurfaceMesh& m) { return std::vector<double>(m.num_vertices(), 1.0); }
+
+bool certified(const SurfaceMesh& m) {
+  NullProgress p;
+  return certify_mesh(m, p).ok();
+}
+
+}  // namespace
+
+TEST(Rvd, OneSeedIntegratesTheWholeSurfaceExactly) {
+  // The cube [-1, 1]^3 and one seed at its centre: mass 24, moment 0, and on each face
+  // ∫∫ (x² + y² + 1) = 20/3, so the energy is 40.
+  const SurfaceMesh cube = subdivided(test::box_mesh({-1, -1, -1}, {1, 1, 1}), 2);
+  const RvdSums one = restricted_voronoi(cube, ones(cube), {{0, 0, 0}}, nullptr);
+  EXPECT_NEAR(one.mass[0], 24, 1e-12);
+  EXPECT_NEAR(norm(one.moment[0]), 0, 1e-12);
+  EXPECT_NEAR(one.energy, 40, 1e-11);
+  // Two seeds on the z axis split it at z = 0 into halves of equal mass.
+  const RvdSums two = restricted_voronoi(cube, ones(cube), {{0, 0, -0.5}, {0, 0, 0.5}}, nullptr);
+  EXPECT_NEAR(two.mass[0], 12, 1e-12);
+  EXPECT_NEAR(two.mass[1], 12, 1e-12);
+  // The upper half: top face (area 4, z = 1) and four half side faces (area 2 each,
+  // mean z 0.5): ∫ z = 4 + 4 = 8.
+  EXPECT_NEAR(two.moment[1].z, 8, 1e-12);
+}
+
+TEST(Rvd, LinearDensityIsIntegratedExactly) {
+  // ρ = 2 + x on the cube (linear, so exact on every triangle): ∫ρ = 2·24 + ∫x = 48, and
+  // ∫ρ x = ∫ x² + 2∫x = 6 faces' ∫x²: two faces at x = ±1 (4 each) and four faces with
+  // ∫∫x² = 4/3 each: 8 + 16/3.
+  const SurfaceMesh cube = subdivided(test::box_mesh({-1, -1, -1}, {1, 1, 1}), 1);
+  std::vector<double> rho;
+  for (const Vec3& p : cube.positions()) rho.push_back(2 + p.x);
+  const RvdSums s = restricted_voronoi(cube, rho, {{0.1, -0.2, 0.05}}, nullptr);
+  EXPECT_NEAR(s.mass[0], 48, 1e-12);
+  EXPECT_NEAR(s.moment[0].x, 8 + 16.0 / 3, 1e-12);
+}
+
+TEST(Rvd, GradientMatchesFiniteDifferences) {
+  const SurfaceMesh sphere = icosphere(3, 1.0);
+  std::vector<double> rho;
+  for (const Vec3& p : sphere.positions()) rho.push_back(1.5 + p.z);  // not uniform
+  std::vector<Vec3> seeds = sample_surface(sphere, rho, 40, 3);
+  const RvdSums s = restricted_voronoi(sphere, rho, seeds, nullptr);
+  const double h = 1e-6;
+  for (std::size_t i : {0u, 7u, 23u}) {
+    const Vec3 g = s.gradient(i, seeds[i]);
+    for (int axis = 0; axis < 3; ++axis) {
+      std::vector<Vec3> plus = seeds, minus = seeds;
+      double* cp = axis == 0 ? &plus[i].x : axis == 1 ? &plus[i].y : &plus[i].z;
+      double* cm = axis == 0 ? &minus[i].x : axis == 1 ? &minus[i].y : &minus[i].z;
+      *cp += h;
+      *cm -= h;
+      const double fd = (restricted_voronoi(sphere, rho, plus, nullptr).energy -
+                         restricted_voronoi(sphere, rho, minus, nullptr).energy) / (2 * h);
+      const double analytic = axis == 0 ? g.x : axis == 1 ? g.y : g.z;
+      EXPECT_NEAR(fd, analytic, 1e-5 * (1 + std::abs(analytic))) << "seed " << i << " axis " << axis;
+    }
+  }
+}
+
+TEST(Rvd, SumsTileTheSurfaceAndCellsAreDisksWhenWellSampled) {
+  const SurfaceMesh sphere = icosphere(4, 2.0);
+  double area = 0;
+  for (const auto& t : sphere.triangles()) {
+    const auto& p = sphere.positions();
+    area += 0.5 * norm(cross(p[t[1]] - p[t[0]], p[t[2]] - p[t[0]]));
+  }
+  const std::vector<Vec3> seeds = sample_surface(sphere, ones(sphere), 300, 11);
+  RvdTopology topo;
+  const RvdSums s = restricted_voronoi(sphere, ones(sphere), seeds, &topo);
+  double mass = 0;
+  for (double m : s.mass) mass += m;
+  EXPECT_NEAR(mass, area, 1e-10 * area);
+  EXPECT_TRUE(topo.cells_not_disks.empty()) << topo.cells_not_disks.size() << " cells are not disks";
+  EXPECT_EQ(topo.repeated_triangles, 0u);
+  // Euler: a sphere's RDT over V seeds has 2V - 4 triangles.
+  EXPECT_EQ(topo.triangles.size(), 2 * (seeds.size() - topo.empty_cells) - 4);
+}
+
+TEST(Cvt, UniformSphereIsAClosedManifoldOfGoodTriangles) {
+  const SurfaceMesh sphere = icosphere(4, 1.0);
+  RemeshOptions o;
+  o.samples = 500;
+  NullProgress p;
+  const RemeshResult r = remesh(sphere, o, p);
+  EXPECT_EQ(r.quality.errors, 0u);
+  EXPECT_TRUE(r.cvt.topology.cells_not_disks.empty());
+  EXPECT_TRUE(certified(r.mesh));
+  EXPECT_EQ(r.mesh.num_vertices(), 500u);
+  EXPECT_LT(r.cvt.energy_final, r.cvt.energy_initial);
+  EXPECT_GT(r.quality.q_mean, 0.85);
+  EXPECT_GT(r.quality.min_angle_deg, 20);
+  EXPECT_LT(r.quality.h_mean, 2e-3);
+}
+
+TEST(Cvt, DeterministicOnAnyNumberOfThreads) {
+  const SurfaceMesh sphere = icosphere(3, 1.0);
+  RemeshOptions o;
+  o.samples = 200;
+  o.lbfgs_iterations = 10;
+  NullProgress p;
+  o.threads = 1;
+  const RemeshResult a = remesh(sphere, o, p);
+  o.threads = 2;
+  const RemeshResult b = remesh(sphere, o, p);
+  ASSERT_EQ(a.mesh.num_triangles(), b.mesh.num_triangles());
+  EXPECT_EQ(a.mesh.positions(), b.mesh.positions());
+  EXPECT_EQ(a.mesh.triangles(), b.mesh.triangles());
+  o.seed = 2;
+  const RemeshResult c = remesh(sphere, o, p);
+  EXPECT_NE(a.mesh.positions(), c.mesh.positions());
+}
+
+TEST(Cvt, UnderSampledThinBoxBreaksTheTopologicalBallPropertyAndSaysSo) {
+  // Fig. 3.2: two sheets 0.02 apart; a few seeds per sheet give cells that reach both sheets.
+  const SurfaceMesh thin = subdivided(test::box_mesh({0, 0, 0}, {1, 1, 0.02}), 4);
+  RemeshOptions o;
+  o.samples = 40;
+  NullProgress p;
+  const RemeshResult r = remesh(thin, o, p);
+  EXPECT_FALSE(r.cvt.topology.cells_not_disks.empty());
+  EXPECT_GT(r.quality.errors + r.cvt.topology.repeated_triangles, 0u);
+  // Enough seeds for the thickness: fine again.
+  o.samples = 6000;
+  o.lbfgs_iterations = 10;
+  const RemeshResult fine = remesh(thin, o, p);
+  EXPECT_TRUE(fine.cvt.topology.cells_not_disks.empty()) << fine.cvt.topology.cells_not_disks.size();
+  EXPECT_EQ(fine.quality.errors, 0u);
+}
+
+TEST(Curvature, SphereOfRadiusTwo) {
+  const SurfaceMesh sphere = icosphere(4, 2.0);
+  NullProgress p;
+  const auto k = vertex_curvatures(sphere, p);
+  for (std::size_t v = 0; v < k.size(); v += 97) {
+    EXPECT_NEAR(k[v].kappa(), 0.5, 0.02) << v;
+    EXPECT_NEAR(std::abs(k[v].k2), 0.5, 0.02) << v;
+  }
+  const auto lfs = local_feature_size(sphere, p);
+  for (std::size_t v = 0; v < lfs.size(); v += 97) EXPECT_NEAR(lfs[v], 2.0, 0.1) << v;
+}
+
+TEST(Curvature, ThinBoxHasSmallFeatureSizeAndFlatSheets) {
+  const SurfaceMesh thin = subdivided(test::box_mesh({0, 0, 0}, {1, 1, 0.02}), 4);
+  NullProgress p;
+  const auto lfs = local_feature_size(thin, p);
+  const auto k = vertex_curvatures(thin, p);
+  std::size_t centre = 0;
+  for (std::size_t v = 0; v < thin.num_vertices(); ++v) {
+    const Vec3& q = thin.positions()[v];
+    if (std::abs(q.x - 0.5) < 0.2 && std::abs(q.y - 0.5) < 0.2) {
+      // The medial sheet is 0.01 away; the poles of a grid of spacing 1/16 lie at the centres of
+      // its squares, sqrt(0.01² + 0.044²) = 0.045 away: the thickness, not the extent (0.5).
+      EXPECT_LT(lfs[v], 0.05) << v;
+      EXPECT_LT(k[v].kappa(), 1e-6) << v;
+      ++centre;
+    }
+  }
+  EXPECT_GT(centre, 10u);
+}
+
+TEST(Remesh, IsotropicHitsTheVertexCountAndBadNamesAreExplained) {
+  const SurfaceMesh sphere = icosphere(4, 1.0);
+  RemeshOptions o;
+  o.method = RemeshMethod::isotropic;
+  o.samples = 800;
+  NullProgress p;
+  const RemeshResult r = remesh(sphere, o, p);
+  EXPECT_NEAR(static_cast<double>(r.mesh.num_vertices()), 800.0, 160.0);
+  EXPECT_EQ(r.quality.errors, 0u);
+  EXPECT_TRUE(certified(r.mesh));
+  EXPECT_THROW(parse_remesh_method("kcvt"), InvalidInput);
+  EXPECT_THROW(parse_remesh_method("voronoi"), InvalidInput);
+  // An open surface is refused with what to do.
+  SurfaceMesh open = sphere;
+  SurfaceMesh cut;
+  for (const Vec3& q : open.positions()) cut.add_vertex(q);
+  for (std::size_t t = 1; t < open.num_triangles(); ++t) cut.add_triangle(open.triangles()[t][0], open.triangles()[t][1], open.triangles()[t][2]);
+  o.method = RemeshMethod::uniform;
+  try {
+    remesh(cut, o, p);
+    FAIL() << "an open surface was remeshed";
+  } catch (const InvalidInput& e) {
+    EXPECT_NE(std::string(e.what()).find("not closed"), std::string::npos) << e.what();
+  }
+}
+
+TEST(RemeshReal, SharedWatertightMeshesWithEveryMethod) {
+  const auto dir = test::shared_data() / "meshes" / "watertight";
+  if (!std::filesystem::exists(dir / "elk.off")) GTEST_SKIP() << "shared meshes absent: " << dir;
+  for (const char* name : {"elk.off", "genus3.off"}) {
+    const SurfaceMesh input = read_meshes(dir / name).front().mesh;
+    for (RemeshMethod m : {RemeshMethod::uniform, RemeshMethod::lfs, RemeshMethod::curvature, RemeshMethod::isotropic}) {
+      RemeshOptions o;
+      o.method = m;
+      o.samples = 2000;
+      o.lbfgs_iterations = 15;
+      NullProgress p;
+      const RemeshResult r = remesh(input, o, p);
+      SCOPED_TRACE(std::string(name) + " " + remesh_method_name(m));
+      EXPECT_GT(r.mesh.num_triangles(), 3000u);
+      EXPECT_LT(r.quality.h_mean, 5e-3);
+      EXPECT_GT(r.quality.q_mean, 0.7);
+    }
+  }
+}
