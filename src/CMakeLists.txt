@@ -54,6 +54,7 @@ add_library(um_algo STATIC
   algo/curvature.cpp
   algo/cvt.cpp
   algo/remesh.cpp
+  algo/segmentation.cpp
 )
 # Clipper (libpolyclipping-dev): integer polygon Booleans and offsets for the 2-D curation.
 find_library(POLYCLIPPING_LIBRARY polyclipping REQUIRED)

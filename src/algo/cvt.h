@@ -48,11 +48,20 @@ struct RvdSums {
 /// ball property.
 struct RvdTopology {
   /// One triangle per RVD vertex where three cells meet inside a triangle of the surface,
-  /// oriented like the surface; a triple met more than once is kept once and counted.
+  /// oriented like the surface; a triple met more than once is kept once (the way most copies
+  /// turn) and counted, or dropped when its copies turn both ways equally (cancelled).
   std::vector<std::array<std::uint32_t, 3>> triangles;
   std::size_t repeated_triangles = 0;
   std::vector<std::uint32_t> cells_not_disks;   ///< seeds whose cell has several pieces or a hole
   std::size_t empty_cells = 0;                  ///< seeds whose cell misses the surface
+  /// With regions (see centroidal_voronoi_remesh): the stitches, one per change of cell along
+  /// a mesh edge between two regions, and the connectors, the triangles of the polygon of
+  /// cells around each mesh vertex where three or more regions meet (`junctions`).
+  std::size_t stitch_triangles = 0, junction_triangles = 0, junctions = 0;
+  std::size_t uncovered_triangles = 0;          ///< in regions without seeds
+  std::size_t degenerate_triangles = 0;         ///< dual triangles naming a cell twice (left out)
+  /// Triples found as often one way round as the other (a fold): all left out.
+  std::size_t cancelled_triangles = 0;
 };
 
 /// The RVD of `seeds` on `mesh` (closed, manifold, certified) with `density` per mesh vertex
@@ -60,6 +69,19 @@ struct RvdTopology {
 /// Throws InvalidInput when the mesh has a boundary or non-manifold edge.
 RvdSums restricted_voronoi(const SurfaceMesh& mesh, const std::vector<double>& density, const std::vector<Vec3>& seeds,
                            RvdTopology* topology, std::size_t threads = 0);
+
+/// The RVD of a surface divided into regions (a region per triangle): each seed belongs to a
+/// region (`seed_region`) and its cell is restricted to that region. The topology then also
+/// holds the stitches and connectors that join the regions' triangulations into one surface.
+RvdSums segmented_restricted_voronoi(const SurfaceMesh& mesh, const std::vector<double>& density,
+                                     const std::vector<std::uint32_t>& triangle_region, const std::vector<Vec3>& seeds,
+                                     const std::vector<std::uint32_t>& seed_region, RvdTopology* topology,
+                                     std::size_t threads = 0);
+
+/// `n` points on the triangles of one region (region per triangle), by density times area.
+std::vector<Vec3> sample_region(const SurfaceMesh& mesh, const std::vector<double>& density,
+                                const std::vector<std::uint32_t>& triangle_region, std::uint32_t region, std::size_t n,
+                                std::uint64_t seed);
 
 /// `n` points on the surface drawn with probability proportional to the density times the
 /// area (deterministic for `seed`).
@@ -72,11 +94,21 @@ struct CvtResult {
   double energy_initial = 0, energy_final = 0;
   int lloyd_done = 0, lbfgs_done = 0, evaluations = 0;
   RvdTopology topology;            ///< of the final RVD (its triangles are `mesh`'s, renumbered)
+  std::vector<std::uint32_t> seed_region;  ///< with regions: the region of each seed
+};
+
+/// The surface divided into regions and the seeds each gets (for κCVT, algo/remesh.h).
+struct CvtRegions {
+  std::vector<std::uint32_t> triangle_region;   ///< region per triangle, 0 .. count-1
+  std::vector<std::size_t> seeds;               ///< per region, >= 1
 };
 
 /// Samples, optimises and triangulates. Throws InvalidInput (mesh not closed and manifold,
 /// density not positive, fewer than 4 samples), Cancelled.
+/// With `regions`, each region gets its seeds and their cells stay inside it (the energy is the
+/// sum of the regions', optimised together), and the output joins the regions by the stitches
+/// and connectors of the segmented RVD; options.samples is then ignored.
 CvtResult centroidal_voronoi_remesh(const SurfaceMesh& mesh, const std::vector<double>& density, const CvtOptions& options,
-                                    Progress& progress);
+                                    Progress& progress, const CvtRegions* regions = nullptr);
 
 }  // namespace um

@@ -10,9 +10,11 @@
 
 #include "algo/curvature.h"
 #include "algo/detail/cgal_surface_mesh.h"
+#include "algo/detail/triangle_adjacency.h"
 #include "algo/detail/triangle_tree.h"
 #include "algo/detail/union_find.h"
 #include "algo/mesh_quality.h"
+#include "algo/segmentation.h"
 #include "core/errors.h"
 #include "core/parallel.h"
 
@@ -27,10 +29,8 @@ RemeshMethod parse_remesh_method(const std::string& name) {
   if (name == "lfs") return RemeshMethod::lfs;
   if (name == "curvature") return RemeshMethod::curvature;
   if (name == "isotropic") return RemeshMethod::isotropic;
-  if (name == "kcvt")
-    throw InvalidInput("", 0, "--method kcvt (segmentation, CVT per region, stitching) is not built yet",
-                       "use curvature (the same density over the whole surface), uniform, lfs or isotropic");
-  throw InvalidInput("", 0, "unknown remeshing method '" + name + "'", "use uniform, lfs, curvature or isotropic");
+  if (name == "kcvt") return RemeshMethod::kcvt;
+  throw InvalidInput("", 0, "unknown remeshing method '" + name + "'", "use uniform, lfs, curvature, kcvt or isotropic");
 }
 
 const char* remesh_method_name(RemeshMethod m) {
@@ -38,6 +38,7 @@ const char* remesh_method_name(RemeshMethod m) {
     case RemeshMethod::uniform: return "uniform";
     case RemeshMethod::lfs: return "lfs";
     case RemeshMethod::curvature: return "curvature";
+    case RemeshMethod::kcvt: return "kcvt";
     case RemeshMethod::isotropic: return "isotropic";
   }
   return "?";
@@ -58,6 +59,94 @@ std::vector<double> vertex_areas(const SurfaceMesh& mesh) {
     for (int k = 0; k < 3; ++k) area[t[k]] += a;
   }
   return area;
+}
+
+/// N_i = N ∫_{M_i} ρ / ∫_S ρ (§3.4), rounded by largest remainder so they add up to N, at
+/// least one per region.
+std::vector<std::size_t> share_seeds(const SurfaceMesh& mesh, const std::vector<double>& rho,
+                                     const std::vector<std::uint32_t>& triangle_region, std::size_t regions, std::size_t n) {
+  std::vector<double> weight(regions, 0);
+  const auto& pos = mesh.positions();
+  double total = 0;
+  for (std::size_t t = 0; t < mesh.num_triangles(); ++t) {
+    const auto& c = mesh.triangles()[t];
+    const double w = 0.5 * norm(cross(pos[c[1]] - pos[c[0]], pos[c[2]] - pos[c[0]])) * (rho[c[0]] + rho[c[1]] + rho[c[2]]) / 3;
+    weight[triangle_region[t]] += w;
+    total += w;
+  }
+  std::vector<std::size_t> out(regions, 1);
+  std::vector<std::pair<double, std::size_t>> remainder;
+  std::size_t given = 0;
+  for (std::size_t r = 0; r < regions; ++r) {
+    const double exact = static_cast<double>(n) * weight[r] / total;
+    out[r] = std::max<std::size_t>(1, static_cast<std::size_t>(exact));
+    given += out[r];
+    remainder.push_back({-(exact - std::floor(exact)), r});
+  }
+  std::sort(remainder.begin(), remainder.end());
+  for (std::size_t k = 0; given < n && k < remainder.size(); ++k, ++given) ++out[remainder[k].second];
+  return out;
+}
+
+/// Regions too small for `min_seeds` seeds of their own (by their share of ∫ρ) join the
+/// neighbouring region they share the longest boundary with, smallest first, until none is
+/// left: a cell that is a whole tiny region, or a region narrower than a cell, makes junctions
+/// and stitches whose cells meet the boundary twice. Renumbers the regions; returns how many.
+std::size_t absorb_small_regions(const SurfaceMesh& mesh, const std::vector<double>& rho,
+                                 std::vector<std::uint32_t>& triangle_region, std::size_t regions, std::size_t n,
+                                 double min_seeds) {
+  const auto nb = detail::triangle_neighbours(mesh);
+  const auto& pos = mesh.positions();
+  const auto& tris = mesh.triangles();
+  std::vector<char> alone;  // regions that are whole components: they keep their own seeds
+  for (;;) {
+    alone.resize(regions, 0);
+    std::vector<double> weight(regions, 0);
+    double total = 0;
+    for (std::size_t t = 0; t < tris.size(); ++t) {
+      const auto& c = tris[t];
+      const double w = 0.5 * norm(cross(pos[c[1]] - pos[c[0]], pos[c[2]] - pos[c[0]])) * (rho[c[0]] + rho[c[1]] + rho[c[2]]) / 3;
+      weight[triangle_region[t]] += w;
+      total += w;
+    }
+    std::size_t smallest = regions;
+    for (std::size_t r = 0; r < regions; ++r)
+      if (!alone[r] && static_cast<double>(n) * weight[r] / total < min_seeds &&
+          (smallest == regions || weight[r] < weight[smallest]))
+        smallest = r;
+    if (smallest == regions || regions == 1) break;
+    std::map<std::uint32_t, double> border;
+    for (std::size_t t = 0; t < tris.size(); ++t) {
+      if (triangle_region[t] != smallest) continue;
+      for (int k = 0; k < 3; ++k) {
+        const std::uint32_t other = triangle_region[nb[t][k]];
+        if (other != smallest) border[other] += norm(pos[tris[t][(k + 1) % 3]] - pos[tris[t][k]]);
+      }
+    }
+    if (border.empty()) {
+      alone[smallest] = 1;
+      continue;
+    }
+    std::uint32_t into = border.begin()->first;
+    for (const auto& [r, len] : border)
+      if (len > border[into]) into = r;
+    for (auto& r : triangle_region)
+      if (r == smallest) r = into;
+    // Renumber by first triangle.
+    std::vector<std::uint32_t> label(regions, UINT32_MAX);
+    std::uint32_t next = 0;
+    std::vector<char> alone_next;
+    for (auto& r : triangle_region) {
+      if (label[r] == UINT32_MAX) {
+        label[r] = next++;
+        alone_next.push_back(alone[r]);
+      }
+      r = label[r];
+    }
+    regions = next;
+    alone = std::move(alone_next);
+  }
+  return regions;
 }
 
 /// Marks the faces with a non-manifold edge or vertex; counts both.
@@ -158,7 +247,7 @@ std::vector<double> remesh_density(const SurfaceMesh& mesh, RemeshMethod method,
       const double l = std::max(lfs[v], floor);
       rho[v] = 1 / (l * l);
     }
-  } else if (method == RemeshMethod::curvature) {
+  } else if (method == RemeshMethod::curvature || method == RemeshMethod::kcvt) {
     const std::vector<VertexCurvature> k = vertex_curvatures(mesh, progress);
     const std::vector<double> area = vertex_areas(mesh);
     double weighted = 0, total = 0;
@@ -208,17 +297,39 @@ RemeshResult remesh(const SurfaceMesh& mesh, const RemeshOptions& options, Progr
     progress.begin_stage("density", 1);
     const std::vector<double> rho = remesh_density(mesh, options.method, progress);
     out.density_seconds = seconds_since(t0);
+    Progress inner;
+    inner.follow_cancellation_of(&progress);
+    CvtRegions regions;
+    if (options.method == RemeshMethod::kcvt) {
+      t0 = std::chrono::steady_clock::now();
+      progress.begin_stage("curvature-dominant segmentation", 2);
+      const std::vector<double> lfs = local_feature_size(mesh, inner);
+      SegmentationOptions so;
+      so.alpha = options.alpha;
+      so.threads = options.threads;
+      // Twice the seed spacing of a uniform sampling (equilateral triangles, F ≈ 2V).
+      double area = 0;
+      for (double a : vertex_areas(mesh)) area += a;
+      so.radius_cap = options.radius_cap_spacings * std::sqrt(2 * area / (std::sqrt(3.0) * static_cast<double>(std::max<std::size_t>(options.samples, 4))));
+      Segmentation seg = curvature_dominant_segmentation(mesh, lfs, so, inner);
+      seg.regions = absorb_small_regions(mesh, rho, seg.triangle_region, seg.regions, options.samples,
+                                         options.min_region_seeds);
+      out.regions = seg.regions;
+      out.incompatible_pairs = seg.incompatible_pairs;
+      regions.triangle_region = seg.triangle_region;
+      regions.seeds = share_seeds(mesh, rho, seg.triangle_region, seg.regions, options.samples);
+      out.triangle_region = std::move(seg.triangle_region);
+      out.segmentation_seconds = seconds_since(t0);
+    }
     t0 = std::chrono::steady_clock::now();
-    progress.begin_stage("centroidal Voronoi tessellation", 7);
+    progress.begin_stage("centroidal Voronoi tessellation", 5);
     CvtOptions cvt;
     cvt.samples = options.samples;
     cvt.seed = options.seed;
     cvt.lloyd_iterations = options.lloyd_iterations;
     cvt.lbfgs_iterations = options.lbfgs_iterations;
     cvt.threads = options.threads;
-    Progress inner;
-    inner.follow_cancellation_of(&progress);
-    out.cvt = centroidal_voronoi_remesh(mesh, rho, cvt, inner);
+    out.cvt = centroidal_voronoi_remesh(mesh, rho, cvt, inner, options.method == RemeshMethod::kcvt ? &regions : nullptr);
     out.mesh = std::move(out.cvt.mesh);
     out.cvt.mesh = SurfaceMesh();
     out.remesh_seconds = seconds_since(t0);

@@ -8,9 +8,12 @@
 //   curvature   CVT with ρ = √κ over the whole surface, without the segmentation of §3.4
 //               (κ from jet fitting; floored at 5 % of its area-weighted mean so flat parts
 //               keep some seeds)
+//   kcvt        κCVT (§3.4-3.5): the curvature-dominant segmentation (algo/segmentation.h),
+//               the seeds shared out by ∫√κ per region, CVT with ρ = √κ (κ of the whole
+//               surface) with every cell kept inside its region, and the regions joined by the
+//               stitches and connectors of the segmented RVD (algo/cvt.h)
 //   isotropic   CGAL's isotropic remeshing with the edge length that gives about `samples`
 //               vertices (the alternative a user would pick)
-// κCVT proper (segmentation, CVT per region, stitching) is not built yet.
 #include <string>
 #include <vector>
 
@@ -20,10 +23,9 @@
 
 namespace um {
 
-enum class RemeshMethod { uniform, lfs, curvature, isotropic };
+enum class RemeshMethod { uniform, lfs, curvature, kcvt, isotropic };
 
-/// "uniform", "lfs", "curvature", "isotropic"; throws InvalidInput for anything else (and
-/// says that "kcvt" is not built yet).
+/// "uniform", "lfs", "curvature", "kcvt", "isotropic"; throws InvalidInput for anything else.
 RemeshMethod parse_remesh_method(const std::string& name);
 const char* remesh_method_name(RemeshMethod m);
 
@@ -34,6 +36,11 @@ struct RemeshOptions {
   int lloyd_iterations = 5;
   int lbfgs_iterations = 30;
   int isotropic_iterations = 5;
+  double alpha = 1.1;               ///< kcvt: r_p = 2 α lfs(p)
+  /// kcvt: r_A at most this many seed spacings of a uniform sampling (see algo/segmentation.h).
+  double radius_cap_spacings = 2;
+  /// kcvt: a region whose share of ∫ρ would give it fewer seeds joins its longest neighbour.
+  double min_region_seeds = 3;
   std::size_t threads = 0;
 };
 
@@ -63,6 +70,10 @@ struct RemeshResult {
   CvtResult cvt;                   ///< the CVT's figures (CVT methods only; its mesh moved to `mesh`)
   double density_seconds = 0, remesh_seconds = 0, measure_seconds = 0;
   double edge_length = 0;          ///< isotropic: the target edge length used
+  /// kcvt: the segmentation of the input (a region per input triangle) and its figures.
+  std::vector<std::uint32_t> triangle_region;
+  std::size_t regions = 0, incompatible_pairs = 0;
+  double segmentation_seconds = 0;
 };
 
 /// Remeshes a closed, manifold surface. Throws InvalidInput (not closed or not manifold:

@@ -373,14 +373,15 @@ int main(int argc, char** argv) {
   auto* remesh_cmd = app.add_subcommand(
       "remesh", "Remesh to about N vertices (issue 8): centroidal Voronoi tessellation restricted to the surface (exact "
                 "per triangle, Lloyd then L-BFGS) with density 1 (uniform), 1/lfs^2 (lfs) or sqrt(curvature) "
-                "(curvature, no segmentation yet), or CGAL's isotropic remeshing; prints Table 3.1's columns per object "
+                "(curvature), kappa-CVT (kcvt: curvature-dominant segmentation, CVT per region, stitching), or CGAL's "
+                "isotropic remeshing; prints Table 3.1's columns per object "
                 "(errors, H_mean, H_RMS, Q, angles) and writes OUT and OUT's stem + .remesh.json");
   remesh_cmd->add_option("MESH", rem_in, "A closed mesh file (several objects as OBJ groups) or a series (reconstructed first)")
       ->required();
   remesh_cmd->add_option("-o,--output", rem_out, "Output mesh (.obj for several objects, or .off .ply .stl)")->required();
   remesh_cmd->add_option("--samples", rem.samples, "Vertices wanted (shared out over the objects by area)")
       ->capture_default_str()->check(CLI::Range(4, 100000000));
-  remesh_cmd->add_option("--method", rem_method, "uniform, lfs, curvature or isotropic")->capture_default_str();
+  remesh_cmd->add_option("--method", rem_method, "uniform, lfs, curvature, kcvt or isotropic")->capture_default_str();
   remesh_cmd->add_option("--seed", rem.seed, "Seed of the initial sampling (the same seed gives the same mesh)")
       ->capture_default_str();
   remesh_cmd->add_option("--lloyd", rem.lloyd_iterations, "Lloyd iterations first")->capture_default_str();

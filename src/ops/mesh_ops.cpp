@@ -390,11 +390,23 @@ std::string remesh_json(const RemeshRun& run, const std::string& command) {
                   {"evaluations", r.cvt.evaluations},
                   {"cells_not_disks", r.cvt.topology.cells_not_disks.size()},
                   {"empty_cells", r.cvt.topology.empty_cells},
-                  {"repeated_triangles", r.cvt.topology.repeated_triangles}};
+                  {"repeated_triangles", r.cvt.topology.repeated_triangles},
+                  {"cancelled_triangles", r.cvt.topology.cancelled_triangles}};
+      if (run.options.method == RemeshMethod::kcvt)
+        j["segmentation"] = {{"regions", r.regions},
+                             {"incompatible_pairs", r.incompatible_pairs},
+                             {"stitch_triangles", r.cvt.topology.stitch_triangles},
+                             {"junctions", r.cvt.topology.junctions},
+                             {"connector_triangles", r.cvt.topology.junction_triangles},
+                             {"degenerate_connectors", r.cvt.topology.degenerate_triangles},
+                             {"seconds", r.segmentation_seconds}};
     } else {
       j["edge_length"] = r.edge_length;
     }
-    j["seconds"] = {{"density", r.density_seconds}, {"remesh", r.remesh_seconds}, {"measure", r.measure_seconds}};
+    j["seconds"] = {{"density", r.density_seconds},
+                    {"segmentation", r.segmentation_seconds},
+                    {"remesh", r.remesh_seconds},
+                    {"measure", r.measure_seconds}};
     j["certificate"] = certificate_json(o.certificate);
     arr.push_back(std::move(j));
   }
@@ -419,8 +431,11 @@ std::string remesh_summary(const RemeshRun& run) {
     std::snprintf(line, sizeof line, "%-20s %-9s %7zu %7zu %6zu %8.3f %8.3f %6.3f %6.3f %6.1f %6.1f %5zu %7.2f\n", name.c_str(),
                   remesh_method_name(run.options.method), o.samples, q.triangles, q.errors, 1e3 * q.h_mean, 1e3 * q.h_rms,
                   q.q_min, q.q_mean, q.min_angle_deg, q.mean_min_angle_deg, o.result.cvt.topology.cells_not_disks.size(),
-                  o.result.density_seconds + o.result.remesh_seconds);
+                  o.result.density_seconds + o.result.segmentation_seconds + o.result.remesh_seconds);
     s << line;
+    if (run.options.method == RemeshMethod::kcvt)
+      s << "  " << o.result.regions << " regions (" << o.result.incompatible_pairs << " incompatible triangle pairs), "
+        << o.result.cvt.topology.stitch_triangles << " stitches, " << o.result.cvt.topology.junctions << " junctions\n";
     if (!o.certificate.ok())
       s << "  FAIL " << o.name << ": " << (o.certificate.problems.empty() ? "not certified" : o.certificate.problems.front())
         << "\n";

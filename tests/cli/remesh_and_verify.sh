@@ -2,8 +2,8 @@
 # remesh_and_verify.sh CLI SERIES OUTDIR: `ultramesh-cli remesh` on the bundled phantom's
 # dendrite d01 (reconstructed first) with uniform CVT and with CGAL's isotropic remeshing: both
 # exit 0 with a certified, manifold result (verify agrees), the report holds Table 3.1's columns,
-# the same seed gives the same file byte for byte, another seed another file, and an unbuilt or
-# unknown method is refused with a message.
+# the same seed gives the same file byte for byte, another seed another file, kcvt runs and
+# reports its segmentation, and an unknown method is refused with a message.
 set -u
 CLI=$1 SERIES=$2 OUT=$3
 rm -rf "$OUT" && mkdir -p "$OUT"
@@ -16,10 +16,12 @@ done
 cmp -s "$OUT/uniform.obj" "$OUT/again.obj" || { echo "the same seed gave another mesh"; exit 1; }
 "$CLI" -q remesh "$SERIES" --objects '^d01$' --samples 3000 --seed 2 -o "$OUT/seed2.obj" > /dev/null 2>&1
 cmp -s "$OUT/uniform.obj" "$OUT/seed2.obj" && { echo "another seed gave the same mesh"; exit 1; }
-if "$CLI" -q remesh "$SERIES" --objects '^d01$' --method kcvt -o "$OUT/k.obj" > "$OUT/kcvt.log" 2>&1; then
-  echo "--method kcvt was accepted"; exit 1
+if "$CLI" -q remesh "$SERIES" --objects '^d01$' --method voronoi -o "$OUT/v.obj" > "$OUT/bad.log" 2>&1; then
+  echo "--method voronoi was accepted"; exit 1
 fi
-grep -q "not built yet" "$OUT/kcvt.log" || { cat "$OUT/kcvt.log"; echo "no message for kcvt"; exit 1; }
+grep -q "unknown remeshing method" "$OUT/bad.log" || { cat "$OUT/bad.log"; echo "no message for an unknown method"; exit 1; }
+"$CLI" -q remesh "$SERIES" --objects '^d01$' --samples 3000 --method kcvt -o "$OUT/kcvt.obj" > "$OUT/kcvt.log" 2>&1
+grep -q "regions" "$OUT/kcvt.log" || { cat "$OUT/kcvt.log"; echo "kcvt did not report its regions"; exit 1; }
 /usr/bin/python3 - "$OUT/uniform.remesh.json" <<'PY' || exit 1
 import json, sys
 r = json.load(open(sys.argv[1]))

@@ -8,10 +8,12 @@
 
 #include <cmath>
 #include <map>
+#include <set>
 
 #include "algo/curvature.h"
 #include "algo/cvt.h"
 #include "algo/remesh.h"
+#include "algo/segmentation.h"
 #include "algo/verify.h"
 #include "core/errors.h"
 #include "implicit_mesh.h"
@@ -212,6 +214,56 @@ TEST(Cvt, UnderSampledThinBoxBreaksTheTopologicalBallPropertyAndSaysSo) {
   EXPECT_EQ(fine.quality.errors, 0u);
 }
 
+TEST(Kcvt, RegionsOfASphereAreStitchedIntoOneClosedSurface) {
+  // Five regions: four quarters round the equator and a polar cap; every cell stays in its
+  // region and the stitches and connectors close the surface: Euler's 2V - 4 triangles.
+  const SurfaceMesh sphere = icosphere(4, 1.0);
+  CvtRegions regions;
+  for (const auto& t : sphere.triangles()) {
+    const Vec3 c = (1.0 / 3) * (sphere.positions()[t[0]] + sphere.positions()[t[1]] + sphere.positions()[t[2]]);
+    const double angle = std::atan2(c.y, c.x) + M_PI;
+    regions.triangle_region.push_back(c.z > 0.7 ? 4u : std::min<std::uint32_t>(3, static_cast<std::uint32_t>(angle / (M_PI / 2))));
+  }
+  regions.seeds.assign(5, 120);
+  NullProgress p;
+  const CvtResult r = centroidal_voronoi_remesh(sphere, ones(sphere), CvtOptions{}, p, &regions);
+  EXPECT_EQ(r.mesh.num_vertices(), 600u);
+  EXPECT_EQ(r.mesh.num_triangles(), 2 * 600u - 4);
+  EXPECT_GT(r.topology.stitch_triangles, 50u);
+  EXPECT_EQ(r.topology.junctions, 5u);  // four round the cap, one at the south pole (4 regions)
+  EXPECT_TRUE(r.topology.cells_not_disks.empty());
+  EXPECT_TRUE(certified(r.mesh));
+  // Every seed's cell is in its own region: each region's seeds are where its triangles are.
+  for (std::size_t i = 0; i < r.seeds.size(); ++i)
+    if (r.seed_region[i] == 4) EXPECT_GT(r.seeds[i].z, 0.6);
+}
+
+TEST(Kcvt, ThinBoxSheetsAreSeparatedAndRemeshedWithoutErrors) {
+  // Fig. 3.2: uniform CVT with few seeds joins the sheets; the segmentation puts them in
+  // different regions and κCVT's output is one closed manifold.
+  const SurfaceMesh thin = subdivided(test::box_mesh({0, 0, 0}, {1, 1, 0.02}), 4);
+  NullProgress p;
+  const auto lfs = local_feature_size(thin, p);
+  const Segmentation seg = curvature_dominant_segmentation(thin, lfs, SegmentationOptions{}, p);
+  EXPECT_GE(seg.regions, 2u);
+  EXPECT_GT(seg.incompatible_pairs, 0u);
+  std::set<std::uint32_t> top, bottom;
+  for (std::size_t t = 0; t < thin.num_triangles(); ++t) {
+    const auto& c = thin.triangles()[t];
+    const double z = (thin.positions()[c[0]].z + thin.positions()[c[1]].z + thin.positions()[c[2]].z) / 3;
+    const double x = (thin.positions()[c[0]].x + thin.positions()[c[1]].x + thin.positions()[c[2]].x) / 3;
+    const double y = (thin.positions()[c[0]].y + thin.positions()[c[1]].y + thin.positions()[c[2]].y) / 3;
+    if (std::abs(x - 0.5) < 0.3 && std::abs(y - 0.5) < 0.3) (z > 0.01 ? top : bottom).insert(seg.triangle_region[t]);
+  }
+  for (std::uint32_t r : top) EXPECT_EQ(bottom.count(r), 0u) << "region " << r << " holds both sheets";
+  RemeshOptions o;
+  o.method = RemeshMethod::kcvt;
+  o.samples = 200;
+  const RemeshResult r = remesh(thin, o, p);
+  EXPECT_EQ(r.quality.errors, 0u);
+  EXPECT_TRUE(certified(r.mesh));
+}
+
 TEST(Curvature, SphereOfRadiusTwo) {
   const SurfaceMesh sphere = icosphere(4, 2.0);
   NullProgress p;
@@ -253,7 +305,7 @@ TEST(Remesh, IsotropicHitsTheVertexCountAndBadNamesAreExplained) {
   EXPECT_NEAR(static_cast<double>(r.mesh.num_vertices()), 800.0, 160.0);
   EXPECT_EQ(r.quality.errors, 0u);
   EXPECT_TRUE(certified(r.mesh));
-  EXPECT_THROW(parse_remesh_method("kcvt"), InvalidInput);
+  EXPECT_EQ(parse_remesh_method("kcvt"), RemeshMethod::kcvt);
   EXPECT_THROW(parse_remesh_method("voronoi"), InvalidInput);
   // An open surface is refused with what to do.
   SurfaceMesh open = sphere;
@@ -269,12 +321,33 @@ TEST(Remesh, IsotropicHitsTheVertexCountAndBadNamesAreExplained) {
   }
 }
 
+TEST(RemeshReal, KcvtRemeshesTheElkWithoutErrors) {
+  // Table 3.1: κCVT at 2000 samples has 0 errors on the elk where uniform CVT has 400 (ours:
+  // 167); H_mean 0.76e-3 there.
+  const auto path = test::shared_data() / "meshes" / "watertight" / "elk.off";
+  if (!std::filesystem::exists(path)) GTEST_SKIP() << "shared meshes absent: " << path;
+  const SurfaceMesh input = read_meshes(path).front().mesh;
+  RemeshOptions o;
+  o.method = RemeshMethod::kcvt;
+  o.samples = 2000;
+  NullProgress p;
+  const RemeshResult r = remesh(input, o, p);
+  EXPECT_GE(r.regions, 2u);
+  EXPECT_EQ(r.quality.errors, 0u);
+  EXPECT_TRUE(certified(r.mesh));
+  EXPECT_LT(r.quality.h_mean, 1e-3);
+  o.method = RemeshMethod::uniform;
+  const RemeshResult u = remesh(input, o, p);
+  EXPECT_GT(u.quality.errors, 0u);  // the case κCVT is for
+}
+
 TEST(RemeshReal, SharedWatertightMeshesWithEveryMethod) {
   const auto dir = test::shared_data() / "meshes" / "watertight";
   if (!std::filesystem::exists(dir / "elk.off")) GTEST_SKIP() << "shared meshes absent: " << dir;
   for (const char* name : {"elk.off", "genus3.off"}) {
     const SurfaceMesh input = read_meshes(dir / name).front().mesh;
-    for (RemeshMethod m : {RemeshMethod::uniform, RemeshMethod::lfs, RemeshMethod::curvature, RemeshMethod::isotropic}) {
+    for (RemeshMethod m : {RemeshMethod::uniform, RemeshMethod::lfs, RemeshMethod::curvature, RemeshMethod::kcvt,
+                           RemeshMethod::isotropic}) {
       RemeshOptions o;
       o.method = m;
       o.samples = 2000;

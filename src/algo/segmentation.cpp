@@ -1,0 +1,249 @@
+#include "algo/segmentation.h"
+
+#include <CGAL/AABB_traits.h>
+#include <CGAL/AABB_tree.h>
+#include <CGAL/AABB_triangle_primitive.h>
+#include <CGAL/Exact_predicates_inexact_constructions_kernel.h>
+
+#include <algorithm>
+#include <cmath>
+#include <iterator>
+#include <unordered_map>
+
+#include "algo/detail/triangle_adjacency.h"
+#include "algo/detail/union_find.h"
+#include "core/errors.h"
+#include "core/parallel.h"
+
+namespace um {
+
+namespace {
+
+using K = CGAL::Exact_predicates_inexact_constructions_kernel;
+using Point = K::Point_3;
+using Triangle = K::Triangle_3;
+using Iterator = std::vector<Triangle>::const_iterator;
+using Primitive = CGAL::AABB_triangle_primitive<K, Iterator>;
+using Tree = CGAL::AABB_tree<CGAL::AABB_traits<K, Primitive>>;
+
+constexpr int kRaster = 9;  // (9 + 1)(9 + 2) / 2 = 55 sample points: one 64-bit mask
+using Mask = std::uint64_t;
+
+double squared_distance_to_segment(const Vec3& p, const Vec3& a, const Vec3& b) {
+  const Vec3 ab = b - a;
+  const double len2 = dot(ab, ab);
+  double t = len2 > 0 ? dot(p - a, ab) / len2 : 0;
+  t = std::clamp(t, 0.0, 1.0);
+  const Vec3 d = p - (a + t * ab);
+  return dot(d, d);
+}
+
+/// Squared distance from p to the triangle (a, b, c) (Ericson's closest point by regions).
+double squared_distance_to_triangle(const Vec3& p, const Vec3& a, const Vec3& b, const Vec3& c) {
+  const Vec3 ab = b - a, ac = c - a, ap = p - a;
+  const double d1 = dot(ab, ap), d2 = dot(ac, ap);
+  auto sq = [&](const Vec3& q) { return dot(p - q, p - q); };
+  if (d1 <= 0 && d2 <= 0) return sq(a);
+  const Vec3 bp = p - b;
+  const double d3 = dot(ab, bp), d4 = dot(ac, bp);
+  if (d3 >= 0 && d4 <= d3) return sq(b);
+  const double vc = d1 * d4 - d3 * d2;
+  if (vc <= 0 && d1 >= 0 && d3 <= 0) return sq(a + (d1 / (d1 - d3)) * ab);
+  const Vec3 cp = p - c;
+  const double d5 = dot(ab, cp), d6 = dot(ac, cp);
+  if (d6 >= 0 && d5 <= d6) return sq(c);
+  const double vb = d5 * d2 - d1 * d6;
+  if (vb <= 0 && d2 >= 0 && d6 <= 0) return sq(a + (d2 / (d2 - d6)) * ac);
+  const double va = d3 * d6 - d5 * d4;
+  if (va <= 0 && (d4 - d3) >= 0 && (d5 - d6) >= 0) return sq(b + ((d4 - d3) / ((d4 - d3) + (d5 - d6))) * (c - b));
+  const double denom = 1 / (va + vb + vc);
+  return sq(a + (vb * denom) * ab + (vc * denom) * ac);
+}
+
+class Compatibility {
+ public:
+  Compatibility(const SurfaceMesh& mesh, const std::vector<double>& lfs, const SegmentationOptions& options)
+      : mesh_(mesh), neighbours_(detail::triangle_neighbours(mesh)) {
+    const auto& pos = mesh.positions();
+    triangles_.reserve(mesh.num_triangles());
+    for (const auto& t : mesh.triangles())
+      triangles_.emplace_back(point(pos[t[0]]), point(pos[t[1]]), point(pos[t[2]]));
+    tree_.insert(triangles_.cbegin(), triangles_.cend());
+    tree_.build();
+    radius_.resize(mesh.num_triangles());
+    for (std::size_t t = 0; t < mesh.num_triangles(); ++t) {
+      double r = HUGE_VAL;
+      for (std::uint32_t v : mesh.triangles()[t]) r = std::min(r, 2 * options.alpha * lfs[v]);
+      if (options.radius_cap > 0) r = std::min(r, options.radius_cap);
+      radius_[t] = r;
+    }
+  }
+
+  /// The triangles incompatible with A (sorted).
+  std::vector<std::uint32_t> incompatible_with(std::uint32_t a) const {
+    const auto& tri = mesh_.triangles()[a];
+    const auto& pos = mesh_.positions();
+    const double r = radius_[a], r2 = r * r;
+    // A's raster.
+    Vec3 samples[64];
+    int count = 0;
+    for (int i = 0; i <= kRaster; ++i)
+      for (int j = 0; i + j <= kRaster; ++j)
+        samples[count++] = pos[tri[0]] + (static_cast<double>(i) / kRaster) * (pos[tri[1]] - pos[tri[0]]) +
+                           (static_cast<double>(j) / kRaster) * (pos[tri[2]] - pos[tri[0]]);
+    // Candidates: boxes within r of A's box.
+    CGAL::Bbox_3 box = triangles_[a].bbox();
+    box = CGAL::Bbox_3(box.xmin() - r, box.ymin() - r, box.zmin() - r, box.xmax() + r, box.ymax() + r, box.zmax() + r);
+    std::vector<Tree::Primitive_id> hits;
+    tree_.all_intersected_primitives(box, std::back_inserter(hits));
+    std::unordered_map<std::uint32_t, int> state;  // 0 near, 1 compatible
+    std::unordered_map<std::uint32_t, Mask> mask_of;
+    for (const auto& h : hits) {
+      const auto b = static_cast<std::uint32_t>(h - triangles_.cbegin());
+      if (b == a) continue;
+      const auto& tb = mesh_.triangles()[b];
+      Mask m = 0;
+      for (int s = 0; s < count; ++s)
+        if (squared_distance_to_triangle(samples[s], pos[tb[0]], pos[tb[1]], pos[tb[2]]) < r2) m |= Mask{1} << s;
+      if (m) {
+        state[b] = 0;
+        mask_of[b] = m;
+      }
+    }
+    state[a] = 1;
+    auto edge_mask = [&](std::uint32_t b, int k) {
+      const auto& tb = mesh_.triangles()[b];
+      const Vec3 &p = pos[tb[k]], &q = pos[tb[(k + 1) % 3]];
+      Mask m = 0;
+      for (int s = 0; s < count; ++s)
+        if (squared_distance_to_segment(samples[s], p, q) < r2) m |= Mask{1} << s;
+      return m;
+    };
+    std::vector<std::uint32_t> queue;
+    for (std::uint32_t n : neighbours_[a])
+      if (state.count(n)) queue.push_back(n);
+    for (std::size_t q = 0; q < queue.size(); ++q) {
+      const std::uint32_t b = queue[q];
+      if (state[b] == 1) continue;
+      Mask reached = 0;
+      for (int k = 0; k < 3; ++k) {
+        const auto c = state.find(neighbours_[b][k]);
+        if (c != state.end() && c->second == 1) reached |= edge_mask(b, k);
+      }
+      if ((mask_of[b] & ~reached) != 0) continue;  // may become compatible through another neighbour
+      state[b] = 1;
+      for (std::uint32_t n : neighbours_[b]) {
+        const auto it = state.find(n);
+        if (it != state.end() && it->second == 0) queue.push_back(n);
+      }
+    }
+    std::vector<std::uint32_t> out;
+    for (const auto& [b, s] : state)
+      if (s == 0) out.push_back(b);
+    std::sort(out.begin(), out.end());
+    return out;
+  }
+
+  const std::vector<std::array<std::uint32_t, 3>>& neighbours() const { return neighbours_; }
+
+ private:
+  static Point point(const Vec3& v) { return Point(v.x, v.y, v.z); }
+  const SurfaceMesh& mesh_;
+  std::vector<std::array<std::uint32_t, 3>> neighbours_;
+  std::vector<Triangle> triangles_;
+  Tree tree_;
+  std::vector<double> radius_;
+};
+
+}  // namespace
+
+Segmentation curvature_dominant_segmentation(const SurfaceMesh& mesh, const std::vector<double>& lfs,
+                                             const SegmentationOptions& options, Progress& progress) {
+  if (lfs.size() != mesh.num_vertices()) throw std::invalid_argument("segmentation: one lfs per vertex");
+  const std::size_t n = mesh.num_triangles();
+  progress.set_total_weight(10);
+  progress.begin_stage("compatibility of triangle pairs", 8);
+  const Compatibility compatibility(mesh, lfs, options);
+  std::vector<std::vector<std::uint32_t>> incompatible(n);
+  parallel_for(n, options.threads, [&](std::size_t a) {
+    progress.throw_if_cancelled();
+    incompatible[a] = compatibility.incompatible_with(static_cast<std::uint32_t>(a));
+  }, progress);
+  // Symmetric: a pair is incompatible when either triangle finds it so.
+  std::vector<std::pair<std::uint32_t, std::uint32_t>> pairs;
+  for (std::uint32_t a = 0; a < n; ++a)
+    for (std::uint32_t b : incompatible[a]) pairs.push_back({std::min(a, b), std::max(a, b)});
+  std::sort(pairs.begin(), pairs.end());
+  pairs.erase(std::unique(pairs.begin(), pairs.end()), pairs.end());
+  std::vector<std::vector<std::uint32_t>> triangle_conflicts(n);
+  for (const auto& [a, b] : pairs) {
+    triangle_conflicts[a].push_back(b);
+    triangle_conflicts[b].push_back(a);
+  }
+  std::vector<std::vector<std::uint32_t>> conflicts = triangle_conflicts;  // per region root
+  progress.begin_stage("region merging", 2);
+  Segmentation out;
+  out.incompatible_pairs = pairs.size();
+  detail::UnionFind regions(n);
+  const auto& nb = compatibility.neighbours();
+  auto compatible = [&](std::size_t ra, std::size_t rb) {
+    // Scan the shorter list: a symmetric table holds every offending pair in both.
+    const auto& list = conflicts[ra].size() <= conflicts[rb].size() ? conflicts[ra] : conflicts[rb];
+    const std::size_t other = conflicts[ra].size() <= conflicts[rb].size() ? rb : ra;
+    for (std::uint32_t t : list)
+      if (regions.find(t) == other) return false;
+    return true;
+  };
+  for (bool merged = true; merged;) {
+    merged = false;
+    ++out.merge_passes;
+    progress.throw_if_cancelled();
+    for (std::uint32_t t = 0; t < n; ++t)
+      for (std::uint32_t u : nb[t]) {
+        const std::size_t ra = regions.find(t), rb = regions.find(u);
+        if (ra == rb || !compatible(ra, rb)) continue;
+        regions.unite(ra, rb);
+        const std::size_t root = regions.find(ra), gone = root == ra ? rb : ra;
+        auto& keep = conflicts[root];
+        auto& from = conflicts[gone];
+        keep.insert(keep.end(), from.begin(), from.end());
+        from.clear();
+        from.shrink_to_fit();
+        merged = true;
+      }
+  }
+  // Boundaries smoothed: a triangle with two or three edges on another region joins it when it
+  // is compatible with all of it (a triangle-wide notch in a boundary makes a cell meet the
+  // boundary twice, and the stitch there folds).
+  std::vector<std::size_t> root(n);
+  for (std::uint32_t t = 0; t < n; ++t) root[t] = regions.find(t);
+  for (int pass = 0; pass < 10; ++pass) {
+    std::size_t moved = 0;
+    for (std::uint32_t t = 0; t < n; ++t)
+      for (int k = 0; k < 3; ++k) {
+        const std::size_t r = root[nb[t][k]];
+        if (r == root[t]) continue;
+        int sides = 0;
+        for (std::uint32_t u : nb[t]) sides += root[u] == r ? 1 : 0;
+        if (sides < 2) continue;
+        bool fits = true;
+        for (std::uint32_t b : triangle_conflicts[t]) fits = fits && root[b] != r;
+        if (!fits) continue;
+        root[t] = r;
+        ++moved;
+        break;
+      }
+    out.smoothed_triangles += moved;
+    if (moved == 0) break;
+  }
+  // Regions numbered by their first triangle.
+  std::vector<std::uint32_t> label(n, UINT32_MAX);
+  out.triangle_region.resize(n);
+  for (std::uint32_t t = 0; t < n; ++t) {
+    if (label[root[t]] == UINT32_MAX) label[root[t]] = static_cast<std::uint32_t>(out.regions++);
+    out.triangle_region[t] = label[root[t]];
+  }
+  return out;
+}
+
+}  // namespace um
