@@ -506,6 +506,7 @@ class RvdComputer {
         if (pc.corners & (1u << k)) vertex_cell[tris[pc.triangle][k]] = pc.cell;
     for (std::uint32_t v = 0; v < vertex_cell.size(); ++v)
       if (vertex_cell[v] != UINT32_MAX && !on_region_border[v]) euler[vertex_cell[v]] += 1;
+    topo.vertex_cell = std::move(vertex_cell);
     std::vector<std::uint32_t> root_of(n, UINT32_MAX);
     std::vector<char> several(n, 0);
     for (std::uint32_t p = 0; p < pieces.size(); ++p) {
@@ -673,20 +674,24 @@ CvtResult centroidal_voronoi_remesh(const SurfaceMesh& input, const std::vector<
   } else {
     seeds = sample_surface(mesh, density, options.samples, options.seed);
   }
-  const std::vector<std::uint32_t>& seed_region = out.seed_region;
-  progress.begin_stage("Lloyd iterations", options.lloyd_iterations);
-  for (int it = 0; it < options.lloyd_iterations; ++it) {
-    progress.throw_if_cancelled();
-    const RvdSums sums = computer.compute(seeds, seed_region, nullptr, options.threads);
-    if (it == 0) out.energy_initial = sums.energy;
-    for (std::size_t i = 0; i < seeds.size(); ++i)
-      if (sums.mass[i] > 0) seeds[i] = (1 / sums.mass[i]) * sums.moment[i];
-    ++out.lloyd_done;
-    ++out.evaluations;
-    progress.advance(static_cast<double>(it + 1) / options.lloyd_iterations);
-  }
-  if (options.lbfgs_iterations > 0) {
-    progress.begin_stage("L-BFGS", options.lbfgs_iterations);
+  std::vector<std::uint32_t>& seed_region = out.seed_region;
+  const int rounds = std::max(0, options.topology_rounds);
+  const double stage_weight = 1.0 / (1 + rounds);
+  // Lloyd steps then L-BFGS from the current seeds.
+  auto optimise = [&](int lloyd, int lbfgs_iterations) {
+    progress.begin_stage("Lloyd iterations", lloyd * stage_weight);
+    for (int it = 0; it < lloyd; ++it) {
+      progress.throw_if_cancelled();
+      const RvdSums sums = computer.compute(seeds, seed_region, nullptr, options.threads);
+      if (out.evaluations == 0) out.energy_initial = sums.energy;
+      for (std::size_t i = 0; i < seeds.size(); ++i)
+        if (sums.mass[i] > 0) seeds[i] = (1 / sums.mass[i]) * sums.moment[i];
+      ++out.lloyd_done;
+      ++out.evaluations;
+      progress.advance(static_cast<double>(it + 1) / lloyd);
+    }
+    if (lbfgs_iterations <= 0) return;
+    progress.begin_stage("L-BFGS", lbfgs_iterations * stage_weight);
     const int n = static_cast<int>(3 * seeds.size());
     lbfgsfloatval_t* x = lbfgs_malloc(n);
     if (!x) throw std::bad_alloc();
@@ -694,11 +699,11 @@ CvtResult centroidal_voronoi_remesh(const SurfaceMesh& input, const std::vector<
     lbfgs_parameter_t param;
     lbfgs_parameter_init(&param);
     param.m = options.lbfgs_memory;
-    param.max_iterations = options.lbfgs_iterations;
+    param.max_iterations = lbfgs_iterations;
     param.epsilon = 1e-7;
     param.max_linesearch = 20;
     LbfgsState state{&computer, &seed_region, options.threads, &progress};
-    state.max_iterations = options.lbfgs_iterations;
+    state.max_iterations = lbfgs_iterations;
     lbfgsfloatval_t fx = 0;
     lbfgs(n, x, &fx, evaluate, report, &state, &param);
     // Whatever L-BFGS's return code (a line search that cannot improve is the usual end), x
@@ -706,13 +711,38 @@ CvtResult centroidal_voronoi_remesh(const SurfaceMesh& input, const std::vector<
     for (std::size_t i = 0; i < seeds.size(); ++i) seeds[i] = {x[3 * i], x[3 * i + 1], x[3 * i + 2]};
     lbfgs_free(x);
     if (state.cancelled) throw Cancelled();
-    out.lbfgs_done = state.iterations;
+    out.lbfgs_done += state.iterations;
     out.evaluations += state.evaluations;
-  }
+  };
+  optimise(options.lloyd_iterations, options.lbfgs_iterations);
   progress.begin_stage("restricted Delaunay triangulation", 1);
-  const RvdSums final_sums = computer.compute(seeds, seed_region, &out.topology, options.threads);
+  RvdSums final_sums = computer.compute(seeds, seed_region, &out.topology, options.threads);
+  // Topology mode (Yan et al.): where a cell is not a disk, a seed is added at the mesh vertex
+  // of that cell farthest from its seed, and the seeds are optimised again.
+  for (int round = 0; round < rounds && !out.topology.cells_not_disks.empty(); ++round) {
+    std::vector<double> farthest(seeds.size(), -1);
+    std::vector<std::uint32_t> at(seeds.size(), UINT32_MAX);
+    const auto& vc = out.topology.vertex_cell;
+    for (std::uint32_t v = 0; v < vc.size(); ++v) {
+      if (vc[v] == UINT32_MAX) continue;
+      const Vec3 d = mesh.positions()[v] - seeds[vc[v]];
+      if (dot(d, d) > farthest[vc[v]]) farthest[vc[v]] = dot(d, d), at[vc[v]] = v;
+    }
+    std::size_t added = 0;
+    for (std::uint32_t cell : out.topology.cells_not_disks) {
+      if (at[cell] == UINT32_MAX) continue;
+      seeds.push_back(mesh.positions()[at[cell]]);
+      if (!seed_region.empty()) seed_region.push_back(seed_region[cell]);
+      ++added;
+    }
+    if (added == 0) break;
+    out.seeds_added += added;
+    ++out.topology_rounds_done;
+    optimise(std::max(1, options.lloyd_iterations / 2), options.lbfgs_iterations / 2);
+    final_sums = computer.compute(seeds, seed_region, &out.topology, options.threads);
+  }
   out.energy_final = final_sums.energy;
-  if (out.lloyd_done == 0) out.energy_initial = final_sums.energy;
+  if (out.evaluations == 0) out.energy_initial = final_sums.energy;
 
   // Output vertices: the seeds with a cell, onto the surface when asked.
   std::vector<Vec3> placed = seeds;

@@ -31,6 +31,9 @@ struct CvtOptions {
   std::uint64_t seed = 1;            ///< of the initial sampling
   bool project_seeds = true;         ///< output vertices moved onto the input surface
   std::size_t threads = 0;           ///< 0: one per core
+  /// Topology mode (Yan et al.): up to this many rounds of a seed added in every cell that
+  /// is not a disk, then half the iterations again (0: off).
+  int topology_rounds = 0;
 };
 
 /// Sums over the restricted Voronoi cells.
@@ -60,6 +63,8 @@ struct RvdTopology {
   std::size_t stitch_triangles = 0, junction_triangles = 0, junctions = 0;
   std::size_t uncovered_triangles = 0;          ///< in regions without seeds
   std::size_t degenerate_triangles = 0;         ///< dual triangles naming a cell twice (left out)
+  /// Per mesh vertex, the cell holding it (the last found when regions meet there).
+  std::vector<std::uint32_t> vertex_cell;
   /// Triples found as often one way round as the other (a fold): all left out.
   std::size_t cancelled_triangles = 0;
 };
@@ -93,6 +98,8 @@ struct CvtResult {
   std::vector<Vec3> seeds;         ///< optimised (before projection)
   double energy_initial = 0, energy_final = 0;
   int lloyd_done = 0, lbfgs_done = 0, evaluations = 0;
+  std::size_t seeds_added = 0;     ///< by the topology mode
+  int topology_rounds_done = 0;
   RvdTopology topology;            ///< of the final RVD (its triangles are `mesh`'s, renumbered)
   std::vector<std::uint32_t> seed_region;  ///< with regions: the region of each seed
 };

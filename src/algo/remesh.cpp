@@ -329,6 +329,7 @@ RemeshResult remesh(const SurfaceMesh& mesh, const RemeshOptions& options, Progr
     cvt.lloyd_iterations = options.lloyd_iterations;
     cvt.lbfgs_iterations = options.lbfgs_iterations;
     cvt.threads = options.threads;
+    cvt.topology_rounds = options.topology_rounds;
     out.cvt = centroidal_voronoi_remesh(mesh, rho, cvt, inner, options.method == RemeshMethod::kcvt ? &regions : nullptr);
     out.mesh = std::move(out.cvt.mesh);
     out.cvt.mesh = SurfaceMesh();

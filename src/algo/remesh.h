@@ -36,6 +36,7 @@ struct RemeshOptions {
   int lloyd_iterations = 5;
   int lbfgs_iterations = 30;
   int isotropic_iterations = 5;
+  int topology_rounds = 0;          ///< CVT methods: seeds added where cells are not disks (algo/cvt.h)
   double alpha = 1.1;               ///< kcvt: r_p = 2 α lfs(p)
   /// kcvt: r_A at most this many seed spacings of a uniform sampling (see algo/segmentation.h).
   double radius_cap_spacings = 2;

@@ -386,6 +386,10 @@ int main(int argc, char** argv) {
       ->capture_default_str();
   remesh_cmd->add_option("--lloyd", rem.lloyd_iterations, "Lloyd iterations first")->capture_default_str();
   remesh_cmd->add_option("--lbfgs", rem.lbfgs_iterations, "L-BFGS iterations then (0: Lloyd only)")->capture_default_str();
+  remesh_cmd->add_option("--fix-topology", rem.topology_rounds,
+                         "CVT methods: up to N rounds of a seed added in every cell that is not a disk (Yan et al.), "
+                         "then re-optimised; the output may have more vertices than --samples")
+      ->capture_default_str();
   remesh_cmd->add_option("--delta", rem_delta, "Certify the remeshed objects as a forest with this gap (mesh units)");
   remesh_cmd->add_option("--objects", rem_objects, "Only objects whose name matches this regular expression");
   add_input_options(remesh_cmd, common);

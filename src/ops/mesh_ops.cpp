@@ -391,7 +391,9 @@ std::string remesh_json(const RemeshRun& run, const std::string& command) {
                   {"cells_not_disks", r.cvt.topology.cells_not_disks.size()},
                   {"empty_cells", r.cvt.topology.empty_cells},
                   {"repeated_triangles", r.cvt.topology.repeated_triangles},
-                  {"cancelled_triangles", r.cvt.topology.cancelled_triangles}};
+                  {"cancelled_triangles", r.cvt.topology.cancelled_triangles},
+                  {"seeds_added", r.cvt.seeds_added},
+                  {"topology_rounds", r.cvt.topology_rounds_done}};
       if (run.options.method == RemeshMethod::kcvt)
         j["segmentation"] = {{"regions", r.regions},
                              {"incompatible_pairs", r.incompatible_pairs},

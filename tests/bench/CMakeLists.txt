@@ -29,3 +29,6 @@ target_compile_definitions(bench_cable PRIVATE ULTRAMESH_SHARED_DATA="${ULTRAMES
 
 add_executable(bench_improve bench_improve.cpp)
 target_link_libraries(bench_improve PRIVATE um_io um_algo)
+
+add_executable(bench_remesh bench_remesh.cpp)
+target_link_libraries(bench_remesh PRIVATE um_io um_algo)
