@@ -45,6 +45,8 @@ int main(int argc, char** argv) {
   parser.addOption(improve_opt);
   QCommandLineOption pick("pick", "After --cable: pick triangle T of object NAME as a click in the 3-D view would (its cable section joins the measurements).", "NAME:T");
   parser.addOption(pick);
+  QCommandLineOption remesh_opt("remesh", "After --reconstruct (or --forest, --improve): remesh the surfaces (as Surfaces > Remesh) with METHOD (kcvt, uniform, lfs, curvature, isotropic) to N vertices in all.", "METHOD:N");
+  parser.addOption(remesh_opt);
   QCommandLineOption ecs_opt("ecs", "After --improve (or --reconstruct/--forest): build the extracellular space in this box (as Surfaces > Extracellular space).", "X0,Y0,Z0,X1,Y1,Z1");
   parser.addOption(ecs_opt);
   QCommandLineOption ecs_export("ecs-export", "After --ecs: write the space and the clipped objects to this OBJ (as File > Export extracellular space).", "obj");
@@ -74,7 +76,7 @@ int main(int argc, char** argv) {
     struct Script {
       int first = 0;
       QString shot, chosen, csv_path, quality_path, exp_dir, exp_format, cab_dir, picked, improve_text;
-      QString ecs_box, ecs_path, tet_dir, quality_shot;
+      QString ecs_box, ecs_path, tet_dir, quality_shot, remesh_text;
       bool rec = false;
       double curate_delta = 0, forest_delta = 0, contact_distance = 0, radius_edge = 2;
     } script;
@@ -94,6 +96,7 @@ int main(int argc, char** argv) {
     script.improve_text = parser.value(improve_opt);
     script.contact_distance = parser.value(contact).toDouble();
     script.ecs_box = parser.value(ecs_opt);
+    script.remesh_text = parser.value(remesh_opt);
     script.ecs_path = parser.value(ecs_export);
     script.tet_dir = parser.value(tetmesh_opt);
     script.radius_edge = parser.value(radius_edge_opt).toDouble();
@@ -138,12 +141,25 @@ int main(int argc, char** argv) {
         options.radius_edge = script.radius_edge;
         window.tetrahedralize(script.tet_dir, !script.ecs_box.isEmpty(), options, after_simulation);
       };
-      auto after_improvement = [&window, after_ecs, script] {
+      auto after_remesh = [&window, after_ecs, script] {
         if (script.ecs_box.isEmpty()) return after_ecs();
         try {
           window.build_extracellular_space(um::ops::parse_ecs_box(script.ecs_box.toStdString()), after_ecs);
         } catch (const um::Error& e) {
           std::fprintf(stderr, "--ecs: %s\n", e.what());
+          QApplication::exit(1);
+        }
+      };
+      auto after_improvement = [&window, after_remesh, script] {
+        const int colon = script.remesh_text.indexOf(':');
+        if (colon <= 0) return after_remesh();
+        try {
+          um::RemeshOptions options;
+          options.method = um::parse_remesh_method(script.remesh_text.left(colon).toStdString());
+          options.samples = script.remesh_text.mid(colon + 1).toULong();
+          window.remesh_surfaces(options, after_remesh);
+        } catch (const um::Error& e) {
+          std::fprintf(stderr, "--remesh: %s\n", e.what());
           QApplication::exit(1);
         }
       };

@@ -280,15 +280,13 @@ void MainWindow::build_menus() {
         tr("Keep every pair of objects at least this far apart (series units; 0: not watched):"), 0.01, 0, 1e6, 4, &ok);
     if (ok) improve_surfaces(delta > 0 ? delta : -1, keep);
   });
+  surfaces->addAction(tr("Re&mesh (CVT)..."), this, [this] { ask_and_remesh(); });
   surfaces->addAction(tr("Mesh &quality..."), this, [this] { show_quality(); });
   surfaces->addSeparator();
   surfaces->addAction(tr("E&xtracellular space..."), this, [this] {
-    const SurfaceSet set = surfaces_of(doc_.state());
-    if (set.meshes->empty()) {
-      QMessageBox::information(this, tr("Extracellular space"), tr("No object has a surface yet: use Surfaces > Reconstruct first."));
-      return;
-    }
-    const EcsBox suggested = ecs_box_ ? *ecs_box_ : ops::box_around(*set.meshes, 0.02);
+    const auto set = surfaces_or_say(doc_.state(), tr("Extracellular space"));
+    if (!set) return;
+    const EcsBox suggested = ecs_box_ ? *ecs_box_ : ops::box_around(*set->meshes, 0.02);
     bool ok = false;
     const QString text = QInputDialog::getText(
         this, tr("Extracellular space"),
@@ -360,6 +358,7 @@ void MainWindow::reconstruct_surfaces(std::function<void()> then) {
                   const ops::ObjectReport& r = *it->second;
                   copy->mesh = r.tiled.failed ? nullptr : std::make_shared<const SurfaceMesh>(r.tiled.mesh);
                   copy->cable = nullptr;  // made from the old mesh
+                  copy->triangle_group = nullptr;
                   copy->figures = figures_of(r);
                   (r.certified() ? certified : failed)++;
                   obj = copy;
@@ -464,6 +463,13 @@ void MainWindow::export_surfaces(const QString& dir, const QString& format, doub
               });
 }
 
+std::optional<MainWindow::SurfaceSet> MainWindow::surfaces_or_say(const DocumentState& state, const QString& title) {
+  SurfaceSet set = surfaces_of(state);
+  if (!set.meshes->empty()) return set;
+  QMessageBox::information(this, title, tr("No object has a surface yet: use Surfaces > Reconstruct first."));
+  return std::nullopt;
+}
+
 MainWindow::SurfaceSet MainWindow::surfaces_of(const DocumentState& state) {
   SurfaceSet set;
   for (const auto& [id, o] : state.objects)
@@ -509,6 +515,7 @@ DocumentState MainWindow::state_after_curation(const CurationResult& result) con
         o.mesh = it->second->mesh;
         o.figures = it->second->figures;
         o.cable = it->second->cable;
+        o.triangle_group = it->second->triangle_group;
       }
     } else {
       o.id = ++last_id;
@@ -556,11 +563,13 @@ void MainWindow::reconstruct_forest(double delta, std::function<void()> then) {
                   if (it == by_name.end()) {  // no contour left after curation
                     copy->mesh = nullptr;
                     copy->cable = nullptr;
+                    copy->triangle_group = nullptr;
                     copy->figures = SurfaceFigures{};
                   } else {
                     const ops::ObjectReport& r = *it->second;
                     copy->mesh = r.tiled.failed ? nullptr : std::make_shared<const SurfaceMesh>(r.tiled.mesh);
                     copy->cable = nullptr;
+                    copy->triangle_group = nullptr;
                     copy->figures = figures_of(r);
                     copy->figures.forest_checked = true;
                     copy->figures.forest_delta = delta;
@@ -647,7 +656,7 @@ void MainWindow::on_document_changed(std::uint32_t mask) {
   if (mask & (kChangeMeshes | kChangeObjects | kChangeSeries)) {
     std::vector<View3D::Surface> surfaces;
     for (const auto& [id, o] : doc_.state().objects)
-      if (o->mesh && o->visible) surfaces.push_back({o->name, o->color, o->mesh, o->cable});
+      if (o->mesh && o->visible) surfaces.push_back({o->name, o->color, o->mesh, o->cable, o->triangle_group});
     view3d_->set_surfaces(surfaces);
   }
   if (mask & kChangeObjects) {
@@ -694,9 +703,11 @@ void MainWindow::refresh_object_list() {
       it->setData(5, Qt::DisplayRole, f.volume);
       it->setData(6, Qt::DisplayRole, f.genus);
       const QString state = state_text(f);
-      QString tip = f.certified ? tr("closed, manifold, outward, no self-intersections, contours reproduced "
-                                     "(largest deviation %1)").arg(f.contour_deviation)
-                                : QString::fromStdString(f.problem);
+      QString tip = !f.certified           ? QString::fromStdString(f.problem)
+                    : f.contour_deviation < 0 ? tr("closed, manifold, outward, no self-intersections (remeshed: the "
+                                                   "contours are not reproduced)")
+                                              : tr("closed, manifold, outward, no self-intersections, contours reproduced "
+                                                   "(largest deviation %1)").arg(f.contour_deviation);
       if (f.forest_checked) {
         if (f.forest_failing.empty()) {
           tip += tr("\nForest: no intersection with another object and at least %1 from each").arg(f.forest_delta);
@@ -822,13 +833,10 @@ void MainWindow::dropEvent(QDropEvent* e) {
 
 void MainWindow::reduce_to_cables(std::function<void()> then) {
   auto snapshot = doc_.snapshot();
-  const SurfaceSet surfaces = surfaces_of(*snapshot);
-  const auto meshes = surfaces.meshes;
-  const auto ids = surfaces.ids;
-  if (meshes->empty()) {
-    QMessageBox::information(this, tr("Cable models"), tr("No object has a surface yet: use Surfaces > Reconstruct first."));
-    return;
-  }
+  const auto surfaces = surfaces_or_say(*snapshot, tr("Cable models"));
+  if (!surfaces) return;
+  const auto meshes = surfaces->meshes;
+  const auto ids = surfaces->ids;
   auto result = std::make_shared<ops::CableRunResult>();
   tasks_->run(tr("Reducing %1 surfaces to cable models").arg(meshes->size()),
               [meshes, result](Progress& progress) { *result = ops::reduce_to_cables(*meshes, ops::CableRunOptions{}, progress); },
@@ -886,13 +894,10 @@ SurfaceFigures changed_surface_figures(const SurfaceMesh& mesh, const MeshCertif
 
 void MainWindow::improve_surfaces(double delta, double keep, std::function<void()> then) {
   auto snapshot = doc_.snapshot();
-  const SurfaceSet surfaces = surfaces_of(*snapshot);
-  const auto meshes = surfaces.meshes;
-  const auto ids = surfaces.ids;
-  if (meshes->empty()) {
-    QMessageBox::information(this, tr("Improve surfaces"), tr("No object has a surface yet: use Surfaces > Reconstruct first."));
-    return;
-  }
+  const auto surfaces = surfaces_or_say(*snapshot, tr("Improve surfaces"));
+  if (!surfaces) return;
+  const auto meshes = surfaces->meshes;
+  const auto ids = surfaces->ids;
   auto run = std::make_shared<ops::ImproveRun>();
   auto out = std::make_shared<std::vector<NamedMesh>>();
   ImproveOptions options;
@@ -911,6 +916,7 @@ void MainWindow::improve_surfaces(double delta, double keep, std::function<void(
                   auto copy = std::make_shared<Object>(*next.objects.at((*ids)[k]));
                   copy->mesh = std::make_shared<const SurfaceMesh>((*out)[k].mesh);
                   copy->cable = nullptr;  // made from the old mesh
+                  copy->triangle_group = nullptr;
                   copy->figures = changed_surface_figures((*out)[k].mesh, r.certificate, r.contour_deviation);
                   if (run->forest_checked) {
                     copy->figures.forest_checked = true;
@@ -937,15 +943,51 @@ void MainWindow::improve_surfaces(double delta, double keep, std::function<void(
               });
 }
 
+void MainWindow::remesh_surfaces(const RemeshOptions& options, std::function<void()> then) {
+  auto snapshot = doc_.snapshot();
+  const auto surfaces = surfaces_or_say(*snapshot, tr("Remesh surfaces"));
+  if (!surfaces) return;
+  const auto meshes = surfaces->meshes;
+  const auto ids = surfaces->ids;
+  auto run = std::make_shared<ops::RemeshRun>();
+  auto out = std::make_shared<std::vector<NamedMesh>>();
+  tasks_->run(tr("Remeshing %1 surfaces (%2)").arg(meshes->size()).arg(remesh_method_name(options.method)),
+              [meshes, run, out, options](Progress& progress) { *out = ops::remesh_run(*meshes, options, -1, *run, progress); },
+              [this, snapshot, run, out, ids, then](const QString& error) {
+                if (ended_without_result(error, tr("Remeshing cancelled; nothing changed"), tr("Remeshing failed"))) return;
+                DocumentState next = *snapshot;
+                std::size_t triangles = 0, certified = 0, errors = 0;
+                for (std::size_t k = 0; k < out->size(); ++k) {
+                  const ops::RemeshedObject& r = run->objects[k];
+                  auto copy = std::make_shared<Object>(*next.objects.at((*ids)[k]));
+                  copy->mesh = std::make_shared<const SurfaceMesh>((*out)[k].mesh);
+                  copy->cable = nullptr;
+                  copy->triangle_group = r.result.output_region.empty()
+                                             ? nullptr
+                                             : std::make_shared<const std::vector<std::uint32_t>>(r.result.output_region);
+                  copy->figures = changed_surface_figures((*out)[k].mesh, r.certificate, -1);
+                  next.objects[(*ids)[k]] = copy;
+                  triangles += r.result.quality.triangles;
+                  certified += r.certificate.ok() ? 1 : 0;
+                  errors += r.result.quality.errors;
+                }
+                doc_.commit(std::move(next), kChangeMeshes, "remesh surfaces");
+                const QString text = tr("Remeshed %1 surfaces (%2): %3 triangles, %4 certified, %5 faces with topological "
+                                        "errors (Edit > Undo restores them)")
+                                         .arg(out->size()).arg(remesh_method_name(run->options.method)).arg(triangles)
+                                         .arg(certified).arg(errors);
+                std::fprintf(stderr, "%s\n", qPrintable(text));
+                status_->setText(text);
+                if (then) then();
+              });
+}
+
 void MainWindow::repair_surfaces(std::function<void()> then) {
   auto snapshot = doc_.snapshot();
-  const SurfaceSet surfaces = surfaces_of(*snapshot);
-  const auto meshes = surfaces.meshes;
-  const auto ids = surfaces.ids;
-  if (meshes->empty()) {
-    QMessageBox::information(this, tr("Repair surfaces"), tr("No object has a surface yet."));
-    return;
-  }
+  const auto surfaces = surfaces_or_say(*snapshot, tr("Repair surfaces"));
+  if (!surfaces) return;
+  const auto meshes = surfaces->meshes;
+  const auto ids = surfaces->ids;
   auto reports = std::make_shared<std::vector<ops::RepairedObject>>();
   auto out = std::make_shared<std::vector<NamedMesh>>();
   tasks_->run(tr("Repairing %1 surfaces").arg(meshes->size()),
@@ -963,6 +1005,7 @@ void MainWindow::repair_surfaces(std::function<void()> then) {
                   auto copy = std::make_shared<Object>(*next.objects.at((*ids)[k]));
                   copy->mesh = std::make_shared<const SurfaceMesh>((*out)[k].mesh);
                   copy->cable = nullptr;
+                  copy->triangle_group = nullptr;
                   copy->figures = changed_surface_figures((*out)[k].mesh, r.after, copy->figures.contour_deviation);
                   next.objects[(*ids)[k]] = copy;
                   ++changed;
@@ -1097,12 +1140,9 @@ QDialog* MainWindow::show_quality() {
 
 void MainWindow::build_extracellular_space(const EcsBox& box, std::function<void()> then) {
   auto snapshot = doc_.snapshot();
-  const SurfaceSet surfaces = surfaces_of(*snapshot);
-  const auto meshes = surfaces.meshes;
-  if (meshes->empty()) {
-    QMessageBox::information(this, tr("Extracellular space"), tr("No object has a surface yet: use Surfaces > Reconstruct first."));
-    return;
-  }
+  const auto surfaces = surfaces_or_say(*snapshot, tr("Extracellular space"));
+  if (!surfaces) return;
+  const auto meshes = surfaces->meshes;
   ecs_box_ = box;
   auto run = std::make_shared<ops::EcsRun>();
   tasks_->run(tr("Building the extracellular space of %1 objects").arg(meshes->size()),
@@ -1149,11 +1189,49 @@ void MainWindow::export_extracellular_space(const QString& path, std::function<v
   if (then) then();
 }
 
+void MainWindow::ask_and_remesh() {
+  const auto set = surfaces_or_say(doc_.state(), tr("Remesh surfaces"));
+  if (!set) return;
+  std::size_t vertices = 0;
+  for (const NamedMesh& m : *set->meshes) vertices += m.mesh.num_vertices();
+  QDialog dialog(this);
+  dialog.setWindowTitle(tr("Remesh surfaces"));
+  auto* form = new QFormLayout(&dialog);
+  auto* method = new QComboBox;
+  method->addItem(tr("κCVT: segmentation, CVT per region, stitching"), "kcvt");
+  method->addItem(tr("CVT, uniform density"), "uniform");
+  method->addItem(tr("CVT, density 1/lfs²"), "lfs");
+  method->addItem(tr("CVT, density √curvature"), "curvature");
+  method->addItem(tr("Isotropic (CGAL)"), "isotropic");
+  form->addRow(tr("Method:"), method);
+  auto* samples = new QSpinBox;
+  samples->setRange(4, 100000000);
+  samples->setValue(static_cast<int>(std::max<std::size_t>(4, vertices / 5)));
+  samples->setToolTip(tr("Vertices of the result, shared out over the objects by area"));
+  form->addRow(tr("Vertices (all objects):"), samples);
+  auto* seed = new QSpinBox;
+  seed->setRange(1, 1000000);
+  seed->setValue(1);
+  form->addRow(tr("Seed (the same seed gives the same mesh):"), seed);
+  auto* fix = new QSpinBox;
+  fix->setRange(0, 50);
+  fix->setToolTip(tr("Rounds of a seed added in every Voronoi cell that is not a disk"));
+  form->addRow(tr("Topology rounds:"), fix);
+  auto* buttons = new QDialogButtonBox(QDialogButtonBox::Ok | QDialogButtonBox::Cancel, &dialog);
+  form->addRow(buttons);
+  QObject::connect(buttons, &QDialogButtonBox::accepted, &dialog, &QDialog::accept);
+  QObject::connect(buttons, &QDialogButtonBox::rejected, &dialog, &QDialog::reject);
+  if (dialog.exec() != QDialog::Accepted) return;
+  RemeshOptions options;
+  options.method = parse_remesh_method(method->currentData().toString().toStdString());
+  options.samples = static_cast<std::size_t>(samples->value());
+  options.seed = static_cast<std::uint64_t>(seed->value());
+  options.topology_rounds = fix->value();
+  remesh_surfaces(options);
+}
+
 void MainWindow::ask_and_tetrahedralize() {
-  if (surfaces_of(doc_.state()).meshes->empty()) {
-    QMessageBox::information(this, tr("Tetrahedral mesh"), tr("No object has a surface yet: use Surfaces > Reconstruct first."));
-    return;
-  }
+  if (!surfaces_or_say(doc_.state(), tr("Tetrahedral mesh"))) return;
   QDialog dialog(this);
   dialog.setWindowTitle(tr("Tetrahedral mesh (TetGen)"));
   auto* form = new QFormLayout(&dialog);

@@ -12,6 +12,7 @@
 #include "algo/curation.h"
 #include "io/mesh_io.h"
 #include "model/document.h"
+#include "algo/remesh.h"
 #include "ops/reconstruct.h"
 #include "ops/simulation_mesh.h"
 
@@ -63,6 +64,9 @@ class MainWindow : public QMainWindow {
   /// Surfaces > Improve: decimate to `keep` of the triangles (1: none) and improve the
   /// triangles, keeping every pair of objects at least `delta` apart (< 0: not watched).
   void improve_surfaces(double delta, double keep, std::function<void()> then = {});
+  /// Surfaces > Remesh: ops::remesh_run on every surface (samples shared out by area) in the
+  /// background, one undo step; κCVT's regions are shown in colours.
+  void remesh_surfaces(const RemeshOptions& options, std::function<void()> then = {});
   /// Surfaces > Repair: ops::repair_meshes on every surface.
   void repair_surfaces(std::function<void()> then = {});
   /// Surfaces > Mesh quality: the quality table (Table 6.2 angles, r_c/2r_i of Fig. 6.11b, Q of
@@ -104,6 +108,9 @@ class MainWindow : public QMainWindow {
     std::shared_ptr<std::vector<ObjectId>> ids = std::make_shared<std::vector<ObjectId>>();
   };
   static SurfaceSet surfaces_of(const DocumentState& state);
+  /// surfaces_of(state), or none after telling the user (a box titled `title`) that no object
+  /// has a surface yet.
+  std::optional<SurfaceSet> surfaces_or_say(const DocumentState& state, const QString& title);
   /// Figures of a reconstructed object (area, volume, genus, certificate).
   static SurfaceFigures figures_of(const ops::ObjectReport& r);
   /// "certified" or "not certified", and after a forest reconstruction "; apart" or how many
@@ -111,6 +118,8 @@ class MainWindow : public QMainWindow {
   static QString state_text(const SurfaceFigures& f);
   /// File > Export surfaces: the format, the contact distance and the folder, then the export.
   void ask_and_export();
+  /// The remesh dialog: method, vertices, seed, topology rounds; then remesh_surfaces.
+  void ask_and_remesh();
   /// The tetrahedral-mesh dialog: ECS or not, the bounds, the folder; then tetrahedralize.
   void ask_and_tetrahedralize();
   /// After a background task: a cancellation goes to the status bar, an error to a message box;

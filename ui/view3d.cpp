@@ -1,5 +1,7 @@
 #include "view3d.h"
 
+#include <QColor>
+#include <cmath>
 #include <QMouseEvent>
 #include <vtkActor.h>
 #include <vtkCamera.h>
@@ -74,7 +76,8 @@ void View3D::set_surfaces(const std::vector<Surface>& surfaces) {
   surface_names_.clear();
   surface_first_cell_.clear();
   for (const Surface& surface : surfaces) {
-    const auto& [name, color, mesh, cable] = surface;
+    const auto& [name, color, mesh, cable, groups] = surface;
+    const bool by_group = groups && groups->size() == mesh->num_triangles();
     if (!mesh || hidden_.count(name)) continue;
     const auto owner = static_cast<std::uint32_t>(surface_names_.size());
     surface_names_.push_back(name);
@@ -89,7 +92,13 @@ void View3D::set_surfaces(const std::vector<Surface>& surfaces) {
       const auto& t = mesh->triangles()[k];
       const vtkIdType ids[3] = {base + t[0], base + t[1], base + t[2]};
       polys->InsertNextCell(3, ids);
-      if (by_section) {
+      if (by_group) {
+        // Golden-angle hues: neighbouring group numbers get far-apart colours.
+        const QColor c = QColor::fromHsvF(std::fmod(0.618034 * (*groups)[k], 1.0), 0.55, 0.95);
+        const unsigned char hue[3] = {static_cast<unsigned char>(c.red()), static_cast<unsigned char>(c.green()),
+                                      static_cast<unsigned char>(c.blue())};
+        colors->InsertNextTypedTuple(hue);
+      } else if (by_section) {
         // Sections alternate between the colour and a darker shade of it.
         const double shade = cable->triangle_section[k] % 2 ? 0.6 : 1.0;
         const unsigned char banded[3] = {static_cast<unsigned char>(rgb[0] * shade), static_cast<unsigned char>(rgb[1] * shade),

@@ -38,6 +38,8 @@ class View3D : public QVTKOpenGLNativeWidget {
     Color color;
     std::shared_ptr<const SurfaceMesh> mesh;
     std::shared_ptr<const CableModel> cable;
+    /// A group per triangle (κCVT regions): each group its own hue.
+    std::shared_ptr<const std::vector<std::uint32_t>> groups;
   };
   void set_surfaces(const std::vector<Surface>& surfaces);
   /// The extracellular space: its triangles on the box faces (regions 0..5 of algo/ecs.h) drawn

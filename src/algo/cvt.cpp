@@ -766,7 +766,10 @@ CvtResult centroidal_voronoi_remesh(const SurfaceMesh& input, const std::vector<
   std::vector<std::uint32_t> index(seeds.size(), UINT32_MAX);
   for (const auto& t : out.topology.triangles)
     for (std::uint32_t v : t)
-      if (index[v] == UINT32_MAX) index[v] = static_cast<std::uint32_t>(out.mesh.add_vertex(centre + scale * placed[v]));
+      if (index[v] == UINT32_MAX) {
+        index[v] = static_cast<std::uint32_t>(out.mesh.add_vertex(centre + scale * placed[v]));
+        if (!seed_region.empty()) out.vertex_region.push_back(seed_region[v]);
+      }
   for (auto& t : out.topology.triangles) {
     t = {index[t[0]], index[t[1]], index[t[2]]};
     out.mesh.add_triangle(t[0], t[1], t[2]);

@@ -102,6 +102,7 @@ struct CvtResult {
   int topology_rounds_done = 0;
   RvdTopology topology;            ///< of the final RVD (its triangles are `mesh`'s, renumbered)
   std::vector<std::uint32_t> seed_region;  ///< with regions: the region of each seed
+  std::vector<std::uint32_t> vertex_region;  ///< with regions: the region of each output vertex
 };
 
 /// The surface divided into regions and the seeds each gets (for κCVT, algo/remesh.h).

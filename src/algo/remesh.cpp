@@ -333,6 +333,10 @@ RemeshResult remesh(const SurfaceMesh& mesh, const RemeshOptions& options, Progr
     out.cvt = centroidal_voronoi_remesh(mesh, rho, cvt, inner, options.method == RemeshMethod::kcvt ? &regions : nullptr);
     out.mesh = std::move(out.cvt.mesh);
     out.cvt.mesh = SurfaceMesh();
+    const auto& vr = out.cvt.vertex_region;
+    if (vr.size() == out.mesh.num_vertices())
+      for (const auto& t : out.mesh.triangles())
+        out.output_region.push_back(vr[t[1]] == vr[t[2]] ? vr[t[1]] : vr[t[0]]);
     out.remesh_seconds = seconds_since(t0);
   }
   progress.begin_stage("measuring", 1);

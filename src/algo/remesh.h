@@ -71,6 +71,9 @@ struct RemeshResult {
   CvtResult cvt;                   ///< the CVT's figures (CVT methods only; its mesh moved to `mesh`)
   double density_seconds = 0, remesh_seconds = 0, measure_seconds = 0;
   double edge_length = 0;          ///< isotropic: the target edge length used
+  /// kcvt: the region of each output triangle (the one most of its corners come from; a stitch
+  /// between two regions takes its first corner's).
+  std::vector<std::uint32_t> output_region;
   /// kcvt: the segmentation of the input (a region per input triangle) and its figures.
   std::vector<std::uint32_t> triangle_region;
   std::size_t regions = 0, incompatible_pairs = 0;

@@ -51,6 +51,9 @@ struct Object {
   /// The cable model of the mesh (Surfaces > Reduce to cable models); null until made, and
   /// dropped with the mesh it was made from.
   std::shared_ptr<const CableModel> cable;
+  /// A group per mesh triangle shown in colours (the regions of a κCVT remesh); null when
+  /// none, and dropped with the mesh it was made for.
+  std::shared_ptr<const std::vector<std::uint32_t>> triangle_group;
 };
 
 struct Series;

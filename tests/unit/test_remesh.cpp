@@ -341,6 +341,22 @@ TEST(RemeshReal, KcvtRemeshesTheElkWithoutErrors) {
   EXPECT_GT(u.quality.errors, 0u);  // the case κCVT is for
 }
 
+TEST(RemeshReal, TopologyModeAddsSeedsWhereCellsAreNotDisks) {
+  const auto path = test::shared_data() / "meshes" / "watertight" / "fish.off";
+  if (!std::filesystem::exists(path)) GTEST_SKIP() << "shared meshes absent: " << path;
+  const SurfaceMesh input = read_meshes(path).front().mesh;
+  RemeshOptions o;
+  o.samples = 1000;
+  NullProgress p;
+  const RemeshResult plain = remesh(input, o, p);
+  o.topology_rounds = 5;
+  const RemeshResult fixed = remesh(input, o, p);
+  EXPECT_GT(plain.quality.errors, 0u);
+  EXPECT_GT(fixed.cvt.seeds_added, 0u);
+  EXPECT_LT(fixed.cvt.topology.cells_not_disks.size(), plain.cvt.topology.cells_not_disks.size());
+  EXPECT_LT(fixed.quality.errors, plain.quality.errors / 2);
+}
+
 TEST(RemeshReal, SharedWatertightMeshesWithEveryMethod) {
   const auto dir = test::shared_data() / "meshes" / "watertight";
   if (!std::filesystem::exists(dir / "elk.off")) GTEST_SKIP() << "shared meshes absent: " << dir;
