@@ -298,7 +298,7 @@ std::string quality_table_text(const std::vector<NamedMesh>& meshes) {
 
 bool RemeshRun::ok() const {
   for (const RemeshedObject& o : objects)
-    if (!o.certificate.ok() || o.result.quality.errors > 0) return false;
+    if (!o.certificate.ok() || (!o.rolled_back && o.result.quality.errors > 0)) return false;
   return !forest_checked || forest.ok();
 }
 
@@ -342,6 +342,20 @@ std::vector<NamedMesh> remesh_run(const std::vector<NamedMesh>& meshes, const Re
     inner.follow_cancellation_of(&progress);
     run.forest = certify_forest(ms, delta, inner);
     run.forest_checked = true;
+    // An object whose new surface meets another or comes closer than delta is rolled back
+    // to its input surface (both of a pair), and the forest is certified again.
+    if (!run.forest.ok()) {
+      std::vector<char> back(out.size(), 0);
+      for (const ForestPair& pair : run.forest.failing) back[pair.a] = back[pair.b] = 1;
+      for (std::size_t i = 0; i < out.size(); ++i) {
+        if (!back[i]) continue;
+        out[i].mesh = meshes[i].mesh;
+        RemeshedObject& o = run.objects[i];
+        o.rolled_back = true;
+        o.certificate = certify_mesh(out[i].mesh, inner);
+      }
+      run.forest = certify_forest(ms, delta, inner);
+    }
   }
   run.wall_seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
   return out;
@@ -410,6 +424,7 @@ std::string remesh_json(const RemeshRun& run, const std::string& command) {
                     {"remesh", r.remesh_seconds},
                     {"measure", r.measure_seconds}};
     j["certificate"] = certificate_json(o.certificate);
+    if (run.forest_checked) j["rolled_back"] = o.rolled_back;
     arr.push_back(std::move(j));
   }
   root["objects"] = std::move(arr);
@@ -444,15 +459,16 @@ std::string remesh_summary(const RemeshRun& run) {
   }
   if (run.forest_checked) {
     s << "forest (delta " << run.delta << "): " << (run.forest.ok() ? "PASS" : "FAIL");
-    if (!run.forest.ok()) {
-      s << "; " << run.forest.failing.size() << " pair(s) too close or intersecting:";
-      std::size_t shown = 0;
-      for (const ForestPair& p : run.forest.failing) {
-        if (++shown > 10) break;
-        s << " " << run.objects[p.a].name << "/" << run.objects[p.b].name;
-      }
-      s << " (remeshing does not keep the gap yet: use improve --delta for forests)";
+    std::vector<std::string> back;
+    for (const RemeshedObject& o : run.objects)
+      if (o.rolled_back) back.push_back(o.name);
+    if (!back.empty()) {
+      s << "; " << back.size() << " object(s) kept their input surface (the remesh came closer than delta to a "
+        << "neighbour):";
+      for (std::size_t k = 0; k < back.size() && k < 10; ++k) s << " " << back[k];
+      if (back.size() > 10) s << " ...";
     }
+    if (!run.forest.ok()) s << "; still failing: " << run.forest.failing.size() << " pair(s) (the input was not a certified forest)";
     s << "\n";
   }
   return s.str();

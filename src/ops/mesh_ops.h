@@ -78,6 +78,9 @@ struct RemeshedObject {
   RemeshResult result;              ///< its mesh, quality (Table 3.1) and CVT figures
   MeshQuality input_quality;
   MeshCertificate certificate;      ///< of the result
+  /// With a forest check: the remesh came closer than delta to a neighbour (or met it), so
+  /// the object kept its input surface.
+  bool rolled_back = false;
 };
 
 struct RemeshRun {
@@ -92,8 +95,9 @@ struct RemeshRun {
 };
 
 /// Remeshes every mesh with `options` (its `samples` shared out over the objects by area, at
-/// least 8 each); certifies each result and, with delta >= 0 and several objects, the forest
-/// (objects whose new surfaces come closer than delta are listed, not rolled back).
+/// least 8 each); certifies each result and, with delta >= 0 and several objects, the forest:
+/// objects whose new surfaces meet a neighbour or come closer than delta keep their input
+/// surfaces (rolled back, listed), and the forest is certified again.
 std::vector<NamedMesh> remesh_run(const std::vector<NamedMesh>& meshes, const RemeshOptions& options, double delta,
                                   RemeshRun& run, Progress& progress);
 std::string remesh_json(const RemeshRun& run, const std::string& command);

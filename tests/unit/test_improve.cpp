@@ -12,6 +12,7 @@
 #include "algo/verify.h"
 #include "core/errors.h"
 #include "implicit_mesh.h"
+#include "ops/mesh_ops.h"
 #include "test_support.h"
 
 using namespace um;
@@ -181,6 +182,31 @@ TEST(Improve, ForestKeepsItsGapOnlyWithTheGuard) {
   EXPECT_TRUE(certified(kept[0]));
   EXPECT_TRUE(certified(kept[1]));
   EXPECT_LT(kept[0].num_triangles(), ring.num_triangles() / 4);
+}
+
+// The same torus and rod remeshed coarsely: the ring's chords round the hole move toward the
+// rod, so with the forest's delta the remesher must give the ring (and the rod) back their
+// input surfaces and certify the forest again (issue 8: remeshed forests certified, or the
+// exceptions reported).
+TEST(RemeshForest, ObjectsThatComeTooCloseKeepTheirInputSurface) {
+  const double R = 1, r = 0.4, gap = 0.03, delta = 0.02;
+  const std::vector<NamedMesh> forest{{"ring", torus(R, r, 128, 32)}, {"rod", capsule_mesh(-0.6, 0.6, R - r - gap, 12, 24, 128)}};
+  RemeshOptions o;
+  o.samples = 300;
+  o.lbfgs_iterations = 10;
+  NullProgress p;
+  ops::RemeshRun unguarded;
+  const auto free = ops::remesh_run(forest, o, -1, unguarded, p);
+  ASSERT_FALSE(certify_forest({&free[0].mesh, &free[1].mesh}, delta, p).ok()) << "the test needs a remesh that comes too close";
+  ops::RemeshRun run;
+  const auto out = ops::remesh_run(forest, o, delta, run, p);
+  EXPECT_TRUE(run.forest_checked);
+  EXPECT_TRUE(run.forest.ok());
+  EXPECT_TRUE(certify_forest({&out[0].mesh, &out[1].mesh}, delta, p).ok());
+  EXPECT_TRUE(run.objects[0].rolled_back || run.objects[1].rolled_back);
+  for (std::size_t i = 0; i < 2; ++i)
+    if (run.objects[i].rolled_back) EXPECT_EQ(out[i].mesh.triangles(), forest[i].mesh.triangles());
+  EXPECT_NE(ops::remesh_summary(run).find("kept their input surface"), std::string::npos);
 }
 
 TEST(Improve, OpenOrNonManifoldInputIsLeftAsItWasAndSaid) {
