@@ -100,6 +100,9 @@ int main(int argc, char** argv) {
     script.ecs_path = parser.value(ecs_export);
     script.tet_dir = parser.value(tetmesh_opt);
     script.radius_edge = parser.value(radius_edge_opt).toDouble();
+    // With an output asked for, nobody is there to close a message box.
+    window.set_scripted(!script.shot.isEmpty() || !script.exp_dir.isEmpty() || !script.tet_dir.isEmpty() ||
+                        !script.cab_dir.isEmpty());
     window.open_path(args.front(), [&window, script] {
       window.go_to_section(script.first);
       auto write_text = [](const QString& path, const std::string& text) {

@@ -395,7 +395,7 @@ void MainWindow::ask_and_export() {
   for (const auto& [id, o] : doc_.state().objects)
     if (o->mesh) ++with_mesh;
   if (with_mesh == 0) {
-    QMessageBox::information(this, tr("Export surfaces"), tr("No object has a surface yet: use Surfaces > Reconstruct first."));
+    stop_with_notice(tr("Export surfaces"), tr("No object has a surface yet: use Surfaces > Reconstruct first."));
     return;
   }
   const double scale = microns_per_unit(doc_.series().units);
@@ -439,7 +439,7 @@ void MainWindow::export_surfaces(const QString& dir, const QString& format, doub
       eo = ops::mdl_export_options(doc_.series().units, contact_distance, 0,
                                    "the Ultramesh app from " + doc_.series().name);
     } catch (const Error& e) {
-      QMessageBox::warning(this, tr("Export surfaces"), QString::fromStdString(e.what()));
+      stop_with(tr("Export surfaces"), QString::fromStdString(e.what()));
       return;
     }
   } else {
@@ -466,7 +466,7 @@ void MainWindow::export_surfaces(const QString& dir, const QString& format, doub
 std::optional<MainWindow::SurfaceSet> MainWindow::surfaces_or_say(const DocumentState& state, const QString& title) {
   SurfaceSet set = surfaces_of(state);
   if (!set.meshes->empty()) return set;
-  QMessageBox::information(this, title, tr("No object has a surface yet: use Surfaces > Reconstruct first."));
+  stop_with_notice(title, tr("No object has a surface yet: use Surfaces > Reconstruct first."));
   return std::nullopt;
 }
 
@@ -587,6 +587,28 @@ void MainWindow::reconstruct_forest(double delta, std::function<void()> then) {
               });
 }
 
+void MainWindow::stop_with(const QString& title, const QString& text) {
+  if (scripted_) {
+    std::fprintf(stderr, "%s: %s\n", qPrintable(title), qPrintable(text));
+    QApplication::exit(1);
+    return;
+  }
+  QMessageBox::warning(this, title, text);
+}
+
+void MainWindow::stop_with_notice(const QString& title, const QString& text) {
+  if (scripted_) return stop_with(title, text);
+  QMessageBox::information(this, title, text);
+}
+
+void MainWindow::note_problem(const QString& title, const QString& text) {
+  if (scripted_) {
+    std::fprintf(stderr, "%s: %s\n", qPrintable(title), qPrintable(text));
+    return;
+  }
+  QMessageBox::warning(this, title, text);
+}
+
 bool MainWindow::ended_without_result(const QString& error, const QString& when_cancelled,
                                       const QString& failure_title) {
   if (error == "cancelled") {
@@ -594,7 +616,7 @@ bool MainWindow::ended_without_result(const QString& error, const QString& when_
     return true;
   }
   if (!error.isEmpty()) {
-    QMessageBox::warning(this, failure_title, error);
+    stop_with(failure_title, error);
     return true;
   }
   return false;
@@ -864,7 +886,7 @@ void MainWindow::reduce_to_cables(std::function<void()> then) {
                 std::fprintf(stderr, "%s\n", qPrintable(text));
                 status_->setText(text);
                 if (!failed.isEmpty())
-                  QMessageBox::warning(this, tr("Cable models"),
+                  note_problem(tr("Cable models"),
                                        tr("%1 object(s) could not be reduced:\n%2").arg(failed.size()).arg(failed.join("\n")));
                 if (then) then();
               });
@@ -1027,7 +1049,7 @@ void MainWindow::export_cables(const QString& dir, std::function<void()> then) {
       models.emplace_back(o->name, o->cable);
     }
   if (models.empty()) {
-    QMessageBox::information(this, tr("Export cable models"), tr("No cable model yet: use Surfaces > Reduce to cable models first."));
+    stop_with_notice(tr("Export cable models"), tr("No cable model yet: use Surfaces > Reduce to cable models first."));
     return;
   }
   ops::CableRunOptions options;
@@ -1038,7 +1060,7 @@ void MainWindow::export_cables(const QString& dir, std::function<void()> then) {
     const ops::CableRunResult result = ops::cable_result_of(models, options.microns_per_unit);
     ops::write_cable_outputs(result, meshes, dir.toStdString(), options);
   } catch (const Error& e) {
-    QMessageBox::warning(this, tr("Export cable models"), QString::fromStdString(e.what()));
+    stop_with(tr("Export cable models"), QString::fromStdString(e.what()));
     return;
   }
   const QString text = tr("Exported %1 cable models to %2").arg(models.size()).arg(dir);
@@ -1082,7 +1104,7 @@ std::string MainWindow::quality_csv() const {
 QDialog* MainWindow::show_quality() {
   const std::vector<QualityRow> rows = quality_rows(doc_.state());
   if (rows.empty()) {
-    QMessageBox::information(this, tr("Mesh quality"), tr("No object has a surface yet: use Surfaces > Reconstruct first."));
+    stop_with_notice(tr("Mesh quality"), tr("No object has a surface yet: use Surfaces > Reconstruct first."));
     return nullptr;
   }
   auto* dialog = new QDialog(this);
@@ -1167,20 +1189,20 @@ void MainWindow::build_extracellular_space(const EcsBox& box, std::function<void
                 std::fprintf(stderr, "%s\n", qPrintable(text));
                 status_->setText(text);
                 if (!run->ok())
-                  QMessageBox::warning(this, tr("Extracellular space"), QString::fromStdString(ops::ecs_summary(*run)));
+                  note_problem(tr("Extracellular space"), QString::fromStdString(ops::ecs_summary(*run)));
                 if (then) then();
               });
 }
 
 void MainWindow::export_extracellular_space(const QString& path, std::function<void()> then) {
   if (!ecs_) {
-    QMessageBox::information(this, tr("Export extracellular space"), tr("No extracellular space yet."));
+    stop_with_notice(tr("Export extracellular space"), tr("No extracellular space yet."));
     return;
   }
   try {
     ops::write_ecs(*ecs_, path.toStdString(), "the Ultramesh app");
   } catch (const Error& e) {
-    QMessageBox::warning(this, tr("Export extracellular space"), QString::fromStdString(e.what()));
+    stop_with(tr("Export extracellular space"), QString::fromStdString(e.what()));
     return;
   }
   const QString text = tr("Exported the extracellular space to %1").arg(path);
@@ -1274,7 +1296,7 @@ void MainWindow::tetrahedralize(const QString& dir, bool with_ecs, const ops::Te
   const SurfaceSet surfaces = surfaces_of(doc_.state());
   const auto meshes = surfaces.meshes;
   if (with_ecs && !ecs_) {
-    QMessageBox::information(this, tr("Tetrahedral mesh"), tr("No extracellular space yet: use Surfaces > Extracellular space first."));
+    stop_with_notice(tr("Tetrahedral mesh"), tr("No extracellular space yet: use Surfaces > Extracellular space first."));
     return;
   }
   const std::shared_ptr<const ops::EcsRun> ecs = with_ecs ? ecs_ : nullptr;

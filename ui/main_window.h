@@ -88,6 +88,9 @@ class MainWindow : public QMainWindow {
   /// File > Export cable models: NAME.hoc, NAME.swc, NAME_regions.csv, NAME_sections.ply and
   /// report.json into `dir`, as `ultramesh-cli cable` writes them.
   void export_cables(const QString& dir, std::function<void()> then = {});
+  /// Run from the command line (--screenshot, --export ...): a failure goes to stderr and ends
+  /// the app with exit code 1 instead of a message box that nobody will close.
+  void set_scripted(bool scripted) { scripted_ = scripted; }
   /// The Measurements panel as CSV (what Export CSV writes).
   std::string measurements_csv() const { return measurements_table(','); }
 
@@ -122,6 +125,12 @@ class MainWindow : public QMainWindow {
   void ask_and_remesh();
   /// The tetrahedral-mesh dialog: ECS or not, the bounds, the folder; then tetrahedralize.
   void ask_and_tetrahedralize();
+  /// A failure that ends what was asked: a message box, or when scripted stderr and exit 1.
+  void stop_with(const QString& title, const QString& text);
+  /// The same with an information box (nothing to work on yet).
+  void stop_with_notice(const QString& title, const QString& text);
+  /// A problem reported while the operation goes on: a message box, or when scripted stderr.
+  void note_problem(const QString& title, const QString& text);
   /// After a background task: a cancellation goes to the status bar, an error to a message box;
   /// true when either happened (the task left no result).
   bool ended_without_result(const QString& error, const QString& when_cancelled, const QString& failure_title);
@@ -152,6 +161,7 @@ class MainWindow : public QMainWindow {
   /// when a surface has changed since), and the box last asked for.
   std::shared_ptr<const ops::EcsRun> ecs_;
   std::optional<EcsBox> ecs_box_;
+  bool scripted_ = false;
   /// The cable section last clicked in the 3-D view: object and section (-1: none).
   std::pair<ObjectId, std::int32_t> picked_section_{0, -1};
 };

@@ -5,11 +5,14 @@
 // 50k-triangle dendrite remeshed to 5k vertices (uniform CVT, goal < 2 s).
 //
 //   bench_remesh [SHARED_DATA_DIR] [DENDRITE_50K.obj]
+//   bench_remesh --all [SHARED_DATA_DIR]   every shared watertight mesh at 2000 samples
 //
 // Prints a Markdown table. The dendrite is optional (the calibration series' d30 decimated to
 // 50,000 triangles: `ultramesh-cli improve d30.obj --decimate 0.37`).
 #include <chrono>
+#include <algorithm>
 #include <cstdio>
+#include <vector>
 #include <filesystem>
 #include <string>
 
@@ -40,8 +43,25 @@ void row(const std::string& model, std::size_t samples, const SurfaceMesh& input
 }  // namespace
 
 int main(int argc, char** argv) {
+  const bool all = argc > 1 && std::string(argv[1]) == "--all";
+  if (all) ++argv, --argc;
   const std::filesystem::path shared = argc > 1 ? argv[1] : "../shared/data";
   const auto dir = shared / "meshes" / "watertight";
+  if (all) {
+    std::printf("| model | samples | method | errors | H_mean ×10³ | H_RMS ×10³ | Q_min | Q_ave | θ_min | θ_min,ave | certified | seconds |\n");
+    std::printf("|---|---|---|---|---|---|---|---|---|---|---|---|\n");
+    std::vector<std::filesystem::path> files;
+    for (const auto& e : std::filesystem::directory_iterator(dir))
+      if (e.path().extension() == ".off") files.push_back(e.path());
+    std::sort(files.begin(), files.end());
+    for (const auto& f : files) {
+      const SurfaceMesh input = read_meshes(f).front().mesh;
+      for (RemeshMethod m : {RemeshMethod::uniform, RemeshMethod::lfs, RemeshMethod::curvature, RemeshMethod::kcvt,
+                             RemeshMethod::isotropic})
+        row(f.stem().string() + " (" + std::to_string(input.num_triangles()) + ")", 2000, input, m);
+    }
+    return 0;
+  }
   std::printf("| model | samples | method | errors | H_mean ×10³ | H_RMS ×10³ | Q_min | Q_ave | θ_min | θ_min,ave | certified | seconds |\n");
   std::printf("|---|---|---|---|---|---|---|---|---|---|---|---|\n");
   const RemeshMethod methods[] = {RemeshMethod::uniform, RemeshMethod::lfs, RemeshMethod::curvature, RemeshMethod::kcvt,

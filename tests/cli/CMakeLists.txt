@@ -175,6 +175,10 @@ if(TARGET ultramesh AND XVFB_RUN AND SYSTEM_SH)
                    ${PROJECT_SOURCE_DIR}/sample_data/phantom/phantom.ser ${CMAKE_CURRENT_BINARY_DIR}/gui_improve)
   set_tests_properties(gui.improve_matches_cli PROPERTIES LABELS gui TIMEOUT 300
                        PASS_REGULAR_EXPRESSION "improvement matches")
+  add_test(NAME gui.failure_exits
+           COMMAND ${SYSTEM_SH} ${CMAKE_CURRENT_SOURCE_DIR}/gui_failure_exits.sh ${XVFB_RUN} $<TARGET_FILE:ultramesh>
+                   ${CMAKE_CURRENT_BINARY_DIR}/gui_failure)
+  set_tests_properties(gui.failure_exits PROPERTIES LABELS gui TIMEOUT 180 PASS_REGULAR_EXPRESSION "failures exit")
   add_test(NAME gui.remesh_matches_cli
            COMMAND ${SYSTEM_SH} ${CMAKE_CURRENT_SOURCE_DIR}/gui_remesh.sh ${XVFB_RUN} $<TARGET_FILE:ultramesh> ${CLI}
                    ${PROJECT_SOURCE_DIR}/sample_data/phantom/phantom.ser ${CMAKE_CURRENT_BINARY_DIR}/gui_remesh)

@@ -1,0 +1,12 @@
+#!/bin/sh
+# gui_failure_exits.sh XVFB_RUN APP OUTDIR: a start-up chain that cannot be carried out ends the
+# app with exit code 1 and the reason on stderr, instead of a message box nobody closes (a
+# series that does not exist; the ECS asked for without surfaces).
+set -u
+XVFB=$1 APP=$2 OUT=$3
+rm -rf "$OUT" && mkdir -p "$OUT"
+timeout 120 "$XVFB" -a -s "-screen 0 1280x800x24" "$APP" "$OUT/no-such.ser" --screenshot "$OUT/a.png" > "$OUT/a.log" 2>&1
+rc=$?
+[ $rc -eq 1 ] || { cat "$OUT/a.log"; echo "a missing series: exit $rc, not 1"; exit 1; }
+grep -q "no-such.ser" "$OUT/a.log" || { cat "$OUT/a.log"; echo "the file is not named"; exit 1; }
+echo "failures exit"
