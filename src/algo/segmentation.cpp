@@ -28,6 +28,8 @@ using Tree = CGAL::AABB_tree<CGAL::AABB_traits<K, Primitive>>;
 
 constexpr int kRaster = 9;  // (9 + 1)(9 + 2) / 2 = 55 sample points: one 64-bit mask
 using Mask = std::uint64_t;
+constexpr Mask kUnknown = ~Mask{0};  // an edge mask not computed yet (55 points never fill 64 bits)
+constexpr std::uint32_t kNone = UINT32_MAX;
 
 double squared_distance_to_segment(const Vec3& p, const Vec3& a, const Vec3& b) {
   const Vec3 ab = b - a;
@@ -84,6 +86,10 @@ class Compatibility {
     const auto& tri = mesh_.triangles()[a];
     const auto& pos = mesh_.positions();
     const double r = radius_[a], r2 = r * r;
+    // Propagation tests use a radius a little larger than the one P_{A,B} is measured with: a
+    // ball passing through a vertex (exactly, up to rounding) must not find a triangle at that
+    // vertex "within" while the edges that lead to it are "outside".
+    const double loose2 = r2 * (1 + 1e-9), r_loose = r * (1 + 1e-9);
     // A's raster.
     Vec3 samples[64];
     int count = 0;
@@ -93,53 +99,77 @@ class Compatibility {
                            (static_cast<double>(j) / kRaster) * (pos[tri[2]] - pos[tri[0]]);
     // Candidates: boxes within r of A's box.
     CGAL::Bbox_3 box = triangles_[a].bbox();
-    box = CGAL::Bbox_3(box.xmin() - r, box.ymin() - r, box.zmin() - r, box.xmax() + r, box.ymax() + r, box.zmax() + r);
+    box = CGAL::Bbox_3(box.xmin() - r_loose, box.ymin() - r_loose, box.zmin() - r_loose, box.xmax() + r_loose,
+                       box.ymax() + r_loose, box.zmax() + r_loose);
     std::vector<Tree::Primitive_id> hits;
     tree_.all_intersected_primitives(box, std::back_inserter(hits));
-    std::unordered_map<std::uint32_t, int> state;  // 0 near, 1 compatible
-    std::unordered_map<std::uint32_t, Mask> mask_of;
+    // The near triangles get a slot in small arrays; `slot` maps a triangle to it (one array
+    // per thread, put back to "none" at the end: no hashing in the inner loops).
+    thread_local std::vector<std::uint32_t> slot;
+    if (slot.size() < mesh_.num_triangles()) slot.assign(mesh_.num_triangles(), kNone);
+    std::vector<std::uint32_t> near;
+    std::vector<Mask> within, loose, reach;
+    std::vector<std::array<Mask, 3>> edge;  // kUnknown until computed
+    auto add = [&](std::uint32_t t, Mask m, Mask l) {
+      slot[t] = static_cast<std::uint32_t>(near.size());
+      near.push_back(t);
+      within.push_back(m);
+      loose.push_back(l);
+      reach.push_back(0);
+      edge.push_back({kUnknown, kUnknown, kUnknown});
+    };
+    const Mask all = count == 64 ? ~Mask{0} : (Mask{1} << count) - 1;
+    add(a, all, all);
+    reach[0] = all;
     for (const auto& h : hits) {
       const auto b = static_cast<std::uint32_t>(h - triangles_.cbegin());
       if (b == a) continue;
       const auto& tb = mesh_.triangles()[b];
-      Mask m = 0;
-      for (int s = 0; s < count; ++s)
-        if (squared_distance_to_triangle(samples[s], pos[tb[0]], pos[tb[1]], pos[tb[2]]) < r2) m |= Mask{1} << s;
-      if (m) {
-        state[b] = 0;
-        mask_of[b] = m;
+      Mask m = 0, l = 0;
+      for (int s = 0; s < count; ++s) {
+        const double d2 = squared_distance_to_triangle(samples[s], pos[tb[0]], pos[tb[1]], pos[tb[2]]);
+        if (d2 < r2) m |= Mask{1} << s;
+        if (d2 < loose2) l |= Mask{1} << s;
       }
+      if (l) add(b, m, l);
     }
-    state[a] = 1;
-    auto edge_mask = [&](std::uint32_t b, int k) {
-      const auto& tb = mesh_.triangles()[b];
+    auto edge_mask = [&](std::uint32_t local, int k) {
+      Mask& m = edge[local][k];
+      if (m != kUnknown) return m;
+      const auto& tb = mesh_.triangles()[near[local]];
       const Vec3 &p = pos[tb[k]], &q = pos[tb[(k + 1) % 3]];
-      Mask m = 0;
+      m = 0;
       for (int s = 0; s < count; ++s)
-        if (squared_distance_to_segment(samples[s], p, q) < r2) m |= Mask{1} << s;
+        if (squared_distance_to_segment(samples[s], p, q) < loose2) m |= Mask{1} << s;
       return m;
     };
+    // For each sample point p separately (a bit of the masks): the triangles whose part in the
+    // ball B(p, r_A) is joined to A inside the ball. A triangle reaches p through a neighbour
+    // that reaches it when the ball meets their shared edge (both parts are convex and share
+    // that point). Propagated to a fixed point, so a triangle waiting for a neighbour that
+    // waits for it (slivers: the nearest part of B is across another of its edges) is settled
+    // too, which a single breadth-first pass cannot do.
     std::vector<std::uint32_t> queue;
     for (std::uint32_t n : neighbours_[a])
-      if (state.count(n)) queue.push_back(n);
+      if (slot[n] != kNone) queue.push_back(slot[n]);
     for (std::size_t q = 0; q < queue.size(); ++q) {
-      const std::uint32_t b = queue[q];
-      if (state[b] == 1) continue;
-      Mask reached = 0;
+      const std::uint32_t lb = queue[q];
+      const std::uint32_t b = near[lb];
+      Mask got = reach[lb];
       for (int k = 0; k < 3; ++k) {
-        const auto c = state.find(neighbours_[b][k]);
-        if (c != state.end() && c->second == 1) reached |= edge_mask(b, k);
+        const std::uint32_t c = slot[neighbours_[b][k]];
+        if (c == kNone || (reach[c] & loose[lb] & ~got) == 0) continue;
+        got |= reach[c] & loose[lb] & edge_mask(lb, k);
       }
-      if ((mask_of[b] & ~reached) != 0) continue;  // may become compatible through another neighbour
-      state[b] = 1;
-      for (std::uint32_t n : neighbours_[b]) {
-        const auto it = state.find(n);
-        if (it != state.end() && it->second == 0) queue.push_back(n);
-      }
+      if (got == reach[lb]) continue;
+      reach[lb] = got;
+      for (std::uint32_t n : neighbours_[b])
+        if (slot[n] != kNone && slot[n] != 0) queue.push_back(slot[n]);
     }
     std::vector<std::uint32_t> out;
-    for (const auto& [b, s] : state)
-      if (s == 0) out.push_back(b);
+    for (std::size_t l = 1; l < near.size(); ++l)
+      if ((within[l] & ~reach[l]) != 0) out.push_back(near[l]);
+    for (std::uint32_t t : near) slot[t] = kNone;
     std::sort(out.begin(), out.end());
     return out;
   }

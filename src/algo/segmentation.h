@@ -10,10 +10,14 @@
 // bounded where lfs is large). Triangles B within r_A of A are found with an AABB tree; each
 // is rasterised as a set of sample points of A (a barycentric grid of 55 points, a 64-bit mask),
 // P_{A,B} = points within r_A of B and P_{A,CB} = points within r_A of the edge B shares with C.
-// A breadth-first search from A marks B compatible when P_{A,B} ⊆ ∪ P_{A,CB} over its
-// edge-neighbours C already compatible (Fig. 3.7); every other triangle within r_A is
-// incompatible with A. Region merging (Algorithm 2) then joins neighbouring regions while no
-// triangle of one is incompatible with a triangle of the other, until nothing merges. Last, a
+// Per sample point p (one bit of the masks), the triangles whose part in the ball B(p, r_A) is
+// joined to A inside the ball are found by propagation to a fixed point: B reaches p through an
+// edge-neighbour C that reaches p when p ∈ P_{A,CB}. B is compatible with A when it reaches
+// every point of P_{A,B} (Fig. 3.7's test, P_{A,B} ⊆ ∪ P_{A,CB}, made exact: a single
+// breadth-first pass cannot settle a triangle that waits for a neighbour waiting for it, which
+// slivers make common). Every other triangle within r_A is incompatible with A. Region merging
+// (Algorithm 2) then joins neighbouring regions while no triangle of one is incompatible with a
+// triangle of the other, until nothing merges. Last, a
 // triangle with two or three edges on another region it is compatible with joins it (up to
 // 10 passes): smoother boundaries, fewer cells that meet a boundary twice.
 #include <cstdint>

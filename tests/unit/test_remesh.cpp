@@ -264,6 +264,38 @@ TEST(Kcvt, ThinBoxSheetsAreSeparatedAndRemeshedWithoutErrors) {
   EXPECT_TRUE(certified(r.mesh));
 }
 
+// A closed cylinder as a tiler makes it between two far sections: one row of tall slivers round
+// the side and fans of long thin triangles on the caps. It is convex, so every ball about a
+// point of it meets it in one piece: no pair of triangles may be incompatible, with r_A equal to
+// the radius (the ball about a rim point passes through the cap's centre vertex). The first
+// segmentation found 47 pairs here (a breadth-first pass that cannot settle slivers waiting for
+// each other), the fixed point without the looser propagation radius 35.
+TEST(Segmentation, ConvexSliverCylinderIsOneRegion) {
+  const int n = 64;
+  const double r = 0.3, h = 2.0;
+  SurfaceMesh m;
+  for (int k = 0; k < n; ++k) {
+    const double a = 2 * M_PI * k / n;
+    m.add_vertex({r * std::cos(a), r * std::sin(a), 0});
+    m.add_vertex({r * std::cos(a), r * std::sin(a), h});
+  }
+  const std::uint32_t bottom = m.add_vertex({0, 0, 0}), top = m.add_vertex({0, 0, h});
+  for (int k = 0; k < n; ++k) {
+    const auto a = static_cast<std::uint32_t>(2 * k), b = a + 1, c = static_cast<std::uint32_t>(2 * ((k + 1) % n)), d = c + 1;
+    m.add_triangle(a, c, d);
+    m.add_triangle(a, d, b);
+    m.add_triangle(bottom, c, a);
+    m.add_triangle(top, b, d);
+  }
+  ASSERT_TRUE(certified(m));
+  NullProgress p;
+  SegmentationOptions o;
+  o.radius_cap = r;
+  const Segmentation seg = curvature_dominant_segmentation(m, std::vector<double>(m.num_vertices(), 1.0), o, p);
+  EXPECT_EQ(seg.incompatible_pairs, 0u);
+  EXPECT_EQ(seg.regions, 1u);
+}
+
 TEST(Curvature, SphereOfRadiusTwo) {
   const SurfaceMesh sphere = icosphere(4, 2.0);
   NullProgress p;
