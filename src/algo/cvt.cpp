@@ -106,12 +106,6 @@ struct ChunkSums {
   std::size_t uncovered = 0;
 };
 
-/// One region's seeds: their Delaunay triangulation and, per seed, its Delaunay neighbours
-/// by distance.
-struct RegionSeeds {
-  std::uint32_t first = UINT32_MAX;  ///< a seed of the region (UINT32_MAX: none)
-};
-
 constexpr std::uint32_t kNoTriangle = UINT32_MAX;
 
 class RvdComputer {
@@ -146,7 +140,7 @@ class RvdComputer {
       sums.moment.assign(n, Vec3{});
       const std::size_t begin = tris.size() * c / chunk_count, end = tris.size() * (c + 1) / chunk_count;
       std::vector<std::uint32_t> hints(regions_);
-      for (std::uint32_t r = 0; r < regions_; ++r) hints[r] = region_seeds_[r].first;
+      for (std::uint32_t r = 0; r < regions_; ++r) hints[r] = region_first_seed_[r];
       std::vector<PolyVertex> poly, scratch;
       std::vector<std::uint32_t> queue;
       for (std::size_t t = begin; t < end; ++t)
@@ -168,7 +162,7 @@ class RvdComputer {
 
  private:
   void build_seed_structure(const std::vector<Vec3>& seeds, const std::vector<std::uint32_t>& seed_region) {
-    region_seeds_.assign(regions_, RegionSeeds{});
+    region_first_seed_.assign(regions_, UINT32_MAX);
     seed_neighbours_.assign(seeds.size(), {});
     std::vector<std::vector<std::pair<Point, std::uint32_t>>> points(regions_);
     for (std::uint32_t i = 0; i < seeds.size(); ++i) {
@@ -183,7 +177,7 @@ class RvdComputer {
       // polygon's radius (the security radius of Lévy and Bao). A duplicate seed is dropped by
       // the triangulation: it has no neighbours and no cell.
       const Delaunay dt(points[r].begin(), points[r].end());
-      region_seeds_[r].first = dt.finite_vertices_begin()->info();
+      region_first_seed_[r] = dt.finite_vertices_begin()->info();
       for (auto v = dt.finite_vertices_begin(); v != dt.finite_vertices_end(); ++v) {
         const std::uint32_t i = v->info();
         adjacent.clear();
@@ -528,7 +522,7 @@ class RvdComputer {
   std::vector<std::array<std::uint32_t, 3>> neighbours_;
   std::vector<std::uint32_t> region_;
   std::uint32_t regions_ = 1;
-  std::vector<RegionSeeds> region_seeds_;
+  std::vector<std::uint32_t> region_first_seed_;  ///< a seed of each region (UINT32_MAX: none)
   std::vector<std::vector<std::pair<double, std::uint32_t>>> seed_neighbours_;
 };
 

@@ -61,19 +61,33 @@ std::vector<double> vertex_areas(const SurfaceMesh& mesh) {
   return area;
 }
 
-/// N_i = N ∫_{M_i} ρ / ∫_S ρ (§3.4), rounded by largest remainder so they add up to N, at
-/// least one per region.
-std::vector<std::size_t> share_seeds(const SurfaceMesh& mesh, const std::vector<double>& rho,
-                                     const std::vector<std::uint32_t>& triangle_region, std::size_t regions, std::size_t n) {
+/// The seed spacing of N seeds spread evenly over `area`: the side of the equilateral triangles
+/// (area √3/4 L² each) of a closed surface with F ≈ 2N.
+double uniform_spacing(double area, std::size_t n) {
+  return std::sqrt(2 * area / (std::sqrt(3.0) * static_cast<double>(std::max<std::size_t>(n, 4))));
+}
+
+/// ∫ρ over each region (ρ linear over each triangle), and over the whole surface in `total`.
+std::vector<double> region_weights(const SurfaceMesh& mesh, const std::vector<double>& rho,
+                                   const std::vector<std::uint32_t>& triangle_region, std::size_t regions, double& total) {
   std::vector<double> weight(regions, 0);
   const auto& pos = mesh.positions();
-  double total = 0;
+  total = 0;
   for (std::size_t t = 0; t < mesh.num_triangles(); ++t) {
     const auto& c = mesh.triangles()[t];
     const double w = 0.5 * norm(cross(pos[c[1]] - pos[c[0]], pos[c[2]] - pos[c[0]])) * (rho[c[0]] + rho[c[1]] + rho[c[2]]) / 3;
     weight[triangle_region[t]] += w;
     total += w;
   }
+  return weight;
+}
+
+/// N_i = N ∫_{M_i} ρ / ∫_S ρ (§3.4), rounded by largest remainder so they add up to N, at
+/// least one per region.
+std::vector<std::size_t> share_seeds(const SurfaceMesh& mesh, const std::vector<double>& rho,
+                                     const std::vector<std::uint32_t>& triangle_region, std::size_t regions, std::size_t n) {
+  double total = 0;
+  const std::vector<double> weight = region_weights(mesh, rho, triangle_region, regions, total);
   std::vector<std::size_t> out(regions, 1);
   std::vector<std::pair<double, std::size_t>> remainder;
   std::size_t given = 0;
@@ -101,14 +115,8 @@ std::size_t absorb_small_regions(const SurfaceMesh& mesh, const std::vector<doub
   std::vector<char> alone;  // regions that are whole components: they keep their own seeds
   for (;;) {
     alone.resize(regions, 0);
-    std::vector<double> weight(regions, 0);
     double total = 0;
-    for (std::size_t t = 0; t < tris.size(); ++t) {
-      const auto& c = tris[t];
-      const double w = 0.5 * norm(cross(pos[c[1]] - pos[c[0]], pos[c[2]] - pos[c[0]])) * (rho[c[0]] + rho[c[1]] + rho[c[2]]) / 3;
-      weight[triangle_region[t]] += w;
-      total += w;
-    }
+    const std::vector<double> weight = region_weights(mesh, rho, triangle_region, regions, total);
     std::size_t smallest = regions;
     for (std::size_t r = 0; r < regions; ++r)
       if (!alone[r] && static_cast<double>(n) * weight[r] / total < min_seeds &&
@@ -268,10 +276,7 @@ RemeshResult remesh(const SurfaceMesh& mesh, const RemeshOptions& options, Progr
   auto t0 = std::chrono::steady_clock::now();
   if (options.method == RemeshMethod::isotropic) {
     progress.begin_stage("isotropic remeshing", 8);
-    double area = 0;
-    for (double a : vertex_areas(mesh)) area += a;
-    // F ≈ 2V on a closed surface and an equilateral triangle of side L has area √3/4 L².
-    double length = std::sqrt(2 * area / (std::sqrt(3.0) * static_cast<double>(std::max<std::size_t>(options.samples, 4))));
+    double length = uniform_spacing(mesh.area(), options.samples);
     CgalSurfaceMesh result;
     for (int pass = 0; pass < 2; ++pass) {
       progress.throw_if_cancelled();
@@ -307,10 +312,7 @@ RemeshResult remesh(const SurfaceMesh& mesh, const RemeshOptions& options, Progr
       SegmentationOptions so;
       so.alpha = options.alpha;
       so.threads = options.threads;
-      // Twice the seed spacing of a uniform sampling (equilateral triangles, F ≈ 2V).
-      double area = 0;
-      for (double a : vertex_areas(mesh)) area += a;
-      so.radius_cap = options.radius_cap_spacings * std::sqrt(2 * area / (std::sqrt(3.0) * static_cast<double>(std::max<std::size_t>(options.samples, 4))));
+      so.radius_cap = options.radius_cap_spacings * uniform_spacing(mesh.area(), options.samples);
       Segmentation seg = curvature_dominant_segmentation(mesh, lfs, so, inner);
       seg.regions = absorb_small_regions(mesh, rho, seg.triangle_region, seg.regions, options.samples,
                                          options.min_region_seeds);

@@ -1,16 +1,11 @@
 #include "algo/segmentation.h"
 
-#include <CGAL/AABB_traits.h>
-#include <CGAL/AABB_tree.h>
-#include <CGAL/AABB_triangle_primitive.h>
-#include <CGAL/Exact_predicates_inexact_constructions_kernel.h>
-
 #include <algorithm>
 #include <cmath>
 #include <iterator>
-#include <unordered_map>
 
 #include "algo/detail/triangle_adjacency.h"
+#include "algo/detail/triangle_tree.h"
 #include "algo/detail/union_find.h"
 #include "core/errors.h"
 #include "core/parallel.h"
@@ -18,13 +13,6 @@
 namespace um {
 
 namespace {
-
-using K = CGAL::Exact_predicates_inexact_constructions_kernel;
-using Point = K::Point_3;
-using Triangle = K::Triangle_3;
-using Iterator = std::vector<Triangle>::const_iterator;
-using Primitive = CGAL::AABB_triangle_primitive<K, Iterator>;
-using Tree = CGAL::AABB_tree<CGAL::AABB_traits<K, Primitive>>;
 
 constexpr int kRaster = 9;  // (9 + 1)(9 + 2) / 2 = 55 sample points: one 64-bit mask
 using Mask = std::uint64_t;
@@ -65,13 +53,7 @@ double squared_distance_to_triangle(const Vec3& p, const Vec3& a, const Vec3& b,
 class Compatibility {
  public:
   Compatibility(const SurfaceMesh& mesh, const std::vector<double>& lfs, const SegmentationOptions& options)
-      : mesh_(mesh), neighbours_(detail::triangle_neighbours(mesh)) {
-    const auto& pos = mesh.positions();
-    triangles_.reserve(mesh.num_triangles());
-    for (const auto& t : mesh.triangles())
-      triangles_.emplace_back(point(pos[t[0]]), point(pos[t[1]]), point(pos[t[2]]));
-    tree_.insert(triangles_.cbegin(), triangles_.cend());
-    tree_.build();
+      : mesh_(mesh), neighbours_(detail::triangle_neighbours(mesh)), tree_(mesh) {
     radius_.resize(mesh.num_triangles());
     for (std::size_t t = 0; t < mesh.num_triangles(); ++t) {
       double r = HUGE_VAL;
@@ -98,11 +80,7 @@ class Compatibility {
         samples[count++] = pos[tri[0]] + (static_cast<double>(i) / kRaster) * (pos[tri[1]] - pos[tri[0]]) +
                            (static_cast<double>(j) / kRaster) * (pos[tri[2]] - pos[tri[0]]);
     // Candidates: boxes within r of A's box.
-    CGAL::Bbox_3 box = triangles_[a].bbox();
-    box = CGAL::Bbox_3(box.xmin() - r_loose, box.ymin() - r_loose, box.zmin() - r_loose, box.xmax() + r_loose,
-                       box.ymax() + r_loose, box.zmax() + r_loose);
-    std::vector<Tree::Primitive_id> hits;
-    tree_.all_intersected_primitives(box, std::back_inserter(hits));
+    const std::vector<std::uint32_t> hits = tree_.triangles_near(a, r_loose);
     // The near triangles get a slot in small arrays; `slot` maps a triangle to it (one array
     // per thread, put back to "none" at the end: no hashing in the inner loops).
     thread_local std::vector<std::uint32_t> slot;
@@ -121,8 +99,7 @@ class Compatibility {
     const Mask all = count == 64 ? ~Mask{0} : (Mask{1} << count) - 1;
     add(a, all, all);
     reach[0] = all;
-    for (const auto& h : hits) {
-      const auto b = static_cast<std::uint32_t>(h - triangles_.cbegin());
+    for (const std::uint32_t b : hits) {
       if (b == a) continue;
       const auto& tb = mesh_.triangles()[b];
       Mask m = 0, l = 0;
@@ -177,11 +154,9 @@ class Compatibility {
   const std::vector<std::array<std::uint32_t, 3>>& neighbours() const { return neighbours_; }
 
  private:
-  static Point point(const Vec3& v) { return Point(v.x, v.y, v.z); }
   const SurfaceMesh& mesh_;
   std::vector<std::array<std::uint32_t, 3>> neighbours_;
-  std::vector<Triangle> triangles_;
-  Tree tree_;
+  detail::TriangleTree tree_;
   std::vector<double> radius_;
 };
 

@@ -147,6 +147,16 @@ std::vector<NamedMesh> read_mesh_input(const std::string& input, const std::stri
   return meshes;
 }
 
+/// Writes a mesh operation's result to `output` and its JSON report beside it
+/// (ops::report_path_for), then prints the summary and where both went.
+void write_meshes_and_report(const std::vector<NamedMesh>& meshes, const fs::path& output, const std::string& what,
+                             const std::string& json, const std::string& summary) {
+  ops::write_mesh_file(meshes, output);
+  const fs::path report = ops::report_path_for(output, what);
+  io::write_file(report, json);
+  std::cout << summary << "wrote " << output.string() << "; report in " << report.string() << "\n";
+}
+
 /// Runs a command, turning errors into messages and exit codes: 0 ok, 1 bad input or a failed
 /// check, 3 internal error, 130 cancelled.
 int guarded(const std::function<int()>& command) {
@@ -589,10 +599,7 @@ int main(int argc, char** argv) {
       rep_opts.fair_holes = !rep_no_fair;
       std::vector<ops::RepairedObject> reports;
       const std::vector<NamedMesh> repaired = ops::repair_meshes(meshes, rep_opts, reports, progress);
-      ops::write_mesh_file(repaired, rep_out);
-      const fs::path report = ops::report_path_for(rep_out, "repair");
-      io::write_file(report, ops::repair_json(reports, command_line(argc, argv)));
-      std::cout << ops::repair_summary(reports) << "wrote " << rep_out << "; report in " << report.string() << "\n";
+      write_meshes_and_report(repaired, rep_out, "repair", ops::repair_json(reports, command_line(argc, argv)), ops::repair_summary(reports));
       for (const auto& r : reports)
         if (!r.report.ok()) return 1;
       return 0;
@@ -608,10 +615,7 @@ int main(int argc, char** argv) {
       imp.keep_fraction = imp_decimate;
       ops::ImproveRun run;
       const std::vector<NamedMesh> out = ops::improve_run(meshes, imp, tiled ? &*tiled : nullptr, run, progress);
-      ops::write_mesh_file(out, imp_out);
-      const fs::path report = ops::report_path_for(imp_out, "improve");
-      io::write_file(report, ops::improve_json(run, command_line(argc, argv)));
-      std::cout << ops::improve_summary(run) << "wrote " << imp_out << "; report in " << report.string() << "\n";
+      write_meshes_and_report(out, imp_out, "improve", ops::improve_json(run, command_line(argc, argv)), ops::improve_summary(run));
       return run.ok() ? 0 : 1;
     });
   }
@@ -624,10 +628,7 @@ int main(int argc, char** argv) {
       if (meshes.empty()) throw InvalidInput(rem_in, 0, "no object to remesh", "check --objects");
       ops::RemeshRun run;
       const std::vector<NamedMesh> out = ops::remesh_run(meshes, rem, rem_delta, run, progress);
-      ops::write_mesh_file(out, rem_out);
-      const fs::path report = ops::report_path_for(rem_out, "remesh");
-      io::write_file(report, ops::remesh_json(run, command_line(argc, argv)));
-      std::cout << ops::remesh_summary(run) << "wrote " << rem_out << "; report in " << report.string() << "\n";
+      write_meshes_and_report(out, rem_out, "remesh", ops::remesh_json(run, command_line(argc, argv)), ops::remesh_summary(run));
       return run.ok() ? 0 : 1;
     });
   }

@@ -65,16 +65,12 @@ std::string ecs_box_text(const EcsBox& box) {
 }
 
 EcsBox box_around(const std::vector<NamedMesh>& objects, double margin) {
-  Vec3 lo{HUGE_VAL, HUGE_VAL, HUGE_VAL}, hi{-HUGE_VAL, -HUGE_VAL, -HUGE_VAL};
+  Box3 box;
   for (const NamedMesh& o : objects)
-    for (const Vec3& p : o.mesh.positions()) {
-      lo = {std::min(lo.x, p.x), std::min(lo.y, p.y), std::min(lo.z, p.z)};
-      hi = {std::max(hi.x, p.x), std::max(hi.y, p.y), std::max(hi.z, p.z)};
-    }
-  if (!(lo.x <= hi.x)) return {{0, 0, 0}, {1, 1, 1}};
-  const double pad = margin * std::sqrt((hi.x - lo.x) * (hi.x - lo.x) + (hi.y - lo.y) * (hi.y - lo.y) +
-                                        (hi.z - lo.z) * (hi.z - lo.z));
-  return {{lo.x - pad, lo.y - pad, lo.z - pad}, {hi.x + pad, hi.y + pad, hi.z + pad}};
+    for (const Vec3& p : o.mesh.positions()) box.extend(p);
+  if (box.empty()) return {{0, 0, 0}, {1, 1, 1}};
+  const double pad = margin * norm(box.hi - box.lo);
+  return {{box.lo.x - pad, box.lo.y - pad, box.lo.z - pad}, {box.hi.x + pad, box.hi.y + pad, box.hi.z + pad}};
 }
 
 EcsRun ecs_run(const std::vector<NamedMesh>& objects, const EcsBox& box, Progress& progress) {

@@ -1,13 +1,15 @@
 #pragma once
 // Internal to um_algo (.cpp files only; it brings CGAL in): an AABB tree over the triangles of
-// one SurfaceMesh, for closest points and distances (EPICK: exact predicates, double
-// constructions). The tree keeps its own copy of the triangles.
+// one SurfaceMesh, for closest points, distances and the triangles near a box (EPICK: exact
+// predicates, double constructions). The tree keeps its own copy of the triangles.
 #include <CGAL/AABB_traits.h>
 #include <CGAL/AABB_tree.h>
 #include <CGAL/AABB_triangle_primitive.h>
 #include <CGAL/Exact_predicates_inexact_constructions_kernel.h>
 
 #include <cmath>
+#include <cstdint>
+#include <iterator>
 #include <vector>
 
 #include "model/surface_mesh.h"
@@ -34,6 +36,19 @@ class TriangleTree {
     return {c.x(), c.y(), c.z()};
   }
   double distance(const Vec3& q) const { return std::sqrt(tree_.squared_distance(point(q))); }
+
+  /// The triangles (mesh indices) whose bounding boxes meet triangle t's box grown by `margin`.
+  std::vector<std::uint32_t> triangles_near(std::uint32_t t, double margin) const {
+    const CGAL::Bbox_3 b = triangles_[t].bbox();
+    const CGAL::Bbox_3 box(b.xmin() - margin, b.ymin() - margin, b.zmin() - margin, b.xmax() + margin, b.ymax() + margin,
+                           b.zmax() + margin);
+    std::vector<Tree::Primitive_id> hits;
+    tree_.all_intersected_primitives(box, std::back_inserter(hits));
+    std::vector<std::uint32_t> out;
+    out.reserve(hits.size());
+    for (const auto& h : hits) out.push_back(static_cast<std::uint32_t>(h - triangles_.cbegin()));
+    return out;
+  }
 
  private:
   using K = CGAL::Exact_predicates_inexact_constructions_kernel;
