@@ -461,6 +461,14 @@ class RvdComputer {
     }
     for (std::size_t k = 0; k < all.size(); ++k)
       if (keep[k]) topo.triangles.push_back(all[k]);
+    // The cells at the output's non-manifold edges and vertices: where the topology mode adds
+    // seeds even when each cell is a disk (a cell across a narrow region meets its border
+    // twice, and its stitches on the two sides fold onto each other).
+    const detail::ManifoldErrors errors = detail::manifold_errors(topo.triangles, n);
+    for (std::size_t f = 0; f < topo.triangles.size(); ++f)
+      if (errors.bad_face[f]) topo.cells_at_errors.insert(topo.cells_at_errors.end(), topo.triangles[f].begin(), topo.triangles[f].end());
+    std::sort(topo.cells_at_errors.begin(), topo.cells_at_errors.end());
+    topo.cells_at_errors.erase(std::unique(topo.cells_at_errors.begin(), topo.cells_at_errors.end()), topo.cells_at_errors.end());
 
     // Topological ball property: each cell one piece-complex with Euler characteristic 1.
     std::unordered_map<std::uint64_t, std::uint32_t> piece_of;
@@ -711,9 +719,17 @@ CvtResult centroidal_voronoi_remesh(const SurfaceMesh& input, const std::vector<
   optimise(options.lloyd_iterations, options.lbfgs_iterations);
   progress.begin_stage("restricted Delaunay triangulation", 1);
   RvdSums final_sums = computer.compute(seeds, seed_region, &out.topology, options.threads);
-  // Topology mode (Yan et al.): where a cell is not a disk, a seed is added at the mesh vertex
+  // Topology mode (Yan et al.): where a cell is not a disk or has a face with a non-manifold
+  // edge or vertex, a seed is added at the mesh vertex
   // of that cell farthest from its seed, and the seeds are optimised again.
-  for (int round = 0; round < rounds && !out.topology.cells_not_disks.empty(); ++round) {
+  auto cells_to_split = [&] {
+    std::vector<std::uint32_t> cells = out.topology.cells_not_disks;
+    cells.insert(cells.end(), out.topology.cells_at_errors.begin(), out.topology.cells_at_errors.end());
+    std::sort(cells.begin(), cells.end());
+    cells.erase(std::unique(cells.begin(), cells.end()), cells.end());
+    return cells;
+  };
+  for (int round = 0; round < rounds && !cells_to_split().empty(); ++round) {
     std::vector<double> farthest(seeds.size(), -1);
     std::vector<std::uint32_t> at(seeds.size(), UINT32_MAX);
     const auto& vc = out.topology.vertex_cell;
@@ -723,7 +739,7 @@ CvtResult centroidal_voronoi_remesh(const SurfaceMesh& input, const std::vector<
       if (dot(d, d) > farthest[vc[v]]) farthest[vc[v]] = dot(d, d), at[vc[v]] = v;
     }
     std::size_t added = 0;
-    for (std::uint32_t cell : out.topology.cells_not_disks) {
+    for (std::uint32_t cell : cells_to_split()) {
       if (at[cell] == UINT32_MAX) continue;
       seeds.push_back(mesh.positions()[at[cell]]);
       if (!seed_region.empty()) seed_region.push_back(seed_region[cell]);

@@ -32,7 +32,8 @@ struct CvtOptions {
   bool project_seeds = true;         ///< output vertices moved onto the input surface
   std::size_t threads = 0;           ///< 0: one per core
   /// Topology mode (Yan et al.): up to this many rounds of a seed added in every cell that
-  /// is not a disk, then half the iterations again (0: off).
+  /// is not a disk or is at a non-manifold edge or vertex of the output, then half the
+  /// iterations again (0: off).
   int topology_rounds = 0;
 };
 
@@ -57,6 +58,7 @@ struct RvdTopology {
   std::size_t repeated_triangles = 0;
   std::vector<std::uint32_t> cells_not_disks;   ///< seeds whose cell has several pieces or a hole
   std::size_t empty_cells = 0;                  ///< seeds whose cell misses the surface
+  std::vector<std::uint32_t> cells_at_errors;   ///< seeds at the output's non-manifold edges and vertices
   /// With regions (see centroidal_voronoi_remesh): the stitches, one per change of cell along
   /// a mesh edge between two regions, and the connectors, the triangles of the polygon of
   /// cells around each mesh vertex where three or more regions meet (`junctions`).

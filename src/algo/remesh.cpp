@@ -14,6 +14,7 @@
 #include "algo/detail/triangle_tree.h"
 #include "algo/detail/union_find.h"
 #include "algo/mesh_quality.h"
+#include "algo/mesh_repair.h"
 #include "algo/segmentation.h"
 #include "core/errors.h"
 #include "core/parallel.h"
@@ -157,52 +158,42 @@ std::size_t absorb_small_regions(const SurfaceMesh& mesh, const std::vector<doub
   return regions;
 }
 
-/// Marks the faces with a non-manifold edge or vertex; counts both.
-void count_errors(const SurfaceMesh& mesh, RemeshQuality& q) {
-  const auto& tris = mesh.triangles();
-  std::vector<char> bad(tris.size(), 0);
-  // Undirected edge -> (face, +1 when the face runs a -> b with a < b, else -1).
-  std::map<std::pair<std::uint32_t, std::uint32_t>, std::vector<std::pair<std::uint32_t, int>>> edges;
-  for (std::uint32_t f = 0; f < tris.size(); ++f)
-    for (int k = 0; k < 3; ++k) {
-      const std::uint32_t a = tris[f][k], b = tris[f][(k + 1) % 3];
-      edges[{std::min(a, b), std::max(a, b)}].push_back({f, a < b ? 1 : -1});
+/// The region of each triangle of `after`, a repair of `before`: a triangle keeps the region
+/// of the triangle of `before` with the same corners; a new one takes that of a triangle of
+/// `before` at one of its corners, else of the triangle before it.
+std::vector<std::uint32_t> regions_after_repair(const SurfaceMesh& before, const std::vector<std::uint32_t>& region,
+                                                const SurfaceMesh& after) {
+  if (region.size() != before.num_triangles()) return {};
+  auto key = [](const Vec3& p) { return std::make_tuple(p.x, p.y, p.z); };
+  std::map<std::tuple<double, double, double>, std::uint32_t> at_corner;
+  std::map<std::array<std::tuple<double, double, double>, 3>, std::uint32_t> at_triangle;
+  const auto& bp = before.positions();
+  for (std::size_t t = 0; t < before.num_triangles(); ++t) {
+    std::array<std::tuple<double, double, double>, 3> k;
+    for (int c = 0; c < 3; ++c) {
+      k[c] = key(bp[before.triangles()[t][c]]);
+      at_corner.emplace(k[c], region[t]);
     }
-  for (const auto& [e, faces] : edges) {
-    const bool ok = faces.size() == 2 && faces[0].second != faces[1].second;
-    if (ok) continue;
-    ++q.nonmanifold_edges;
-    for (const auto& [f, dir] : faces) bad[f] = 1;
+    std::sort(k.begin(), k.end());
+    at_triangle.emplace(k, region[t]);
   }
-  // A vertex is manifold when its faces form one fan through the edges around it.
-  std::vector<std::vector<std::uint32_t>> faces_of(mesh.num_vertices());
-  for (std::uint32_t f = 0; f < tris.size(); ++f)
-    for (std::uint32_t v : tris[f]) faces_of[v].push_back(f);
-  for (std::uint32_t v = 0; v < faces_of.size(); ++v) {
-    const auto& fs = faces_of[v];
-    if (fs.size() < 2) {
-      if (fs.size() == 1) {
-        ++q.nonmanifold_vertices;
-        bad[fs[0]] = 1;
-      }
-      continue;
-    }
-    detail::UnionFind uf(fs.size());
-    for (std::size_t a = 0; a < fs.size(); ++a)
-      for (std::size_t b = a + 1; b < fs.size(); ++b) {
-        int shared = 0;
-        for (std::uint32_t x : tris[fs[a]])
-          for (std::uint32_t y : tris[fs[b]])
-            if (x == y && x != v) ++shared;
-        if (shared > 0) uf.unite(a, b);
-      }
-    bool one = true;
-    for (std::size_t a = 1; a < fs.size(); ++a) one = one && uf.find(a) == uf.find(0);
-    if (one) continue;
-    ++q.nonmanifold_vertices;
-    for (std::uint32_t f : fs) bad[f] = 1;
+  std::vector<std::uint32_t> out;
+  const auto& ap = after.positions();
+  for (const auto& t : after.triangles()) {
+    std::array<std::tuple<double, double, double>, 3> k;
+    for (int c = 0; c < 3; ++c) k[c] = key(ap[t[c]]);
+    std::sort(k.begin(), k.end());
+    std::uint32_t r = out.empty() ? region.front() : out.back();
+    if (const auto it = at_triangle.find(k); it != at_triangle.end()) r = it->second;
+    else
+      for (const auto& corner : k)
+        if (const auto c = at_corner.find(corner); c != at_corner.end()) {
+          r = c->second;
+          break;
+        }
+    out.push_back(r);
   }
-  q.errors = static_cast<std::size_t>(std::count(bad.begin(), bad.end(), 1));
+  return out;
 }
 
 }  // namespace
@@ -211,7 +202,10 @@ RemeshQuality measure_remesh(const SurfaceMesh& input, const SurfaceMesh& output
   RemeshQuality q;
   q.vertices = output.num_vertices();
   q.triangles = output.num_triangles();
-  count_errors(output, q);
+  const detail::ManifoldErrors errors = detail::manifold_errors(output.triangles(), output.num_vertices());
+  q.errors = errors.faces;
+  q.nonmanifold_edges = errors.edges;
+  q.nonmanifold_vertices = errors.vertices;
   const MeshQuality mq = measure_quality(output);
   q.q_min = mq.q_min;
   q.q_mean = mq.q_mean;
@@ -340,6 +334,24 @@ RemeshResult remesh(const SurfaceMesh& mesh, const RemeshOptions& options, Progr
       for (const auto& t : out.mesh.triangles())
         out.output_region.push_back(vr[t[1]] == vr[t[2]] ? vr[t[1]] : vr[t[0]]);
     out.remesh_seconds = seconds_since(t0);
+  }
+  progress.begin_stage("certificate", 0.5);
+  {
+    Progress inner;
+    inner.follow_cancellation_of(&progress);
+    out.certificate = certify_mesh(out.mesh, inner);
+    const MeshCertificate& c = out.certificate;
+    if (options.repair_self_intersections && !c.ok() && c.closed && c.manifold && !c.self_intersection_free) {
+      RepairOptions ro;
+      RepairReport report;
+      SurfaceMesh repaired = repair_mesh(out.mesh, ro, report, inner);
+      if (report.ok()) {
+        out.self_intersections_repaired = c.self_intersecting_pairs;
+        out.output_region = regions_after_repair(out.mesh, out.output_region, repaired);
+        out.mesh = std::move(repaired);
+        out.certificate = report.after;
+      }
+    }
   }
   progress.begin_stage("measuring", 1);
   t0 = std::chrono::steady_clock::now();

@@ -18,6 +18,7 @@
 #include <vector>
 
 #include "algo/cvt.h"
+#include "algo/verify.h"
 #include "core/progress.h"
 #include "model/surface_mesh.h"
 
@@ -42,6 +43,11 @@ struct RemeshOptions {
   double radius_cap_spacings = 2;
   /// kcvt: a region whose share of ∫ρ would give it fewer seeds joins its longest neighbour.
   double min_region_seeds = 3;
+  /// When the output is closed and manifold but has self-intersections (an RDT's vertices on a
+  /// curved surface can make a triangle cross a neighbour's), the triangles involved are cut
+  /// out with a ring around them and the hole re-filled (algo/mesh_repair.h), and kept when
+  /// the repaired mesh certifies.
+  bool repair_self_intersections = true;
   std::size_t threads = 0;
 };
 
@@ -69,6 +75,8 @@ struct RemeshResult {
   SurfaceMesh mesh;
   RemeshQuality quality;
   CvtResult cvt;                   ///< the CVT's figures (CVT methods only; its mesh moved to `mesh`)
+  MeshCertificate certificate;     ///< of `mesh` (closed, manifold, outward, no self-intersection)
+  std::size_t self_intersections_repaired = 0;  ///< pairs found before the repair that removed them
   double density_seconds = 0, remesh_seconds = 0, measure_seconds = 0;
   double edge_length = 0;          ///< isotropic: the target edge length used
   /// kcvt: the region of each output triangle (the one most of its corners come from; a stitch

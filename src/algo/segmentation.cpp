@@ -99,11 +99,35 @@ class Compatibility {
     const Mask all = count == 64 ? ~Mask{0} : (Mask{1} << count) - 1;
     add(a, all, all);
     reach[0] = all;
+    // Every sample point of A is within r of a point q when A's corners are (the ball is
+    // convex): then a mask is full without testing its points, which is the case for most
+    // triangles well inside the ball.
+    auto corners_within = [&](const Vec3& q, double bound2) {
+      for (std::uint32_t v : tri)
+        if (!(dot(pos[v] - q, pos[v] - q) < bound2)) return false;
+      return true;
+    };
+    // And none is within reach of B when their bounding spheres are farther apart than r
+    // (the boxes the tree finds reach into the corners of A's box grown by r).
+    const Vec3 centre_a = (1.0 / 3) * (pos[tri[0]] + pos[tri[1]] + pos[tri[2]]);
+    double radius_a = 0;
+    for (std::uint32_t v : tri) radius_a = std::max(radius_a, norm(pos[v] - centre_a));
     for (const std::uint32_t b : hits) {
       if (b == a) continue;
       const auto& tb = mesh_.triangles()[b];
+      const Vec3 centre_b = (1.0 / 3) * (pos[tb[0]] + pos[tb[1]] + pos[tb[2]]);
+      double radius_b = 0;
+      for (std::uint32_t v : tb) radius_b = std::max(radius_b, norm(pos[v] - centre_b));
+      if (norm(centre_b - centre_a) - radius_a - radius_b > r_loose * (1 + 1e-12)) continue;
+      if (corners_within(pos[tb[0]], r2)) {
+        add(b, all, all);
+        continue;
+      }
       Mask m = 0, l = 0;
+      const double far = r_loose * (1 + 1e-12) + radius_b;
       for (int s = 0; s < count; ++s) {
+        // A point farther from B's centre than r + B's radius is beyond reach.
+        if (dot(samples[s] - centre_b, samples[s] - centre_b) > far * far) continue;
         const double d2 = squared_distance_to_triangle(samples[s], pos[tb[0]], pos[tb[1]], pos[tb[2]]);
         if (d2 < r2) m |= Mask{1} << s;
         if (d2 < loose2) l |= Mask{1} << s;
@@ -115,6 +139,7 @@ class Compatibility {
       if (m != kUnknown) return m;
       const auto& tb = mesh_.triangles()[near[local]];
       const Vec3 &p = pos[tb[k]], &q = pos[tb[(k + 1) % 3]];
+      if (corners_within(p, loose2)) return m = all;
       m = 0;
       for (int s = 0; s < count; ++s)
         if (squared_distance_to_segment(samples[s], p, q) < loose2) m |= Mask{1} << s;
@@ -185,12 +210,42 @@ Segmentation curvature_dominant_segmentation(const SurfaceMesh& mesh, const std:
     triangle_conflicts[a].push_back(b);
     triangle_conflicts[b].push_back(a);
   }
-  std::vector<std::vector<std::uint32_t>> conflicts = triangle_conflicts;  // per region root
   progress.begin_stage("region merging", 2);
   Segmentation out;
   out.incompatible_pairs = pairs.size();
   detail::UnionFind regions(n);
   const auto& nb = compatibility.neighbours();
+  // Regions grown breadth-first, each from the first triangle not yet taken: a triangle joins
+  // when no triangle of the region is incompatible with it. Growth by rings keeps regions
+  // compact (a thin plate's side is one region, its rim wrapped a little), where merging
+  // single triangles in index order makes stripes along the mesh's order, and a stripe
+  // narrower than a Voronoi cell folds its stitches.
+  {
+    std::vector<std::uint32_t> grown(n, kNone), refused(n, kNone), queue;
+    for (std::uint32_t start = 0; start < n; ++start) {
+      if (grown[start] != kNone) continue;
+      grown[start] = start;
+      queue.assign(1, start);
+      for (std::size_t q = 0; q < queue.size(); ++q)
+        for (std::uint32_t u : nb[queue[q]]) {
+          if (grown[u] != kNone || refused[u] == start) continue;
+          bool fits = true;
+          for (std::uint32_t b : triangle_conflicts[u]) fits = fits && grown[b] != start;
+          if (!fits) {
+            refused[u] = start;
+            continue;
+          }
+          grown[u] = start;
+          regions.unite(start, u);
+          queue.push_back(u);
+        }
+    }
+  }
+  std::vector<std::vector<std::uint32_t>> conflicts(n);  // per region root
+  for (std::uint32_t t = 0; t < n; ++t) {
+    auto& list = conflicts[regions.find(t)];
+    list.insert(list.end(), triangle_conflicts[t].begin(), triangle_conflicts[t].end());
+  }
   auto compatible = [&](std::size_t ra, std::size_t rb) {
     // Scan the shorter list: a symmetric table holds every offending pair in both.
     const auto& list = conflicts[ra].size() <= conflicts[rb].size() ? conflicts[ra] : conflicts[rb];

@@ -15,9 +15,13 @@
 // edge-neighbour C that reaches p when p ∈ P_{A,CB}. B is compatible with A when it reaches
 // every point of P_{A,B} (Fig. 3.7's test, P_{A,B} ⊆ ∪ P_{A,CB}, made exact: a single
 // breadth-first pass cannot settle a triangle that waits for a neighbour waiting for it, which
-// slivers make common). Every other triangle within r_A is incompatible with A. Region merging
-// (Algorithm 2) then joins neighbouring regions while no triangle of one is incompatible with a
-// triangle of the other, until nothing merges. Last, a
+// slivers make common). Every other triangle within r_A is incompatible with A. Regions are
+// first grown breadth-first, each from the first triangle not yet taken, a triangle joining
+// when no triangle of the region is incompatible with it (growth by rings keeps regions
+// compact; single triangles merged in index order make stripes along the mesh's order, and a
+// stripe narrower than a Voronoi cell folds its stitches). Region merging (Algorithm 2) then
+// joins neighbouring regions while no triangle of one is incompatible with a triangle of the
+// other, until nothing merges. Last, a
 // triangle with two or three edges on another region it is compatible with joins it (up to
 // 10 passes): smoother boundaries, fewer cells that meet a boundary twice.
 #include <cstdint>

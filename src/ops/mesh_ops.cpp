@@ -330,7 +330,7 @@ std::vector<NamedMesh> remesh_run(const std::vector<NamedMesh>& meshes, const Re
       throw InvalidInput("", 0, "object '" + meshes[i].name + "': " + e.what());
     }
     o.input_quality = measure_quality(meshes[i].mesh);
-    o.certificate = certify_mesh(o.result.mesh, inner);
+    o.certificate = o.result.certificate;
     out.push_back({o.name, o.result.mesh});
     run.objects.push_back(std::move(o));
   }
@@ -423,6 +423,7 @@ std::string remesh_json(const RemeshRun& run, const std::string& command) {
                     {"segmentation", r.segmentation_seconds},
                     {"remesh", r.remesh_seconds},
                     {"measure", r.measure_seconds}};
+    j["self_intersections_repaired"] = r.self_intersections_repaired;
     j["certificate"] = certificate_json(o.certificate);
     if (run.forest_checked) j["rolled_back"] = o.rolled_back;
     arr.push_back(std::move(j));
@@ -453,6 +454,9 @@ std::string remesh_summary(const RemeshRun& run) {
     if (run.options.method == RemeshMethod::kcvt)
       s << "  " << o.result.regions << " regions (" << o.result.incompatible_pairs << " incompatible triangle pairs), "
         << o.result.cvt.topology.stitch_triangles << " stitches, " << o.result.cvt.topology.junctions << " junctions\n";
+    if (o.result.self_intersections_repaired > 0)
+      s << "  " << o.result.self_intersections_repaired
+        << " self-intersecting triangle pair(s) repaired (cut out with a ring around them, the hole re-filled)\n";
     if (!o.certificate.ok())
       s << "  FAIL " << o.name << ": " << (o.certificate.problems.empty() ? "not certified" : o.certificate.problems.front())
         << "\n";

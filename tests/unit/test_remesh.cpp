@@ -8,6 +8,8 @@
 
 #include <cmath>
 #include <map>
+#include <numeric>
+#include <random>
 #include <set>
 
 #include "algo/curvature.h"
@@ -296,6 +298,36 @@ TEST(Segmentation, ConvexSliverCylinderIsOneRegion) {
   EXPECT_EQ(seg.regions, 1u);
 }
 
+// Regions are grown breadth-first. Merging single triangles in the mesh's order instead grows
+// many regions at once along that order, which lock each other out where the sheets come
+// close: the fish's sides came out as interleaved stripes (16 regions, 14 error faces at 1000
+// samples), and this thin lens (a sphere flattened to 5 %) with its triangles shuffled in 12.
+TEST(Segmentation, ThinLensInAnyTriangleOrderIsTwoCompactRegions) {
+  SurfaceMesh ordered = icosphere(5, 1.0);
+  for (std::size_t v = 0; v < ordered.num_vertices(); ++v) ordered.positions()[v].z *= 0.05;
+  std::vector<std::uint32_t> order(ordered.num_triangles());
+  std::iota(order.begin(), order.end(), 0u);
+  std::mt19937 rng(5);
+  std::shuffle(order.begin(), order.end(), rng);
+  SurfaceMesh thin;
+  for (const Vec3& p : ordered.positions()) thin.add_vertex(p);
+  for (std::uint32_t t : order) thin.add_triangle(ordered.triangles()[t][0], ordered.triangles()[t][1], ordered.triangles()[t][2]);
+  NullProgress p;
+  const Segmentation seg = curvature_dominant_segmentation(thin, local_feature_size(thin, p), SegmentationOptions{}, p);
+  EXPECT_GE(seg.regions, 2u);
+  EXPECT_LE(seg.regions, 4u);
+  // Each side's middle is one region.
+  std::set<std::uint32_t> top, bottom;
+  for (std::size_t t = 0; t < thin.num_triangles(); ++t) {
+    const auto& c = thin.triangles()[t];
+    const Vec3 m = (1.0 / 3) * (thin.positions()[c[0]] + thin.positions()[c[1]] + thin.positions()[c[2]]);
+    if (m.x * m.x + m.y * m.y < 0.5) (m.z > 0 ? top : bottom).insert(seg.triangle_region[t]);
+  }
+  EXPECT_EQ(top.size(), 1u);
+  EXPECT_EQ(bottom.size(), 1u);
+  EXPECT_NE(*top.begin(), *bottom.begin());
+}
+
 TEST(Curvature, SphereOfRadiusTwo) {
   const SurfaceMesh sphere = icosphere(4, 2.0);
   NullProgress p;
@@ -373,6 +405,48 @@ TEST(RemeshReal, KcvtRemeshesTheElkWithoutErrors) {
   EXPECT_GT(u.quality.errors, 0u);  // the case κCVT is for
 }
 
+TEST(RemeshReal, KcvtRemeshesTheFishAt1000WithoutErrors) {
+  // Table 3.1's fish at 1000 samples: 0 errors for κCVT. Before regions were grown
+  // breadth-first, the fish's sides were stripes and the stitches folded (14 error faces).
+  const auto path = test::shared_data() / "meshes" / "watertight" / "fish.off";
+  if (!std::filesystem::exists(path)) GTEST_SKIP() << "shared meshes absent: " << path;
+  const SurfaceMesh input = read_meshes(path).front().mesh;
+  RemeshOptions o;
+  o.method = RemeshMethod::kcvt;
+  o.samples = 1000;
+  NullProgress p;
+  const RemeshResult r = remesh(input, o, p);
+  EXPECT_GE(r.regions, 2u);
+  EXPECT_EQ(r.quality.errors, 0u);
+  EXPECT_TRUE(r.certificate.ok());
+  EXPECT_TRUE(certified(r.mesh));
+  EXPECT_LT(r.quality.h_mean, 1.2e-3);
+}
+
+TEST(RemeshReal, SelfIntersectionsOfAManifoldRemeshAreRepaired) {
+  // The elk's κCVT at 8000 samples is closed and manifold but two triangle pairs cross (the
+  // projected seeds of a tight fold); they are cut out and the holes re-filled, and said so.
+  const auto path = test::shared_data() / "meshes" / "watertight" / "elk.off";
+  if (!std::filesystem::exists(path)) GTEST_SKIP() << "shared meshes absent: " << path;
+  const SurfaceMesh input = read_meshes(path).front().mesh;
+  RemeshOptions o;
+  o.method = RemeshMethod::kcvt;
+  o.samples = 8000;
+  o.repair_self_intersections = false;
+  NullProgress p;
+  const RemeshResult raw = remesh(input, o, p);
+  EXPECT_EQ(raw.quality.errors, 0u);
+  EXPECT_FALSE(raw.certificate.self_intersection_free);
+  EXPECT_EQ(raw.self_intersections_repaired, 0u);
+  o.repair_self_intersections = true;
+  const RemeshResult fixed = remesh(input, o, p);
+  EXPECT_EQ(fixed.self_intersections_repaired, raw.certificate.self_intersecting_pairs);
+  EXPECT_TRUE(fixed.certificate.ok());
+  EXPECT_TRUE(certified(fixed.mesh));
+  EXPECT_EQ(fixed.output_region.size(), fixed.mesh.num_triangles());
+  EXPECT_NEAR(fixed.quality.h_mean, raw.quality.h_mean, 0.05 * raw.quality.h_mean);
+}
+
 TEST(RemeshReal, TopologyModeAddsSeedsWhereCellsAreNotDisks) {
   const auto path = test::shared_data() / "meshes" / "watertight" / "fish.off";
   if (!std::filesystem::exists(path)) GTEST_SKIP() << "shared meshes absent: " << path;
@@ -387,6 +461,24 @@ TEST(RemeshReal, TopologyModeAddsSeedsWhereCellsAreNotDisks) {
   EXPECT_GT(fixed.cvt.seeds_added, 0u);
   EXPECT_LT(fixed.cvt.topology.cells_not_disks.size(), plain.cvt.topology.cells_not_disks.size());
   EXPECT_LT(fixed.quality.errors, plain.quality.errors / 2);
+}
+
+TEST(RemeshReal, TopologyModeAlsoSplitsCellsAtNonManifoldEdges) {
+  // Uniform CVT of the elk at 2000 samples: 191 error faces. Seeds added only where cells are
+  // not disks left 135 after 5 rounds (a cell can be a disk and still have two stitches of
+  // the same pair of neighbours); with seeds also in the cells at non-manifold edges, none.
+  const auto path = test::shared_data() / "meshes" / "watertight" / "elk.off";
+  if (!std::filesystem::exists(path)) GTEST_SKIP() << "shared meshes absent: " << path;
+  const SurfaceMesh input = read_meshes(path).front().mesh;
+  RemeshOptions o;
+  o.samples = 2000;
+  o.topology_rounds = 5;
+  NullProgress p;
+  const RemeshResult r = remesh(input, o, p);
+  EXPECT_GT(r.cvt.seeds_added, 0u);
+  EXPECT_LT(r.cvt.seeds_added, 200u);
+  EXPECT_EQ(r.quality.errors, 0u);
+  EXPECT_TRUE(r.certificate.ok());
 }
 
 TEST(RemeshReal, SharedWatertightMeshesWithEveryMethod) {
