@@ -23,7 +23,7 @@ int main(int argc, char** argv) {
   parser.setApplicationDescription("Ultramesh: analysis-ready models from serial-section tracings.");
   parser.addHelpOption();
   parser.addVersionOption();
-  parser.addPositionalArgument("series", "Series to open (.ser, .jser, TrakEM2 .xml, label volume)");
+  parser.addPositionalArgument("series", "Series to open (.ser, .jser, TrakEM2 .xml, label volume) or surface meshes (.obj, .off, .ply, .stl)");
   QCommandLineOption screenshot("screenshot", "Open the series, go to section N (see --section), save a PNG of the window and quit.", "png");
   QCommandLineOption section("section", "Section position to show first (0-based).", "n", "0");
   QCommandLineOption reconstruct("reconstruct", "Reconstruct the surfaces after opening.");
@@ -45,7 +45,7 @@ int main(int argc, char** argv) {
   parser.addOption(improve_opt);
   QCommandLineOption pick("pick", "After --cable: pick triangle T of object NAME as a click in the 3-D view would (its cable section joins the measurements).", "NAME:T");
   parser.addOption(pick);
-  QCommandLineOption remesh_opt("remesh", "After --reconstruct (or --forest, --improve): remesh the surfaces (as Surfaces > Remesh) with METHOD (kcvt, uniform, lfs, curvature, isotropic) to N vertices in all.", "METHOD:N");
+  QCommandLineOption remesh_opt("remesh", "After --reconstruct (or --forest, --improve), or on opened surface meshes (.obj .off .ply .stl): remesh the surfaces (as Surfaces > Remesh) with METHOD (kcvt, uniform, lfs, curvature, isotropic) to N vertices in all.", "METHOD:N");
   parser.addOption(remesh_opt);
   QCommandLineOption ecs_opt("ecs", "After --improve (or --reconstruct/--forest): build the extracellular space in this box (as Surfaces > Extracellular space).", "X0,Y0,Z0,X1,Y1,Z1");
   parser.addOption(ecs_opt);
@@ -57,6 +57,10 @@ int main(int argc, char** argv) {
   parser.addOption(radius_edge_opt);
   QCommandLineOption quality_shot("quality-screenshot", "With --screenshot: also open Surfaces > Mesh quality and save a PNG of its window.", "png");
   parser.addOption(quality_shot);
+  QCommandLineOption remesh_report_shot("remesh-report-screenshot", "With --remesh and --screenshot: also open Surfaces > Remesh report and save a PNG of its window.", "png");
+  parser.addOption(remesh_report_shot);
+  QCommandLineOption remesh_json_opt("remesh-json", "After --remesh: write the remesh report (Table 3.1's columns per object, as ultramesh-cli remesh writes it) as JSON.", "json");
+  parser.addOption(remesh_json_opt);
   QCommandLineOption quality_csv("quality-csv", "With --screenshot: also write the quality table (Surfaces > Mesh quality) as CSV.", "csv");
   parser.addOption(quality_csv);
   parser.addOption(export_dir);
@@ -76,7 +80,7 @@ int main(int argc, char** argv) {
     struct Script {
       int first = 0;
       QString shot, chosen, csv_path, quality_path, exp_dir, exp_format, cab_dir, picked, improve_text;
-      QString ecs_box, ecs_path, tet_dir, quality_shot, remesh_text;
+      QString ecs_box, ecs_path, tet_dir, quality_shot, remesh_text, remesh_shot, remesh_json;
       bool rec = false;
       double curate_delta = 0, forest_delta = 0, contact_distance = 0, radius_edge = 2;
     } script;
@@ -97,6 +101,8 @@ int main(int argc, char** argv) {
     script.contact_distance = parser.value(contact).toDouble();
     script.ecs_box = parser.value(ecs_opt);
     script.remesh_text = parser.value(remesh_opt);
+    script.remesh_shot = parser.value(remesh_report_shot);
+    script.remesh_json = parser.value(remesh_json_opt);
     script.ecs_path = parser.value(ecs_export);
     script.tet_dir = parser.value(tetmesh_opt);
     script.radius_edge = parser.value(radius_edge_opt).toDouble();
@@ -118,11 +124,16 @@ int main(int argc, char** argv) {
         if (!script.csv_path.isEmpty()) write_text(script.csv_path, window.measurements_csv());
         if (!script.quality_path.isEmpty()) write_text(script.quality_path, window.quality_csv());
         QPointer<QDialog> quality = script.quality_shot.isEmpty() ? nullptr : window.show_quality();
+        QPointer<QDialog> report = script.remesh_shot.isEmpty() ? nullptr : window.show_remesh_report();
         if (!script.shot.isEmpty())
-          QTimer::singleShot(800, &window, [&window, shot = script.shot, quality, quality_shot = script.quality_shot] {
+          QTimer::singleShot(800, &window, [&window, shot = script.shot, quality, report, script] {
             if (quality) {
-              const bool saved = quality->grab().save(quality_shot);
-              std::fprintf(stderr, saved ? "saved %s\n" : "cannot save %s\n", qPrintable(quality_shot));
+              const bool saved = quality->grab().save(script.quality_shot);
+              std::fprintf(stderr, saved ? "saved %s\n" : "cannot save %s\n", qPrintable(script.quality_shot));
+            }
+            if (report) {
+              const bool saved = report->grab().save(script.remesh_shot);
+              std::fprintf(stderr, saved ? "saved %s\n" : "cannot save %s\n", qPrintable(script.remesh_shot));
             }
             const bool ok = window.grab().save(shot);
             std::fprintf(stderr, ok ? "saved %s\n" : "cannot save %s\n", qPrintable(shot));
@@ -144,7 +155,8 @@ int main(int argc, char** argv) {
         options.radius_edge = script.radius_edge;
         window.tetrahedralize(script.tet_dir, !script.ecs_box.isEmpty(), options, after_simulation);
       };
-      auto after_remesh = [&window, after_ecs, script] {
+      auto after_remesh = [&window, after_ecs, script, write_text] {
+        if (!script.remesh_json.isEmpty()) write_text(script.remesh_json, window.remesh_report_json());
         if (script.ecs_box.isEmpty()) return after_ecs();
         try {
           window.build_extracellular_space(um::ops::parse_ecs_box(script.ecs_box.toStdString()), after_ecs);
@@ -176,7 +188,7 @@ int main(int argc, char** argv) {
       auto after_curation = [&window, finish, after_reconstruction, script] {
         if (script.forest_delta > 0) window.reconstruct_forest(script.forest_delta, after_reconstruction);
         else if (script.rec) window.reconstruct_surfaces(after_reconstruction);
-        else finish();
+        else after_reconstruction();  // surfaces opened from a mesh file, or none (each step then says so)
       };
       if (script.curate_delta > 0) window.curate_contours(script.curate_delta, after_curation);
       else after_curation();

@@ -59,9 +59,29 @@ namespace um::ui {
 namespace {
 constexpr int kIdRole = Qt::UserRole + 1;
 const char* kFileFilter =
-    "Series (*.ser *.jser *.xml *.xml.gz *.nrrd *.nhdr *.h5 *.hdf5 *.tif *.tiff);;"
+    "Series and surfaces (*.ser *.jser *.xml *.xml.gz *.nrrd *.nhdr *.h5 *.hdf5 *.tif *.tiff *.obj *.off *.ply *.stl);;"
+    "Surface meshes (*.obj *.off *.ply *.stl);;"
     "RECONSTRUCT (*.ser);;PyReconstruct (*.jser);;TrakEM2 (*.xml *.xml.gz);;"
     "Label volumes (*.nrrd *.nhdr *.h5 *.hdf5 *.tif *.tiff);;All files (*)";
+
+/// The figures of a surface that was changed after reconstruction (improved or repaired): its
+/// certificate and quality; the contours are no longer reproduced exactly, the deviation says
+/// by how much when it was measured.
+SurfaceFigures changed_surface_figures(const SurfaceMesh& mesh, const MeshCertificate& c, double contour_deviation) {
+  SurfaceFigures f;
+  f.measured = true;
+  f.area = mesh.area();
+  f.volume = mesh.signed_volume();
+  f.genus = c.genus;
+  f.components = c.components;
+  f.triangles = mesh.num_triangles();
+  f.certified = c.ok();
+  f.problem = c.problems.empty() ? std::string() : c.problems.front();
+  f.min_angle_deg = measure_quality(mesh).min_angle_deg;
+  f.contour_deviation = contour_deviation;
+  return f;
+}
+
 }  // namespace
 
 MainWindow::MainWindow() : tasks_(new TaskRunner(this)) {
@@ -281,6 +301,7 @@ void MainWindow::build_menus() {
     if (ok) improve_surfaces(delta > 0 ? delta : -1, keep);
   });
   surfaces->addAction(tr("Re&mesh (CVT)..."), this, [this] { ask_and_remesh(); });
+  surfaces->addAction(tr("Remesh re&port..."), this, [this] { show_remesh_report(); });
   surfaces->addAction(tr("Mesh &quality..."), this, [this] { show_quality(); });
   surfaces->addSeparator();
   surfaces->addAction(tr("E&xtracellular space..."), this, [this] {
@@ -317,12 +338,41 @@ void MainWindow::build_menus() {
 
 void MainWindow::open_path(const QString& path, std::function<void()> then) {
   auto result = std::make_shared<Series>();
+  auto surfaces = std::make_shared<std::vector<Object>>();
   const std::string p = path.toStdString();
+  const QString suffix = QFileInfo(path).suffix().toLower();
+  const bool mesh_file = suffix == "obj" || suffix == "off" || suffix == "ply" || suffix == "stl";
   tasks_->run(tr("Opening %1").arg(QFileInfo(path).fileName()),
-              [result, p](Progress& progress) { *result = read_any(p, progress); },
-              [this, result, path, then](const QString& error) {
+              [result, surfaces, p, mesh_file](Progress& progress) {
+                if (!mesh_file) {
+                  *result = read_any(p, progress);
+                  return;
+                }
+                // Surface meshes made elsewhere: objects without contours, certified as read
+                // (Surfaces > Repair surfaces fixes what fails), to remesh, improve, measure.
+                std::vector<NamedMesh> meshes = read_meshes(p);
+                result->name = std::filesystem::path(p).stem().string();
+                result->source_path = p;
+                result->format = "surface mesh";
+                result->units = "mesh units";  // a mesh file states none
+                progress.set_total_weight(static_cast<double>(meshes.size()));
+                for (std::size_t k = 0; k < meshes.size(); ++k) {
+                  progress.begin_stage("certifying " + meshes[k].name, 1);
+                  Object o;
+                  o.name = meshes[k].name;
+                  o.color = Color::from_hsv(0.618034 * static_cast<double>(k) + 0.08, 0.55, 0.9);
+                  Progress inner;
+                  inner.follow_cancellation_of(&progress);
+                  const MeshCertificate c = certify_mesh(meshes[k].mesh, inner);
+                  o.mesh = std::make_shared<const SurfaceMesh>(std::move(meshes[k].mesh));
+                  o.figures = changed_surface_figures(*o.mesh, c, -1);
+                  surfaces->push_back(std::move(o));
+                }
+              },
+              [this, result, surfaces, path, then, mesh_file](const QString& error) {
                 if (ended_without_result(error, tr("Opening cancelled; nothing changed"), tr("Cannot open"))) return;
-                doc_.reset(std::move(*result));
+                doc_.reset(std::move(*result), std::move(*surfaces));
+                last_remesh_ = nullptr;
                 QSettings settings;
                 QStringList recent = settings.value("recent").toStringList();
                 recent.removeAll(path);
@@ -332,8 +382,15 @@ void MainWindow::open_path(const QString& path, std::function<void()> then) {
                 refresh_recent_menu();
                 setWindowTitle(QString("Ultramesh - %1").arg(QFileInfo(path).fileName()));
                 const Series& s = doc_.series();
-                status_->setText(tr("Opened %1: %2 sections, %3 skipped items (see Series panel)")
-                                     .arg(path).arg(s.sections.size()).arg(s.skipped.size()));
+                if (mesh_file) {
+                  std::size_t certified = 0;
+                  for (const auto& [id, o] : doc_.state().objects) certified += o->figures.certified ? 1 : 0;
+                  status_->setText(tr("Opened %1: %2 surfaces, %3 certified (Surfaces > Repair surfaces fixes the others)")
+                                       .arg(path).arg(doc_.state().objects.size()).arg(certified));
+                } else {
+                  status_->setText(tr("Opened %1: %2 sections, %3 skipped items (see Series panel)")
+                                       .arg(path).arg(s.sections.size()).arg(s.skipped.size()));
+                }
                 if (then) then();
               });
 }
@@ -680,6 +737,8 @@ void MainWindow::on_document_changed(std::uint32_t mask) {
     for (const auto& [id, o] : doc_.state().objects)
       if (o->mesh && o->visible) surfaces.push_back({o->name, o->color, o->mesh, o->cable, o->triangle_group});
     view3d_->set_surfaces(surfaces);
+    // Surfaces opened from a mesh file have no sections to frame: frame the surfaces.
+    if ((mask & kChangeSeries) && doc_.series().sections.empty()) view3d_->reset_camera();
   }
   if (mask & kChangeObjects) {
     const auto hidden = hidden_names();
@@ -892,27 +951,6 @@ void MainWindow::reduce_to_cables(std::function<void()> then) {
               });
 }
 
-namespace {
-
-/// The figures of a surface that was changed after reconstruction (improved or repaired): its
-/// certificate and quality; the contours are no longer reproduced exactly, the deviation says
-/// by how much when it was measured.
-SurfaceFigures changed_surface_figures(const SurfaceMesh& mesh, const MeshCertificate& c, double contour_deviation) {
-  SurfaceFigures f;
-  f.measured = true;
-  f.area = mesh.area();
-  f.volume = mesh.signed_volume();
-  f.genus = c.genus;
-  f.components = c.components;
-  f.triangles = mesh.num_triangles();
-  f.certified = c.ok();
-  f.problem = c.problems.empty() ? std::string() : c.problems.front();
-  f.min_angle_deg = measure_quality(mesh).min_angle_deg;
-  f.contour_deviation = contour_deviation;
-  return f;
-}
-
-}  // namespace
 
 void MainWindow::improve_surfaces(double delta, double keep, std::function<void()> then) {
   auto snapshot = doc_.snapshot();
@@ -994,8 +1032,9 @@ void MainWindow::remesh_surfaces(const RemeshOptions& options, std::function<voi
                   errors += r.result.quality.errors;
                 }
                 doc_.commit(std::move(next), kChangeMeshes, "remesh surfaces");
+                last_remesh_ = run;
                 const QString text = tr("Remeshed %1 surfaces (%2): %3 triangles, %4 certified, %5 faces with topological "
-                                        "errors (Edit > Undo restores them)")
+                                        "errors (Surfaces > Remesh report; Edit > Undo restores them)")
                                          .arg(out->size()).arg(remesh_method_name(run->options.method)).arg(triangles)
                                          .arg(certified).arg(errors);
                 std::fprintf(stderr, "%s\n", qPrintable(text));
@@ -1154,6 +1193,79 @@ QDialog* MainWindow::show_quality() {
     const std::string text = quality_csv();
     if (!f.open(QIODevice::WriteOnly) || f.write(text.data(), static_cast<qint64>(text.size())) < 0)
       QMessageBox::warning(dialog, tr("Export quality table"), tr("Cannot write %1").arg(path));
+  });
+  dialog->resize(1150, 420);
+  dialog->show();
+  return dialog;
+}
+
+std::string MainWindow::remesh_report_json() const {
+  return last_remesh_ ? ops::remesh_json(*last_remesh_, "ultramesh (Surfaces > Remesh)") : std::string();
+}
+
+QDialog* MainWindow::show_remesh_report() {
+  if (!last_remesh_) {
+    stop_with_notice(tr("Remesh report"), tr("Nothing was remeshed yet: use Surfaces > Remesh first."));
+    return nullptr;
+  }
+  const ops::RemeshRun& run = *last_remesh_;
+  auto* dialog = new QDialog(this);
+  dialog->setAttribute(Qt::WA_DeleteOnClose);
+  dialog->setWindowTitle(tr("Remesh report: %1 surfaces, %2").arg(run.objects.size()).arg(remesh_method_name(run.options.method)));
+  auto* layout = new QVBoxLayout(dialog);
+  auto* note = new QLabel(tr("Dissertation Table 3.1's columns for the last remesh. Errors: faces with non-manifold edges or "
+                             "vertices. H: one-way distance from the surface before to the remeshed one over the bounding-box "
+                             "diagonal (×10³). Q = (6/√3) inradius / longest edge (eq. 3.7). Angles in degrees. "
+                             "Certified: closed, manifold, outward, no self-intersection."));
+  note->setWordWrap(true);
+  layout->addWidget(note);
+  auto* table = new QTreeWidget;
+  table->setRootIsDecorated(false);
+  const QStringList headers{tr("Object"), tr("Samples"), tr("Triangles"), tr("Errors"), tr("H mean"), tr("H RMS"),
+                            tr("Q min"), tr("Q ave"), tr("θ min"), tr("θ min ave"), tr("Regions"),
+                            tr("Certified"), tr("Seconds")};
+  table->setColumnCount(headers.size());
+  table->setHeaderLabels(headers);
+  for (const ops::RemeshedObject& o : run.objects) {
+    const RemeshQuality& q = o.result.quality;
+    auto* it = new QTreeWidgetItem;
+    it->setText(0, QString::fromStdString(o.name));
+    it->setData(1, Qt::DisplayRole, static_cast<qulonglong>(o.samples));
+    it->setData(2, Qt::DisplayRole, static_cast<qulonglong>(q.triangles));
+    it->setData(3, Qt::DisplayRole, static_cast<qulonglong>(q.errors));
+    const double values[] = {1e3 * q.h_mean, 1e3 * q.h_rms, q.q_min, q.q_mean, q.min_angle_deg, q.mean_min_angle_deg};
+    for (int c = 0; c < 6; ++c) it->setData(4 + c, Qt::DisplayRole, std::round(values[c] * 1e3) / 1e3);
+    if (run.options.method == RemeshMethod::kcvt) it->setData(10, Qt::DisplayRole, static_cast<qulonglong>(o.result.regions));
+    it->setText(11, o.rolled_back ? tr("rolled back") : o.certificate.ok() ? tr("yes") : tr("no"));
+    if (!o.certificate.ok() && !o.certificate.problems.empty())
+      it->setToolTip(11, QString::fromStdString(o.certificate.problems.front()));
+    if (o.result.self_intersections_repaired > 0)
+      it->setToolTip(11, tr("%1 self-intersecting triangle pair(s) repaired").arg(o.result.self_intersections_repaired));
+    it->setData(12, Qt::DisplayRole,
+                std::round((o.result.density_seconds + o.result.segmentation_seconds + o.result.remesh_seconds) * 100) / 100);
+    if (q.errors > 0) it->setForeground(3, QBrush(QColor(200, 60, 40)));
+    if (!o.certificate.ok()) it->setForeground(11, QBrush(QColor(200, 60, 40)));
+    table->addTopLevelItem(it);
+  }
+  table->setSortingEnabled(true);
+  table->sortByColumn(0, Qt::AscendingOrder);
+  for (int c = 0; c < headers.size(); ++c) table->resizeColumnToContents(c);
+  layout->addWidget(table);
+  auto* buttons = new QHBoxLayout;
+  auto* json_button = new QPushButton(tr("Export JSON..."));
+  auto* close_button = new QPushButton(tr("Close"));
+  buttons->addWidget(json_button);
+  buttons->addStretch(1);
+  buttons->addWidget(close_button);
+  layout->addLayout(buttons);
+  connect(close_button, &QPushButton::clicked, dialog, &QDialog::close);
+  connect(json_button, &QPushButton::clicked, dialog, [this, dialog] {
+    const QString path = QFileDialog::getSaveFileName(dialog, tr("Export remesh report"), "remesh.json", tr("JSON (*.json)"));
+    if (path.isEmpty()) return;
+    QFile f(path);
+    const std::string text = remesh_report_json();
+    if (!f.open(QIODevice::WriteOnly) || f.write(text.data(), static_cast<qint64>(text.size())) < 0)
+      QMessageBox::warning(dialog, tr("Export remesh report"), tr("Cannot write %1").arg(path));
   });
   dialog->resize(1150, 420);
   dialog->show();

@@ -13,6 +13,7 @@
 #include "io/mesh_io.h"
 #include "model/document.h"
 #include "algo/remesh.h"
+#include "ops/mesh_ops.h"
 #include "ops/reconstruct.h"
 #include "ops/simulation_mesh.h"
 
@@ -73,6 +74,12 @@ class MainWindow : public QMainWindow {
   /// eq. 3.7) of every surface, as `ultramesh-cli quality` prints it, in a sortable window.
   /// Returns the window (null when no object has a surface).
   QDialog* show_quality();
+  /// Surfaces > Remesh report: Table 3.1's columns (errors, H_mean, H_RMS, Q, angles) of each
+  /// object of the last remesh, against its surface before, with the segmentation's regions,
+  /// the certificate and the time; nullptr (and a notice) when nothing was remeshed yet.
+  QDialog* show_remesh_report();
+  /// The last remesh's report as `ultramesh-cli remesh` writes it (empty without one).
+  std::string remesh_report_json() const;
   /// The quality table of every surface as CSV (what the window's Export CSV writes).
   std::string quality_csv() const;
   /// Surfaces > Extracellular space: the box minus the objects (ops::ecs_run, certified, the
@@ -160,6 +167,7 @@ class MainWindow : public QMainWindow {
   /// The extracellular space last built, of the surfaces as they were then (null when none or
   /// when a surface has changed since), and the box last asked for.
   std::shared_ptr<const ops::EcsRun> ecs_;
+  std::shared_ptr<const ops::RemeshRun> last_remesh_;  ///< for Surfaces > Remesh report
   std::optional<EcsBox> ecs_box_;
   bool scripted_ = false;
   /// The cable section last clicked in the 3-D view: object and section (-1: none).

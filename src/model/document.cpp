@@ -8,11 +8,18 @@ Document::Document() : current_(std::make_shared<DocumentState>()) {
   current_ = s;
 }
 
-void Document::reset(Series series) {
+void Document::reset(Series series, std::vector<Object> surfaces) {
   auto s = std::make_shared<DocumentState>();
   auto shared_series = std::make_shared<const Series>(std::move(series));
-  for (Object& o : collect_objects(*shared_series))
+  ObjectId last = 0;
+  for (Object& o : collect_objects(*shared_series)) {
+    last = std::max(last, o.id);
     s->objects.emplace(o.id, std::make_shared<const Object>(std::move(o)));
+  }
+  for (Object& o : surfaces) {
+    o.id = ++last;
+    s->objects.emplace(o.id, std::make_shared<const Object>(std::move(o)));
+  }
   s->series = std::move(shared_series);
   current_ = std::move(s);
   undo_.clear();

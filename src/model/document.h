@@ -36,8 +36,10 @@ class Document {
   using Listener = std::function<void(std::uint32_t change_mask)>;
 
   Document();
-  /// Replaces everything with a freshly loaded series; clears undo history.
-  void reset(Series series);
+  /// Replaces everything with a freshly loaded series; clears undo history. `surfaces`:
+  /// objects without contours (surface meshes opened from a file), numbered after the
+  /// series' objects.
+  void reset(Series series, std::vector<Object> surfaces = {});
 
   const DocumentState& state() const { return *current_; }
   std::shared_ptr<const DocumentState> snapshot() const { return current_; }
