@@ -82,6 +82,58 @@ SurfaceFigures changed_surface_figures(const SurfaceMesh& mesh, const MeshCertif
   return f;
 }
 
+/// A report window: a note, a sortable table and a button that saves `text()` to a file.
+/// The caller fills `table` and then calls show_table_window.
+struct TableWindow {
+  QDialog* dialog = nullptr;
+  QTreeWidget* table = nullptr;
+};
+
+TableWindow table_window(QWidget* parent, const QString& title, const QString& note_text, const QStringList& headers,
+                         const QString& export_label, const QString& file_name, const QString& filter,
+                         std::function<std::string()> text) {
+  TableWindow w;
+  w.dialog = new QDialog(parent);
+  w.dialog->setAttribute(Qt::WA_DeleteOnClose);
+  w.dialog->setWindowTitle(title);
+  auto* layout = new QVBoxLayout(w.dialog);
+  auto* note = new QLabel(note_text);
+  note->setWordWrap(true);
+  layout->addWidget(note);
+  w.table = new QTreeWidget;
+  w.table->setRootIsDecorated(false);
+  w.table->setColumnCount(headers.size());
+  w.table->setHeaderLabels(headers);
+  layout->addWidget(w.table);
+  auto* buttons = new QHBoxLayout;
+  auto* export_button = new QPushButton(export_label);
+  auto* close_button = new QPushButton(QObject::tr("Close"));
+  buttons->addWidget(export_button);
+  buttons->addStretch(1);
+  buttons->addWidget(close_button);
+  layout->addLayout(buttons);
+  QDialog* dialog = w.dialog;
+  QObject::connect(close_button, &QPushButton::clicked, dialog, &QDialog::close);
+  QObject::connect(export_button, &QPushButton::clicked, dialog, [dialog, title, file_name, filter, text] {
+    const QString path = QFileDialog::getSaveFileName(dialog, title, file_name, filter);
+    if (path.isEmpty()) return;
+    QFile f(path);
+    const std::string content = text();
+    if (!f.open(QIODevice::WriteOnly) || f.write(content.data(), static_cast<qint64>(content.size())) < 0)
+      QMessageBox::warning(dialog, title, QObject::tr("Cannot write %1").arg(path));
+  });
+  return w;
+}
+
+QDialog* show_table_window(const TableWindow& w) {
+  w.table->setSortingEnabled(true);
+  w.table->sortByColumn(0, Qt::AscendingOrder);
+  for (int c = 0; c < w.table->columnCount(); ++c) w.table->resizeColumnToContents(c);
+  w.dialog->resize(1150, 420);
+  w.dialog->show();
+  return w.dialog;
+}
+
 }  // namespace
 
 MainWindow::MainWindow() : tasks_(new TaskRunner(this)) {
@@ -1146,21 +1198,14 @@ QDialog* MainWindow::show_quality() {
     stop_with_notice(tr("Mesh quality"), tr("No object has a surface yet: use Surfaces > Reconstruct first."));
     return nullptr;
   }
-  auto* dialog = new QDialog(this);
-  dialog->setAttribute(Qt::WA_DeleteOnClose);
-  dialog->setWindowTitle(tr("Mesh quality (%1 surfaces)").arg(rows.size()));
-  auto* layout = new QVBoxLayout(dialog);
-  auto* note = new QLabel(tr("Angles in degrees (Table 6.2); ratio = circumradius / (2 inradius), 1 for an equilateral "
-                             "triangle (Fig. 6.11b); Q = (6/\u221a3) inradius / longest edge (eq. 3.7), 1 at best."));
-  note->setWordWrap(true);
-  layout->addWidget(note);
-  auto* table = new QTreeWidget;
-  table->setRootIsDecorated(false);
   const QStringList headers{tr("Object"), tr("Triangles"), tr("Min angle"), tr("Mean min"), tr("Max angle"),
                             tr("Mean max"), tr("Q min"), tr("Q mean"), tr("Ratio median"), tr("Ratio max"),
                             tr("Ratio \u2264 2")};
-  table->setColumnCount(headers.size());
-  table->setHeaderLabels(headers);
+  const TableWindow w =
+      table_window(this, tr("Mesh quality (%1 surfaces)").arg(rows.size()),
+                   tr("Angles in degrees (Table 6.2); ratio = circumradius / (2 inradius), 1 for an equilateral "
+                      "triangle (Fig. 6.11b); Q = (6/\u221a3) inradius / longest edge (eq. 3.7), 1 at best."),
+                   headers, tr("Export CSV..."), "quality.csv", tr("CSV (*.csv)"), [this] { return quality_csv(); });
   for (const QualityRow& r : rows) {
     const MeshQuality& q = r.quality;
     auto* it = new QTreeWidgetItem;
@@ -1172,31 +1217,9 @@ QDialog* MainWindow::show_quality() {
     if (q.degenerate) it->setToolTip(0, tr("%1 degenerate triangle(s) left out").arg(q.degenerate));
     // Slivers flagged as Table 6.2 would: a smallest angle under 5 degrees.
     if (q.min_angle_deg < 5) it->setForeground(2, QBrush(QColor(200, 60, 40)));
-    table->addTopLevelItem(it);
+    w.table->addTopLevelItem(it);
   }
-  table->setSortingEnabled(true);
-  table->sortByColumn(0, Qt::AscendingOrder);
-  for (int c = 0; c < headers.size(); ++c) table->resizeColumnToContents(c);
-  layout->addWidget(table);
-  auto* buttons = new QHBoxLayout;
-  auto* csv_button = new QPushButton(tr("Export CSV..."));
-  auto* close_button = new QPushButton(tr("Close"));
-  buttons->addWidget(csv_button);
-  buttons->addStretch(1);
-  buttons->addWidget(close_button);
-  layout->addLayout(buttons);
-  connect(close_button, &QPushButton::clicked, dialog, &QDialog::close);
-  connect(csv_button, &QPushButton::clicked, dialog, [this, dialog] {
-    const QString path = QFileDialog::getSaveFileName(dialog, tr("Export quality table"), "quality.csv", tr("CSV (*.csv)"));
-    if (path.isEmpty()) return;
-    QFile f(path);
-    const std::string text = quality_csv();
-    if (!f.open(QIODevice::WriteOnly) || f.write(text.data(), static_cast<qint64>(text.size())) < 0)
-      QMessageBox::warning(dialog, tr("Export quality table"), tr("Cannot write %1").arg(path));
-  });
-  dialog->resize(1150, 420);
-  dialog->show();
-  return dialog;
+  return show_table_window(w);
 }
 
 std::string MainWindow::remesh_report_json() const {
@@ -1209,23 +1232,16 @@ QDialog* MainWindow::show_remesh_report() {
     return nullptr;
   }
   const ops::RemeshRun& run = *last_remesh_;
-  auto* dialog = new QDialog(this);
-  dialog->setAttribute(Qt::WA_DeleteOnClose);
-  dialog->setWindowTitle(tr("Remesh report: %1 surfaces, %2").arg(run.objects.size()).arg(remesh_method_name(run.options.method)));
-  auto* layout = new QVBoxLayout(dialog);
-  auto* note = new QLabel(tr("Dissertation Table 3.1's columns for the last remesh. Errors: faces with non-manifold edges or "
-                             "vertices. H: one-way distance from the surface before to the remeshed one over the bounding-box "
-                             "diagonal (×10³). Q = (6/√3) inradius / longest edge (eq. 3.7). Angles in degrees. "
-                             "Certified: closed, manifold, outward, no self-intersection."));
-  note->setWordWrap(true);
-  layout->addWidget(note);
-  auto* table = new QTreeWidget;
-  table->setRootIsDecorated(false);
   const QStringList headers{tr("Object"), tr("Samples"), tr("Triangles"), tr("Errors"), tr("H mean"), tr("H RMS"),
-                            tr("Q min"), tr("Q ave"), tr("θ min"), tr("θ min ave"), tr("Regions"),
+                            tr("Q min"), tr("Q ave"), tr("\u03b8 min"), tr("\u03b8 min ave"), tr("Regions"),
                             tr("Certified"), tr("Seconds")};
-  table->setColumnCount(headers.size());
-  table->setHeaderLabels(headers);
+  const TableWindow w = table_window(
+      this, tr("Remesh report: %1 surfaces, %2").arg(run.objects.size()).arg(remesh_method_name(run.options.method)),
+      tr("Dissertation Table 3.1's columns for the last remesh. Errors: faces with non-manifold edges or vertices. H: "
+         "one-way distance from the surface before to the remeshed one over the bounding-box diagonal (\u00d710\u00b3). "
+         "Q = (6/\u221a3) inradius / longest edge (eq. 3.7). Angles in degrees. Certified: closed, manifold, outward, no "
+         "self-intersection."),
+      headers, tr("Export JSON..."), "remesh.json", tr("JSON (*.json)"), [this] { return remesh_report_json(); });
   for (const ops::RemeshedObject& o : run.objects) {
     const RemeshQuality& q = o.result.quality;
     auto* it = new QTreeWidgetItem;
@@ -1245,31 +1261,9 @@ QDialog* MainWindow::show_remesh_report() {
                 std::round((o.result.density_seconds + o.result.segmentation_seconds + o.result.remesh_seconds) * 100) / 100);
     if (q.errors > 0) it->setForeground(3, QBrush(QColor(200, 60, 40)));
     if (!o.certificate.ok()) it->setForeground(11, QBrush(QColor(200, 60, 40)));
-    table->addTopLevelItem(it);
+    w.table->addTopLevelItem(it);
   }
-  table->setSortingEnabled(true);
-  table->sortByColumn(0, Qt::AscendingOrder);
-  for (int c = 0; c < headers.size(); ++c) table->resizeColumnToContents(c);
-  layout->addWidget(table);
-  auto* buttons = new QHBoxLayout;
-  auto* json_button = new QPushButton(tr("Export JSON..."));
-  auto* close_button = new QPushButton(tr("Close"));
-  buttons->addWidget(json_button);
-  buttons->addStretch(1);
-  buttons->addWidget(close_button);
-  layout->addLayout(buttons);
-  connect(close_button, &QPushButton::clicked, dialog, &QDialog::close);
-  connect(json_button, &QPushButton::clicked, dialog, [this, dialog] {
-    const QString path = QFileDialog::getSaveFileName(dialog, tr("Export remesh report"), "remesh.json", tr("JSON (*.json)"));
-    if (path.isEmpty()) return;
-    QFile f(path);
-    const std::string text = remesh_report_json();
-    if (!f.open(QIODevice::WriteOnly) || f.write(text.data(), static_cast<qint64>(text.size())) < 0)
-      QMessageBox::warning(dialog, tr("Export remesh report"), tr("Cannot write %1").arg(path));
-  });
-  dialog->resize(1150, 420);
-  dialog->show();
-  return dialog;
+  return show_table_window(w);
 }
 
 void MainWindow::build_extracellular_space(const EcsBox& box, std::function<void()> then) {
