@@ -103,6 +103,53 @@ std::vector<std::size_t> share_seeds(const SurfaceMesh& mesh, const std::vector<
   return out;
 }
 
+/// A closed triangulation needs at least 4 vertices: a connected component of the surface
+/// whose regions together get fewer seeds (a small piece of a many-piece object, when seeds
+/// are shared by area) has its largest region given the rest. Returns the seeds added.
+constexpr std::size_t kMinSeedsPerComponent = 4;
+
+std::size_t ensure_component_seeds(const SurfaceMesh& mesh, const std::vector<std::uint32_t>& triangle_region,
+                                   std::vector<std::size_t>& seeds) {
+  const auto nb = detail::triangle_neighbours(mesh);
+  detail::UnionFind uf(seeds.size());
+  std::vector<double> area(seeds.size(), 0);
+  const auto& pos = mesh.positions();
+  for (std::size_t t = 0; t < nb.size(); ++t) {
+    const auto& c = mesh.triangles()[t];
+    area[triangle_region[t]] += norm(cross(pos[c[1]] - pos[c[0]], pos[c[2]] - pos[c[0]]));
+    for (std::uint32_t u : nb[t]) uf.unite(triangle_region[t], triangle_region[u]);
+  }
+  std::map<std::size_t, std::pair<std::size_t, std::size_t>> component;  // root -> (seeds, largest region)
+  for (std::size_t r = 0; r < seeds.size(); ++r) {
+    auto [it, fresh] = component.try_emplace(uf.find(r), 0, r);
+    it->second.first += seeds[r];
+    if (area[r] > area[it->second.second]) it->second.second = r;
+  }
+  std::size_t added = 0;
+  for (const auto& [root, c] : component)
+    if (c.first < kMinSeedsPerComponent) {
+      seeds[c.second] += kMinSeedsPerComponent - c.first;
+      added += kMinSeedsPerComponent - c.first;
+    }
+  return added;
+}
+
+/// The connected components of a closed surface as regions (numbered by first triangle).
+std::vector<std::uint32_t> component_regions(const SurfaceMesh& mesh, std::size_t& count) {
+  const auto nb = detail::triangle_neighbours(mesh);
+  detail::UnionFind uf(nb.size());
+  for (std::size_t t = 0; t < nb.size(); ++t)
+    for (std::uint32_t u : nb[t]) uf.unite(t, u);
+  std::vector<std::uint32_t> label(nb.size(), UINT32_MAX), out(nb.size());
+  count = 0;
+  for (std::size_t t = 0; t < nb.size(); ++t) {
+    const std::size_t root = uf.find(t);
+    if (label[root] == UINT32_MAX) label[root] = static_cast<std::uint32_t>(count++);
+    out[t] = label[root];
+  }
+  return out;
+}
+
 /// Regions too small for `min_seeds` seeds of their own (by their share of ∫ρ) join the
 /// neighbouring region they share the longest boundary with, smallest first, until none is
 /// left: a cell that is a whole tiny region, or a region narrower than a cell, makes junctions
@@ -293,47 +340,136 @@ RemeshResult remesh(const SurfaceMesh& mesh, const RemeshOptions& options, Progr
     out.mesh = detail::from_cgal(result);
     out.remesh_seconds = seconds_since(t0);
   } else {
-    progress.begin_stage("density", 1);
-    const std::vector<double> rho = remesh_density(mesh, options.method, progress);
-    out.density_seconds = seconds_since(t0);
-    Progress inner;
-    inner.follow_cancellation_of(&progress);
-    CvtRegions regions;
-    if (options.method == RemeshMethod::kcvt) {
-      t0 = std::chrono::steady_clock::now();
-      progress.begin_stage("curvature-dominant segmentation", 2);
-      const std::vector<double> lfs = local_feature_size(mesh, inner);
-      SegmentationOptions so;
-      so.alpha = options.alpha;
-      so.threads = options.threads;
-      so.radius_cap = options.radius_cap_spacings * uniform_spacing(mesh.area(), options.samples);
-      Segmentation seg = curvature_dominant_segmentation(mesh, lfs, so, inner);
-      seg.regions = absorb_small_regions(mesh, rho, seg.triangle_region, seg.regions, options.samples,
-                                         options.min_region_seeds);
-      out.regions = seg.regions;
-      out.incompatible_pairs = seg.incompatible_pairs;
-      regions.triangle_region = seg.triangle_region;
-      regions.seeds = share_seeds(mesh, rho, seg.triangle_region, seg.regions, options.samples);
-      out.triangle_region = std::move(seg.triangle_region);
-      out.segmentation_seconds = seconds_since(t0);
+    // Components too small for a remesh of their own (fewer than 4 seeds by their share of
+    // the area, or seeds for half their vertices or more: the input is as coarse as asked)
+    // are kept as they are; a CVT cannot make a closed surface of 1-3 cells, and a speck of
+    // a dozen triangles would come out with holes.
+    std::size_t components = 0;
+    const std::vector<std::uint32_t> component = component_regions(mesh, components);
+    std::vector<char> keep(components, 0);
+    std::size_t samples = options.samples;
+    if (components > 1) {
+      const auto& pos = mesh.positions();
+      std::vector<double> area(components, 0);
+      std::vector<std::size_t> vertices(components, 0);
+      std::vector<std::uint32_t> vertex_component(mesh.num_vertices(), UINT32_MAX);
+      double total = 0;
+      for (std::size_t t = 0; t < mesh.num_triangles(); ++t) {
+        const auto& c = mesh.triangles()[t];
+        const double a2 = norm(cross(pos[c[1]] - pos[c[0]], pos[c[2]] - pos[c[0]]));
+        area[component[t]] += a2;
+        total += a2;
+        for (std::uint32_t v : c) vertex_component[v] = component[t];
+      }
+      for (std::uint32_t c : vertex_component)
+        if (c != UINT32_MAX) ++vertices[c];
+      for (std::size_t c = 0; c < components; ++c) {
+        const double share = static_cast<double>(options.samples) * area[c] / std::max(total, 1e-300);
+        keep[c] = share < static_cast<double>(kMinSeedsPerComponent) || 2 * share >= static_cast<double>(vertices[c]);
+        if (keep[c]) {
+          ++out.components_kept;
+          samples -= std::min(samples, static_cast<std::size_t>(std::llround(share)));
+        }
+      }
     }
-    t0 = std::chrono::steady_clock::now();
-    progress.begin_stage("centroidal Voronoi tessellation", 5);
-    CvtOptions cvt;
-    cvt.samples = options.samples;
-    cvt.seed = options.seed;
-    cvt.lloyd_iterations = options.lloyd_iterations;
-    cvt.lbfgs_iterations = options.lbfgs_iterations;
-    cvt.threads = options.threads;
-    cvt.topology_rounds = options.topology_rounds;
-    out.cvt = centroidal_voronoi_remesh(mesh, rho, cvt, inner, options.method == RemeshMethod::kcvt ? &regions : nullptr);
-    out.mesh = std::move(out.cvt.mesh);
-    out.cvt.mesh = SurfaceMesh();
-    const auto& vr = out.cvt.vertex_region;
-    if (vr.size() == out.mesh.num_vertices())
-      for (const auto& t : out.mesh.triangles())
-        out.output_region.push_back(vr[t[1]] == vr[t[2]] ? vr[t[1]] : vr[t[0]]);
-    out.remesh_seconds = seconds_since(t0);
+    // The part remeshed (`work`), and where each of its triangles comes from.
+    SurfaceMesh rest, kept;
+    std::vector<std::uint32_t> rest_from, kept_component;
+    if (out.components_kept > 0) {
+      std::vector<std::uint32_t> rest_index(mesh.num_vertices(), UINT32_MAX), kept_index(mesh.num_vertices(), UINT32_MAX);
+      for (std::uint32_t t = 0; t < mesh.num_triangles(); ++t) {
+        const bool k = keep[component[t]];
+        SurfaceMesh& into = k ? kept : rest;
+        auto& index = k ? kept_index : rest_index;
+        std::array<std::uint32_t, 3> c{};
+        for (int j = 0; j < 3; ++j) {
+          const std::uint32_t v = mesh.triangles()[t][j];
+          if (index[v] == UINT32_MAX) index[v] = into.add_vertex(mesh.positions()[v]);
+          c[j] = index[v];
+        }
+        into.add_triangle(c[0], c[1], c[2]);
+        (k ? kept_component : rest_from).push_back(k ? component[t] : t);
+      }
+      samples = std::max(samples, kMinSeedsPerComponent);
+    }
+    const SurfaceMesh& work = out.components_kept > 0 ? rest : mesh;
+    if (work.num_triangles() > 0) {
+      progress.begin_stage("density", 1);
+      const std::vector<double> rho = remesh_density(work, options.method, progress);
+      out.density_seconds = seconds_since(t0);
+      Progress inner;
+      inner.follow_cancellation_of(&progress);
+      CvtRegions regions;
+      if (options.method == RemeshMethod::kcvt) {
+        t0 = std::chrono::steady_clock::now();
+        progress.begin_stage("curvature-dominant segmentation", 2);
+        const std::vector<double> lfs = local_feature_size(work, inner);
+        SegmentationOptions so;
+        so.alpha = options.alpha;
+        so.threads = options.threads;
+        so.radius_cap = options.radius_cap_spacings * uniform_spacing(work.area(), samples);
+        Segmentation seg = curvature_dominant_segmentation(work, lfs, so, inner);
+        seg.regions = absorb_small_regions(work, rho, seg.triangle_region, seg.regions, samples, options.min_region_seeds);
+        out.regions = seg.regions;
+        out.incompatible_pairs = seg.incompatible_pairs;
+        regions.triangle_region = seg.triangle_region;
+        regions.seeds = share_seeds(work, rho, seg.triangle_region, seg.regions, samples);
+        out.seeds_added_for_components = ensure_component_seeds(work, regions.triangle_region, regions.seeds);
+        out.triangle_region = std::move(seg.triangle_region);
+        out.segmentation_seconds = seconds_since(t0);
+      } else {
+        // Each component a region of its own with at least 4 seeds: sampled over the whole
+        // surface, a small component can get fewer (or none) and vanish from the output.
+        std::size_t count = 0;
+        std::vector<std::uint32_t> parts = component_regions(work, count);
+        if (count > 1) {
+          regions.seeds = share_seeds(work, rho, parts, count, samples);
+          out.seeds_added_for_components = ensure_component_seeds(work, parts, regions.seeds);
+          regions.triangle_region = std::move(parts);
+        }
+      }
+      t0 = std::chrono::steady_clock::now();
+      progress.begin_stage("centroidal Voronoi tessellation", 5);
+      CvtOptions cvt;
+      cvt.samples = samples;
+      cvt.seed = options.seed;
+      cvt.lloyd_iterations = options.lloyd_iterations;
+      cvt.lbfgs_iterations = options.lbfgs_iterations;
+      cvt.threads = options.threads;
+      cvt.topology_rounds = options.topology_rounds;
+      out.cvt = centroidal_voronoi_remesh(work, rho, cvt, inner, regions.triangle_region.empty() ? nullptr : &regions);
+      out.mesh = std::move(out.cvt.mesh);
+      out.cvt.mesh = SurfaceMesh();
+      const auto& vr = out.cvt.vertex_region;
+      if (options.method == RemeshMethod::kcvt && vr.size() == out.mesh.num_vertices())
+        for (const auto& t : out.mesh.triangles())
+          out.output_region.push_back(vr[t[1]] == vr[t[2]] ? vr[t[1]] : vr[t[0]]);
+      out.remesh_seconds = seconds_since(t0);
+    }
+    if (out.components_kept > 0) {
+      // The kept components join the output unchanged, each a region of its own (for κCVT's
+      // colours), and the segmentation is stated per input triangle again.
+      const bool by_region = options.method == RemeshMethod::kcvt;
+      std::map<std::uint32_t, std::uint32_t> kept_region;
+      for (std::uint32_t c : kept_component) kept_region.emplace(c, 0);
+      std::uint32_t next = static_cast<std::uint32_t>(out.regions);
+      for (auto& [c, r] : kept_region) r = next++;
+      const auto base = static_cast<std::uint32_t>(out.mesh.num_vertices());
+      for (const Vec3& p : kept.positions()) out.mesh.add_vertex(p);
+      for (std::size_t t = 0; t < kept.num_triangles(); ++t) {
+        const auto& c = kept.triangles()[t];
+        out.mesh.add_triangle(base + c[0], base + c[1], base + c[2]);
+        if (by_region) out.output_region.push_back(kept_region[kept_component[t]]);
+      }
+      if (by_region) {
+        std::vector<std::uint32_t> per_input(mesh.num_triangles());
+        for (std::size_t t = 0; t < rest_from.size(); ++t) per_input[rest_from[t]] = out.triangle_region[t];
+        for (std::uint32_t t = 0; t < mesh.num_triangles(); ++t)
+          if (keep[component[t]]) per_input[t] = kept_region[component[t]];
+        out.triangle_region = std::move(per_input);
+        out.regions = next;
+      }
+    }
   }
   progress.begin_stage("certificate", 0.5);
   {

@@ -77,6 +77,12 @@ struct RemeshResult {
   CvtResult cvt;                   ///< the CVT's figures (CVT methods only; its mesh moved to `mesh`)
   MeshCertificate certificate;     ///< of `mesh` (closed, manifold, outward, no self-intersection)
   std::size_t self_intersections_repaired = 0;  ///< pairs found before the repair that removed them
+  /// Seeds beyond `samples` so that every connected component has at least 4 (a closed
+  /// triangulation's least); each component is then remeshed as a region of its own.
+  std::size_t seeds_added_for_components = 0;
+  /// CVT methods: connected components kept as they were (fewer than 4 seeds by their share
+  /// of the area, or seeds for half their vertices or more); in the output after the rest.
+  std::size_t components_kept = 0;
   double density_seconds = 0, remesh_seconds = 0, measure_seconds = 0;
   double edge_length = 0;          ///< isotropic: the target edge length used
   /// kcvt: the region of each output triangle (the one most of its corners come from; a stitch

@@ -424,6 +424,8 @@ std::string remesh_json(const RemeshRun& run, const std::string& command) {
                     {"remesh", r.remesh_seconds},
                     {"measure", r.measure_seconds}};
     j["self_intersections_repaired"] = r.self_intersections_repaired;
+    j["components_kept"] = r.components_kept;
+    j["seeds_added_for_components"] = r.seeds_added_for_components;
     j["certificate"] = certificate_json(o.certificate);
     if (run.forest_checked) j["rolled_back"] = o.rolled_back;
     arr.push_back(std::move(j));
@@ -454,6 +456,9 @@ std::string remesh_summary(const RemeshRun& run) {
     if (run.options.method == RemeshMethod::kcvt)
       s << "  " << o.result.regions << " regions (" << o.result.incompatible_pairs << " incompatible triangle pairs), "
         << o.result.cvt.topology.stitch_triangles << " stitches, " << o.result.cvt.topology.junctions << " junctions\n";
+    if (o.result.components_kept > 0)
+      s << "  " << o.result.components_kept
+        << " component(s) kept as they were (too few vertices for a remesh of their own at this count)\n";
     if (o.result.self_intersections_repaired > 0)
       s << "  " << o.result.self_intersections_repaired
         << " self-intersecting triangle pair(s) repaired (cut out with a ring around them, the hole re-filled)\n";

@@ -359,6 +359,33 @@ TEST(Curvature, ThinBoxHasSmallFeatureSizeAndFlatSheets) {
   EXPECT_GT(centre, 10u);
 }
 
+// A many-piece object (a punctum traced as specks): seeds shared by area gave a speck none, and
+// it vanished from the output without a word; a piece with a dozen triangles and 2-3 seeds came
+// out with holes. Pieces too small for a remesh of their own are kept as they are, and said so.
+TEST(Remesh, SpecksTooSmallToRemeshAreKeptNotLost) {
+  SurfaceMesh two = icosphere(3, 1.0);
+  const SurfaceMesh speck = icosphere(1, 0.02);
+  const auto base = static_cast<std::uint32_t>(two.num_vertices());
+  for (const Vec3& p : speck.positions()) two.add_vertex(p + Vec3{3, 0, 0});
+  for (const auto& t : speck.triangles()) two.add_triangle(base + t[0], base + t[1], base + t[2]);
+  ASSERT_TRUE(certified(two));
+  for (RemeshMethod m : {RemeshMethod::uniform, RemeshMethod::kcvt}) {
+    RemeshOptions o;
+    o.method = m;
+    o.samples = 200;
+    NullProgress p;
+    const RemeshResult r = remesh(two, o, p);
+    SCOPED_TRACE(remesh_method_name(m));
+    EXPECT_EQ(r.components_kept, 1u);
+    EXPECT_EQ(r.certificate.components, 2u);
+    EXPECT_TRUE(r.certificate.ok());
+    EXPECT_EQ(r.quality.errors, 0u);
+    EXPECT_NEAR(r.mesh.num_vertices(), 200.0 + speck.num_vertices(), 20.0);
+    if (m == RemeshMethod::kcvt) EXPECT_EQ(r.triangle_region.size(), two.num_triangles());
+    if (m == RemeshMethod::kcvt) EXPECT_EQ(r.output_region.size(), r.mesh.num_triangles());
+  }
+}
+
 TEST(Remesh, IsotropicHitsTheVertexCountAndBadNamesAreExplained) {
   const SurfaceMesh sphere = icosphere(4, 1.0);
   RemeshOptions o;
