@@ -777,7 +777,22 @@ void MainWindow::on_document_changed(std::uint32_t mask) {
                            s.sections.empty() ? 0 : s.sections.back().index);
     section_box_->setValue(s.sections.empty() ? 0 : s.sections.front().index);
     section_box_->blockSignals(false);
-    info_->setPlainText(QString::fromStdString(ops::info_text(s, 200)));
+    if (s.format == "surface mesh") {
+      // Opened from a mesh file: no sections or traces to count; what was read instead.
+      std::size_t triangles = 0, certified = 0;
+      for (const auto& [id, o] : doc_.state().objects) {
+        triangles += o->mesh ? o->mesh->num_triangles() : 0;
+        certified += o->figures.certified ? 1 : 0;
+      }
+      info_->setPlainText(tr("%1 (surface mesh, %2)\n  surfaces     %3\n  triangles    %4\n  certified    %5\n  units        "
+                             "as in the file (a mesh file states none)")
+                              .arg(QString::fromStdString(s.name), QString::fromStdString(s.source_path))
+                              .arg(doc_.state().objects.size()).arg(triangles).arg(certified));
+    } else {
+      info_->setPlainText(QString::fromStdString(ops::info_text(s, 200)));
+    }
+    // A mesh file has no sections to show.
+    section_view_->setVisible(s.format != "surface mesh");
   }
   if ((mask & (kChangeMeshes | kChangeSeries)) && ecs_) {
     // The space was built from the surfaces before this change.

@@ -260,8 +260,8 @@ int main(int argc, char** argv) {
   double rec_delta = -1;
   reconstruct->add_option("--delta", rec_delta,
                           "Also certify the objects together as a forest: no intersections between objects and a "
-                          "gap of at least D (series units) between them; writes certificate.json. (Removing the "
-                          "intersections is issue 4's next step: real tracings fail this today.)");
+                          "gap of at least D (series units) between them; writes certificate.json. Real tracings "
+                          "usually fail it as traced: add --curate --separate to make the forest that passes");
   bool rec_curate = false;
   reconstruct->add_flag("--curate", rec_curate,
                         "Curate the contours first (needs --delta): on every section, contours of different objects "
