@@ -46,7 +46,11 @@ ForestCertificate certify_forest(const std::vector<const SurfaceMesh*>& meshes, 
       }
       if (min2 > 0) min2 = std::min(min2, CGAL::to_double(CGAL::squared_distance(ta, tb)));
     });
+    // Every triangle pair closer than delta is visited (their boxes, grown by delta / 2, meet),
+    // so a gap below delta is exact; above it only some pairs were measured, and the number
+    // would be an upper bound, not the gap: "at least delta" (infinity) instead.
     pr.min_gap = std::sqrt(min2);
+    if (!(pr.min_gap < delta)) pr.min_gap = std::numeric_limits<double>::infinity();
   };
   parallel_for(candidates.size(), 0, check_pair, progress);
   progress.throw_if_cancelled();

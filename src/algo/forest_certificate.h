@@ -17,7 +17,9 @@ namespace um {
 struct ForestPair {
   std::size_t a = 0, b = 0;             ///< object positions in the input
   std::size_t intersecting_pairs = 0;   ///< triangle pairs of a and b that meet
-  double min_gap = 0;                   ///< 0 when they meet; infinity when no triangles come within delta
+  /// 0 when they meet; exact below delta; infinity ("at least delta") otherwise: pairs farther
+  /// apart than delta are not all measured.
+  double min_gap = 0;
 };
 
 struct ForestCertificate {
@@ -27,7 +29,7 @@ struct ForestCertificate {
   std::vector<ForestPair> failing;      ///< pairs that intersect or are closer than delta
   std::size_t intersecting_object_pairs = 0, intersecting_triangle_pairs = 0;
   std::size_t pairs_below_delta = 0;    ///< including the intersecting ones
-  double min_gap = 0;                   ///< smallest over neighbouring pairs (>= delta means "at least")
+  double min_gap = 0;                   ///< smallest over neighbouring pairs; infinity: at least delta
   bool ok() const { return failing.empty(); }
 };
 

@@ -357,4 +357,20 @@ TEST(ForestCertificate, GapsIntersectionsAndNesting) {
   f = certify_forest({&a, &d}, 0.35, p);
   ASSERT_EQ(f.failing.size(), 1u);
   EXPECT_NEAR(f.failing[0].min_gap, 0.3, 1e-12);
+  // Boxes turned 45 degrees, facing sides 0.03 apart: their triangles' boxes overlap, so pairs
+  // 0.03 apart are measured with delta 0.02, but not every pair beyond delta is: the gap is
+  // reported as "at least delta", not as a number that could be too large (the certificate
+  // said 0.0288 on a forest whose true gap meshcheck measured as 0.0245).
+  auto turned = [](SurfaceMesh m, double shift) {
+    for (Vec3& q : m.positions()) q = Vec3{(q.x - q.y) / std::sqrt(2.0) + shift, (q.x + q.y) / std::sqrt(2.0) + shift, q.z};
+    return m;
+  };
+  const SurfaceMesh e = turned(box_mesh({0, 0, 0}, {1, 1, 1}), 0), g = turned(box_mesh({1.03, 0, 0}, {2, 1, 1}), 0);
+  f = certify_forest({&e, &g}, 0.02, p);
+  EXPECT_TRUE(f.ok());
+  EXPECT_GT(f.neighbouring_pairs, 0u);
+  EXPECT_TRUE(std::isinf(f.min_gap)) << f.min_gap;
+  f = certify_forest({&e, &g}, 0.05, p);
+  ASSERT_EQ(f.failing.size(), 1u);
+  EXPECT_NEAR(f.min_gap, 0.03, 1e-12);
 }
