@@ -385,7 +385,9 @@ int main(int argc, char** argv) {
                 "per triangle, Lloyd then L-BFGS) with density 1 (uniform), 1/lfs^2 (lfs) or sqrt(curvature) "
                 "(curvature), kappa-CVT (kcvt: curvature-dominant segmentation, CVT per region, stitching), or CGAL's "
                 "isotropic remeshing; prints Table 3.1's columns per object "
-                "(errors, H_mean, H_RMS, Q, angles) and writes OUT and OUT's stem + .remesh.json");
+                "(errors, H_mean, H_RMS, Q, angles) and writes OUT and OUT's stem + .remesh.json. A result that is "
+                "closed and manifold but self-intersecting is repaired (said so); pieces of an object too small for "
+                "the count asked are kept as they were (said so)");
   remesh_cmd->add_option("MESH", rem_in, "A closed mesh file (several objects as OBJ groups) or a series (reconstructed first)")
       ->required();
   remesh_cmd->add_option("-o,--output", rem_out, "Output mesh (.obj for several objects, or .off .ply .stl)")->required();
