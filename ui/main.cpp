@@ -114,8 +114,8 @@ int main(int argc, char** argv) {
       auto write_text = [](const QString& path, const std::string& text) {
         std::FILE* f = std::fopen(qPrintable(path), "w");
         if (!f) return std::fprintf(stderr, "cannot write %s\n", qPrintable(path)), void();
-        std::fwrite(text.data(), 1, text.size(), f);
-        std::fclose(f);
+        const bool written = std::fwrite(text.data(), 1, text.size(), f) == text.size();
+        if (std::fclose(f) != 0 || !written) std::fprintf(stderr, "cannot write %s (disk full?)\n", qPrintable(path));
       };
       auto finish = [&window, script, write_text] {
         if (!script.chosen.isEmpty()) window.select_object(script.chosen);
@@ -156,7 +156,15 @@ int main(int argc, char** argv) {
         window.tetrahedralize(script.tet_dir, !script.ecs_box.isEmpty(), options, after_simulation);
       };
       auto after_remesh = [&window, after_ecs, script, write_text] {
-        if (!script.remesh_json.isEmpty()) write_text(script.remesh_json, window.remesh_report_json());
+        if (!script.remesh_json.isEmpty()) {
+          const std::string report = window.remesh_report_json();
+          if (report.empty()) {
+            std::fprintf(stderr, "--remesh-json: nothing was remeshed (give --remesh METHOD:N on a series with surfaces)\n");
+            QApplication::exit(1);
+            return;
+          }
+          write_text(script.remesh_json, report);
+        }
         if (script.ecs_box.isEmpty()) return after_ecs();
         try {
           window.build_extracellular_space(um::ops::parse_ecs_box(script.ecs_box.toStdString()), after_ecs);

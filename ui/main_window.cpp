@@ -541,7 +541,9 @@ void MainWindow::ask_and_export() {
 
 void MainWindow::export_surfaces(const QString& dir, const QString& format, double contact_distance,
                                  std::function<void()> then) {
-  auto meshes = surfaces_of(doc_.state()).meshes;
+  const auto surfaces = surfaces_or_say(doc_.state(), tr("Export surfaces"));
+  if (!surfaces) return;
+  auto meshes = surfaces->meshes;
   ops::ExportOptions eo;
   if (format == "mdl") {
     try {
@@ -1256,7 +1258,9 @@ QDialog* MainWindow::show_remesh_report() {
          "one-way distance from the surface before to the remeshed one over the bounding-box diagonal (\u00d710\u00b3). "
          "Q = (6/\u221a3) inradius / longest edge (eq. 3.7). Angles in degrees. Certified: closed, manifold, outward, no "
          "self-intersection."),
-      headers, tr("Export JSON..."), "remesh.json", tr("JSON (*.json)"), [this] { return remesh_report_json(); });
+      headers, tr("Export JSON..."), "remesh.json", tr("JSON (*.json)"),
+      // The run shown, even after another remesh or a new file.
+      [run = last_remesh_] { return ops::remesh_json(*run, "ultramesh (Surfaces > Remesh)"); });
   for (const ops::RemeshedObject& o : run.objects) {
     const RemeshQuality& q = o.result.quality;
     auto* it = new QTreeWidgetItem;

@@ -762,15 +762,28 @@ CvtResult centroidal_voronoi_remesh(const SurfaceMesh& input, const std::vector<
   } else if (options.project_seeds) {
     // Each seed onto its own region: the nearest point of the whole surface may be on the
     // other sheet of a thin part.
+    // Triangles and seeds bucketed by region once: a part per region holds only its own
+    // vertices (an object of many pieces has a region per piece).
+    std::vector<std::vector<std::uint32_t>> region_triangles(computer.regions()), region_seeds(computer.regions());
+    for (std::uint32_t t = 0; t < mesh.num_triangles(); ++t) region_triangles[regions->triangle_region[t]].push_back(t);
+    for (std::uint32_t i = 0; i < placed.size(); ++i) region_seeds[seed_region[i]].push_back(i);
+    std::vector<std::uint32_t> local(mesh.num_vertices(), UINT32_MAX);
     for (std::uint32_t r = 0; r < computer.regions(); ++r) {
+      if (region_triangles[r].empty() || region_seeds[r].empty()) continue;
       SurfaceMesh part;
-      for (const Vec3& p : mesh.positions()) part.add_vertex(p);
-      for (std::size_t t = 0; t < mesh.num_triangles(); ++t)
-        if (regions->triangle_region[t] == r) part.add_triangle(mesh.triangles()[t][0], mesh.triangles()[t][1], mesh.triangles()[t][2]);
-      if (part.num_triangles() == 0) continue;
+      std::vector<std::uint32_t> used;
+      for (std::uint32_t t : region_triangles[r]) {
+        std::array<std::uint32_t, 3> c{};
+        for (int k = 0; k < 3; ++k) {
+          const std::uint32_t v = mesh.triangles()[t][k];
+          if (local[v] == UINT32_MAX) local[v] = part.add_vertex(mesh.positions()[v]), used.push_back(v);
+          c[k] = local[v];
+        }
+        part.add_triangle(c[0], c[1], c[2]);
+      }
+      for (std::uint32_t v : used) local[v] = UINT32_MAX;
       const detail::TriangleTree tree(part);
-      for (std::size_t i = 0; i < placed.size(); ++i)
-        if (seed_region[i] == r) placed[i] = tree.closest_point(placed[i]);
+      for (std::uint32_t i : region_seeds[r]) placed[i] = tree.closest_point(placed[i]);
     }
   }
   std::vector<std::uint32_t> index(seeds.size(), UINT32_MAX);

@@ -50,7 +50,7 @@ ForestCertificate certify_forest(const std::vector<const SurfaceMesh*>& meshes, 
     // so a gap below delta is exact; above it only some pairs were measured, and the number
     // would be an upper bound, not the gap: "at least delta" (infinity) instead.
     pr.min_gap = std::sqrt(min2);
-    if (!(pr.min_gap < delta)) pr.min_gap = std::numeric_limits<double>::infinity();
+    if (pr.intersecting_pairs == 0 && !(pr.min_gap < delta)) pr.min_gap = std::numeric_limits<double>::infinity();
   };
   parallel_for(candidates.size(), 0, check_pair, progress);
   progress.throw_if_cancelled();

@@ -444,12 +444,14 @@ RemeshResult remesh(const SurfaceMesh& mesh, const RemeshOptions& options, Progr
       if (options.method == RemeshMethod::kcvt && vr.size() == out.mesh.num_vertices())
         for (const auto& t : out.mesh.triangles())
           out.output_region.push_back(vr[t[1]] == vr[t[2]] ? vr[t[1]] : vr[t[0]]);
+      else out.output_region.clear();
       out.remesh_seconds = seconds_since(t0);
     }
     if (out.components_kept > 0) {
       // The kept components join the output unchanged, each a region of its own (for κCVT's
       // colours), and the segmentation is stated per input triangle again.
-      const bool by_region = options.method == RemeshMethod::kcvt;
+      // (Regions only where the remeshed part has them for every triangle.)
+      const bool by_region = options.method == RemeshMethod::kcvt && out.output_region.size() == out.mesh.num_triangles();
       std::map<std::uint32_t, std::uint32_t> kept_region;
       for (std::uint32_t c : kept_component) kept_region.emplace(c, 0);
       std::uint32_t next = static_cast<std::uint32_t>(out.regions);
@@ -461,7 +463,7 @@ RemeshResult remesh(const SurfaceMesh& mesh, const RemeshOptions& options, Progr
         out.mesh.add_triangle(base + c[0], base + c[1], base + c[2]);
         if (by_region) out.output_region.push_back(kept_region[kept_component[t]]);
       }
-      if (by_region) {
+      if (options.method == RemeshMethod::kcvt) {
         std::vector<std::uint32_t> per_input(mesh.num_triangles());
         for (std::size_t t = 0; t < rest_from.size(); ++t) per_input[rest_from[t]] = out.triangle_region[t];
         for (std::uint32_t t = 0; t < mesh.num_triangles(); ++t)
@@ -481,8 +483,11 @@ RemeshResult remesh(const SurfaceMesh& mesh, const RemeshOptions& options, Progr
       RepairOptions ro;
       RepairReport report;
       SurfaceMesh repaired = repair_mesh(out.mesh, ro, report, inner);
-      if (report.ok()) {
+      // Kept only when it certifies and is still the same surface topologically: the repair
+      // may also fill, split or drop pieces, which a remesh must not do unnoticed.
+      if (report.ok() && report.after.genus == c.genus && report.after.components == c.components) {
         out.self_intersections_repaired = c.self_intersecting_pairs;
+        out.repair_actions = report.actions;
         out.output_region = regions_after_repair(out.mesh, out.output_region, repaired);
         out.mesh = std::move(repaired);
         out.certificate = report.after;

@@ -77,6 +77,7 @@ struct RemeshResult {
   CvtResult cvt;                   ///< the CVT's figures (CVT methods only; its mesh moved to `mesh`)
   MeshCertificate certificate;     ///< of `mesh` (closed, manifold, outward, no self-intersection)
   std::size_t self_intersections_repaired = 0;  ///< pairs found before the repair that removed them
+  std::vector<std::string> repair_actions;      ///< what that repair did, one line per step
   /// Seeds beyond `samples` so that every connected component has at least 4 (a closed
   /// triangulation's least); each component is then remeshed as a region of its own.
   std::size_t seeds_added_for_components = 0;

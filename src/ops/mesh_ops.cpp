@@ -424,6 +424,7 @@ std::string remesh_json(const RemeshRun& run, const std::string& command) {
                     {"remesh", r.remesh_seconds},
                     {"measure", r.measure_seconds}};
     j["self_intersections_repaired"] = r.self_intersections_repaired;
+    j["repair_actions"] = r.repair_actions;
     j["components_kept"] = r.components_kept;
     j["seeds_added_for_components"] = r.seeds_added_for_components;
     j["certificate"] = certificate_json(o.certificate);

@@ -352,6 +352,9 @@ TEST(ForestCertificate, GapsIntersectionsAndNesting) {
   EXPECT_EQ(f.intersecting_object_pairs, 1u);
   EXPECT_GT(f.intersecting_triangle_pairs, 0u);
   EXPECT_EQ(f.min_gap, 0);
+  f = certify_forest({&a, &c}, 0, p);  // delta 0: only intersections fail, and their gap is 0
+  EXPECT_FALSE(f.ok());
+  EXPECT_EQ(f.min_gap, 0);
   f = certify_forest({&a, &d}, 0.25, p);
   EXPECT_TRUE(f.ok());
   f = certify_forest({&a, &d}, 0.35, p);
