@@ -556,34 +556,33 @@ RvdSums segmented_restricted_voronoi(const SurfaceMesh& mesh, const std::vector<
 
 namespace {
 
+/// `n` points on the triangles listed (all when `subset` is null), by density times area.
 std::vector<Vec3> sample_triangles(const SurfaceMesh& mesh, const std::vector<double>& density,
-                                   const std::vector<std::uint32_t>* triangle_region, std::uint32_t region, std::size_t n,
-                                   std::uint64_t seed) {
+                                   const std::vector<std::uint32_t>* subset, std::size_t n, std::uint64_t seed) {
   const auto& tris = mesh.triangles();
   const auto& pos = mesh.positions();
-  std::vector<double> cumulative(tris.size());
+  const std::size_t count = subset ? subset->size() : tris.size();
+  auto triangle = [&](std::size_t k) { return subset ? (*subset)[k] : static_cast<std::uint32_t>(k); };
+  std::vector<double> cumulative(count);
   double total = 0;
-  for (std::size_t t = 0; t < tris.size(); ++t) {
-    const auto& c = tris[t];
-    if (!triangle_region || (*triangle_region)[t] == region) {
-      const double area = 0.5 * norm(cross(pos[c[1]] - pos[c[0]], pos[c[2]] - pos[c[0]]));
-      total += area * (density[c[0]] + density[c[1]] + density[c[2]]) / 3;
-    }
-    cumulative[t] = total;
+  for (std::size_t k = 0; k < count; ++k) {
+    const auto& c = tris[triangle(k)];
+    const double area = 0.5 * norm(cross(pos[c[1]] - pos[c[0]], pos[c[2]] - pos[c[0]]));
+    total += area * (density[c[0]] + density[c[1]] + density[c[2]]) / 3;
+    cumulative[k] = total;
   }
   std::mt19937_64 rng(seed);
   std::vector<Vec3> out;
   if (!(total > 0)) return out;
   out.reserve(n);
-  for (std::size_t k = 0; k < n; ++k) {
+  for (std::size_t j = 0; j < n; ++j) {
     const double u = unit_random(rng) * total;
-    // The first triangle whose running total passes u: one of the region's (zero-width steps
-    // of other regions are never chosen).
-    const std::size_t t = std::min<std::size_t>(
-        tris.size() - 1, static_cast<std::size_t>(std::upper_bound(cumulative.begin(), cumulative.end(), u) - cumulative.begin()));
+    // The first triangle whose running total passes u (a zero-area one is never chosen).
+    const std::size_t k = std::min<std::size_t>(
+        count - 1, static_cast<std::size_t>(std::upper_bound(cumulative.begin(), cumulative.end(), u) - cumulative.begin()));
     double a = unit_random(rng), b = unit_random(rng);
     if (a + b > 1) a = 1 - a, b = 1 - b;
-    const auto& c = tris[t];
+    const auto& c = tris[triangle(k)];
     out.push_back(pos[c[0]] + a * (pos[c[1]] - pos[c[0]]) + b * (pos[c[2]] - pos[c[0]]));
   }
   return out;
@@ -593,13 +592,16 @@ std::vector<Vec3> sample_triangles(const SurfaceMesh& mesh, const std::vector<do
 
 std::vector<Vec3> sample_surface(const SurfaceMesh& mesh, const std::vector<double>& density, std::size_t n,
                                  std::uint64_t seed) {
-  return sample_triangles(mesh, density, nullptr, 0, n, seed);
+  return sample_triangles(mesh, density, nullptr, n, seed);
 }
 
 std::vector<Vec3> sample_region(const SurfaceMesh& mesh, const std::vector<double>& density,
                                 const std::vector<std::uint32_t>& triangle_region, std::uint32_t region, std::size_t n,
                                 std::uint64_t seed) {
-  return sample_triangles(mesh, density, &triangle_region, region, n, seed);
+  std::vector<std::uint32_t> subset;
+  for (std::uint32_t t = 0; t < triangle_region.size(); ++t)
+    if (triangle_region[t] == region) subset.push_back(t);
+  return sample_triangles(mesh, density, &subset, n, seed);
 }
 
 namespace {
@@ -666,10 +668,13 @@ CvtResult centroidal_voronoi_remesh(const SurfaceMesh& input, const std::vector<
   if (regions) {
     if (regions->seeds.size() != computer.regions())
       throw std::invalid_argument("centroidal_voronoi_remesh: seeds per region do not match the regions");
+    // Triangles bucketed by region once (an object of many pieces has a region per piece).
+    std::vector<std::vector<std::uint32_t>> region_triangles(computer.regions());
+    for (std::uint32_t t = 0; t < mesh.num_triangles(); ++t) region_triangles[regions->triangle_region[t]].push_back(t);
     for (std::uint32_t r = 0; r < computer.regions(); ++r) {
       // Each region its own stream, so a region's seeds do not depend on the others' counts.
       const std::vector<Vec3> mine =
-          sample_region(mesh, density, regions->triangle_region, r, regions->seeds[r], options.seed * 1000003u + r);
+          sample_triangles(mesh, density, &region_triangles[r], regions->seeds[r], options.seed * 1000003u + r);
       seeds.insert(seeds.end(), mine.begin(), mine.end());
       out.seed_region.insert(out.seed_region.end(), mine.size(), r);
     }
