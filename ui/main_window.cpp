@@ -1020,7 +1020,6 @@ void MainWindow::reduce_to_cables(std::function<void()> then) {
               });
 }
 
-
 void MainWindow::improve_surfaces(double delta, double keep, std::function<void()> then) {
   auto snapshot = doc_.snapshot();
   const auto surfaces = surfaces_or_say(*snapshot, tr("Improve surfaces"));

@@ -104,32 +104,33 @@ std::vector<std::size_t> share_seeds(const SurfaceMesh& mesh, const std::vector<
 }
 
 /// A closed triangulation needs at least 4 vertices: a connected component of the surface
-/// whose regions together get fewer seeds (a small piece of a many-piece object, when seeds
-/// are shared by area) has its largest region given the rest. Returns the seeds added.
+/// (`triangle_component`, 0 .. components-1) whose regions together get fewer seeds (a small
+/// piece of a many-piece object, when seeds are shared by ∫ρ) has its largest region given the
+/// rest. Returns the seeds added.
 constexpr std::size_t kMinSeedsPerComponent = 4;
 
-std::size_t ensure_component_seeds(const SurfaceMesh& mesh, const std::vector<std::uint32_t>& triangle_region,
+std::size_t ensure_component_seeds(const SurfaceMesh& mesh, const std::vector<std::uint32_t>& triangle_component,
+                                   std::size_t components, const std::vector<std::uint32_t>& triangle_region,
                                    std::vector<std::size_t>& seeds) {
-  const auto nb = detail::triangle_neighbours(mesh);
-  detail::UnionFind uf(seeds.size());
   std::vector<double> area(seeds.size(), 0);
+  std::vector<std::uint32_t> region_component(seeds.size(), 0);
   const auto& pos = mesh.positions();
-  for (std::size_t t = 0; t < nb.size(); ++t) {
+  for (std::size_t t = 0; t < mesh.num_triangles(); ++t) {
     const auto& c = mesh.triangles()[t];
     area[triangle_region[t]] += norm(cross(pos[c[1]] - pos[c[0]], pos[c[2]] - pos[c[0]]));
-    for (std::uint32_t u : nb[t]) uf.unite(triangle_region[t], triangle_region[u]);
+    region_component[triangle_region[t]] = triangle_component[t];  // a region lies in one component
   }
-  std::map<std::size_t, std::pair<std::size_t, std::size_t>> component;  // root -> (seeds, largest region)
+  std::vector<std::size_t> given(components, 0), largest(components, seeds.size());
   for (std::size_t r = 0; r < seeds.size(); ++r) {
-    auto [it, fresh] = component.try_emplace(uf.find(r), 0, r);
-    it->second.first += seeds[r];
-    if (area[r] > area[it->second.second]) it->second.second = r;
+    const std::uint32_t c = region_component[r];
+    given[c] += seeds[r];
+    if (largest[c] == seeds.size() || area[r] > area[largest[c]]) largest[c] = r;
   }
   std::size_t added = 0;
-  for (const auto& [root, c] : component)
-    if (c.first < kMinSeedsPerComponent) {
-      seeds[c.second] += kMinSeedsPerComponent - c.first;
-      added += kMinSeedsPerComponent - c.first;
+  for (std::size_t c = 0; c < components; ++c)
+    if (largest[c] < seeds.size() && given[c] < kMinSeedsPerComponent) {
+      seeds[largest[c]] += kMinSeedsPerComponent - given[c];
+      added += kMinSeedsPerComponent - given[c];
     }
   return added;
 }
@@ -393,6 +394,19 @@ RemeshResult remesh(const SurfaceMesh& mesh, const RemeshOptions& options, Progr
       samples = std::max(samples, kMinSeedsPerComponent);
     }
     const SurfaceMesh& work = out.components_kept > 0 ? rest : mesh;
+    // The components of `work`, numbered by first triangle (those of the input left remeshed).
+    std::vector<std::uint32_t> work_component = component;
+    std::size_t work_components = components;
+    if (out.components_kept > 0) {
+      std::vector<std::uint32_t> label(components, UINT32_MAX);
+      work_components = 0;
+      work_component.resize(rest_from.size());
+      for (std::size_t t = 0; t < rest_from.size(); ++t) {
+        std::uint32_t& l = label[component[rest_from[t]]];
+        if (l == UINT32_MAX) l = static_cast<std::uint32_t>(work_components++);
+        work_component[t] = l;
+      }
+    }
     if (work.num_triangles() > 0) {
       progress.begin_stage("density", 1);
       const std::vector<double> rho = remesh_density(work, options.method, progress);
@@ -414,18 +428,18 @@ RemeshResult remesh(const SurfaceMesh& mesh, const RemeshOptions& options, Progr
         out.incompatible_pairs = seg.incompatible_pairs;
         regions.triangle_region = seg.triangle_region;
         regions.seeds = share_seeds(work, rho, seg.triangle_region, seg.regions, samples);
-        out.seeds_added_for_components = ensure_component_seeds(work, regions.triangle_region, regions.seeds);
+        out.seeds_added_for_components =
+            ensure_component_seeds(work, work_component, work_components, regions.triangle_region, regions.seeds);
         out.triangle_region = std::move(seg.triangle_region);
         out.segmentation_seconds = seconds_since(t0);
       } else {
         // Each component a region of its own with at least 4 seeds: sampled over the whole
         // surface, a small component can get fewer (or none) and vanish from the output.
-        std::size_t count = 0;
-        std::vector<std::uint32_t> parts = component_regions(work, count);
-        if (count > 1) {
-          regions.seeds = share_seeds(work, rho, parts, count, samples);
-          out.seeds_added_for_components = ensure_component_seeds(work, parts, regions.seeds);
-          regions.triangle_region = std::move(parts);
+        if (work_components > 1) {
+          regions.seeds = share_seeds(work, rho, work_component, work_components, samples);
+          out.seeds_added_for_components =
+              ensure_component_seeds(work, work_component, work_components, work_component, regions.seeds);
+          regions.triangle_region = std::move(work_component);
         }
       }
       t0 = std::chrono::steady_clock::now();

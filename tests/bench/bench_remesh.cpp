@@ -32,7 +32,7 @@ void row(const std::string& model, std::size_t samples, const SurfaceMesh& input
   const auto t0 = std::chrono::steady_clock::now();
   const RemeshResult r = remesh(input, o, p);
   const double seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count() - r.measure_seconds;
-  const MeshCertificate c = certify_mesh(r.mesh, p);
+  const MeshCertificate& c = r.certificate;  // remesh certifies what it returns
   const RemeshQuality& q = r.quality;
   std::printf("| %s | %zu | %s | %zu | %.2f | %.2f | %.3f | %.3f | %.1f | %.1f | %s | %.2f |\n", model.c_str(), samples,
               remesh_method_name(method), q.errors, 1e3 * q.h_mean, 1e3 * q.h_rms, q.q_min, q.q_mean, q.min_angle_deg,
