@@ -65,7 +65,7 @@ if(TARGET ultramesh AND XVFB_RUN)
            COMMAND ${XVFB_RUN} -a -s "-screen 0 1600x1000x24" $<TARGET_FILE:ultramesh>
                    ${PROJECT_SOURCE_DIR}/sample_data/phantom/phantom.ser --section 20 --reconstruct
                    --screenshot ${CMAKE_CURRENT_BINARY_DIR}/gui_sample.png)
-  set_tests_properties(gui.open_sample_screenshot PROPERTIES LABELS gui TIMEOUT 120
+  set_tests_properties(gui.open_sample_screenshot PROPERTIES LABELS gui RESOURCE_LOCK xvfb TIMEOUT 120
                        PASS_REGULAR_EXPRESSION "saved .*gui_sample.png")
 endif()
 
@@ -116,7 +116,7 @@ if(TARGET ultramesh AND XVFB_RUN AND SYSTEM_SH)
   add_test(NAME gui.measurements_match_cli
            COMMAND ${SYSTEM_SH} ${CMAKE_CURRENT_SOURCE_DIR}/gui_measurements.sh ${XVFB_RUN} $<TARGET_FILE:ultramesh> ${CLI}
                    ${PROJECT_SOURCE_DIR}/sample_data/phantom/phantom.ser ${CMAKE_CURRENT_BINARY_DIR}/gui_measure)
-  set_tests_properties(gui.measurements_match_cli PROPERTIES LABELS gui TIMEOUT 180
+  set_tests_properties(gui.measurements_match_cli PROPERTIES LABELS gui RESOURCE_LOCK xvfb TIMEOUT 180
                        PASS_REGULAR_EXPRESSION "measurements match")
 endif()
 
@@ -153,45 +153,45 @@ if(TARGET ultramesh AND XVFB_RUN AND SYSTEM_SH)
   add_test(NAME gui.curate_matches_cli
            COMMAND ${SYSTEM_SH} ${CMAKE_CURRENT_SOURCE_DIR}/gui_curate.sh ${XVFB_RUN} $<TARGET_FILE:ultramesh> ${CLI}
                    ${CMAKE_CURRENT_BINARY_DIR}/gui_curate)
-  set_tests_properties(gui.curate_matches_cli PROPERTIES LABELS gui TIMEOUT 180
+  set_tests_properties(gui.curate_matches_cli PROPERTIES LABELS gui RESOURCE_LOCK xvfb TIMEOUT 180
                        PASS_REGULAR_EXPRESSION "curation matches")
   add_test(NAME gui.export_matches_cli
            COMMAND ${SYSTEM_SH} ${CMAKE_CURRENT_SOURCE_DIR}/gui_export.sh ${XVFB_RUN} $<TARGET_FILE:ultramesh> ${CLI}
                    ${PROJECT_SOURCE_DIR}/sample_data/phantom/phantom.ser ${CMAKE_CURRENT_BINARY_DIR}/gui_export)
-  set_tests_properties(gui.export_matches_cli PROPERTIES LABELS gui TIMEOUT 180
+  set_tests_properties(gui.export_matches_cli PROPERTIES LABELS gui RESOURCE_LOCK xvfb TIMEOUT 180
                        PASS_REGULAR_EXPRESSION "export matches")
   add_test(NAME gui.cable_matches_cli
            COMMAND ${SYSTEM_SH} ${CMAKE_CURRENT_SOURCE_DIR}/gui_cable.sh ${XVFB_RUN} $<TARGET_FILE:ultramesh> ${CLI}
                    ${PROJECT_SOURCE_DIR}/sample_data/phantom/phantom.ser ${CMAKE_CURRENT_BINARY_DIR}/gui_cable)
-  set_tests_properties(gui.cable_matches_cli PROPERTIES LABELS gui TIMEOUT 300
+  set_tests_properties(gui.cable_matches_cli PROPERTIES LABELS gui RESOURCE_LOCK xvfb TIMEOUT 300
                        PASS_REGULAR_EXPRESSION "cable models match")
   add_test(NAME gui.forest_matches_cli
            COMMAND ${SYSTEM_SH} ${CMAKE_CURRENT_SOURCE_DIR}/gui_forest.sh ${XVFB_RUN} $<TARGET_FILE:ultramesh> ${CLI}
                    ${PROJECT_SOURCE_DIR}/sample_data/phantom/phantom.ser ${CMAKE_CURRENT_BINARY_DIR}/gui_forest)
-  set_tests_properties(gui.forest_matches_cli PROPERTIES LABELS gui TIMEOUT 180
+  set_tests_properties(gui.forest_matches_cli PROPERTIES LABELS gui RESOURCE_LOCK xvfb TIMEOUT 180
                        PASS_REGULAR_EXPRESSION "forest matches")
   add_test(NAME gui.improve_matches_cli
            COMMAND ${SYSTEM_SH} ${CMAKE_CURRENT_SOURCE_DIR}/gui_improve.sh ${XVFB_RUN} $<TARGET_FILE:ultramesh> ${CLI}
                    ${PROJECT_SOURCE_DIR}/sample_data/phantom/phantom.ser ${CMAKE_CURRENT_BINARY_DIR}/gui_improve)
-  set_tests_properties(gui.improve_matches_cli PROPERTIES LABELS gui TIMEOUT 300
+  set_tests_properties(gui.improve_matches_cli PROPERTIES LABELS gui RESOURCE_LOCK xvfb TIMEOUT 300
                        PASS_REGULAR_EXPRESSION "improvement matches")
   add_test(NAME gui.failure_exits
            COMMAND ${SYSTEM_SH} ${CMAKE_CURRENT_SOURCE_DIR}/gui_failure_exits.sh ${XVFB_RUN} $<TARGET_FILE:ultramesh>
                    ${CMAKE_CURRENT_BINARY_DIR}/gui_failure)
-  set_tests_properties(gui.failure_exits PROPERTIES LABELS gui TIMEOUT 180 PASS_REGULAR_EXPRESSION "failures exit")
+  set_tests_properties(gui.failure_exits PROPERTIES LABELS gui RESOURCE_LOCK xvfb TIMEOUT 180 PASS_REGULAR_EXPRESSION "failures exit")
   add_test(NAME gui.remesh_matches_cli
            COMMAND ${SYSTEM_SH} ${CMAKE_CURRENT_SOURCE_DIR}/gui_remesh.sh ${XVFB_RUN} $<TARGET_FILE:ultramesh> ${CLI}
                    ${PROJECT_SOURCE_DIR}/sample_data/phantom/phantom.ser ${CMAKE_CURRENT_BINARY_DIR}/gui_remesh)
-  set_tests_properties(gui.remesh_matches_cli PROPERTIES LABELS gui TIMEOUT 400 PASS_REGULAR_EXPRESSION "remesh matches")
+  set_tests_properties(gui.remesh_matches_cli PROPERTIES LABELS gui RESOURCE_LOCK xvfb TIMEOUT 400 PASS_REGULAR_EXPRESSION "remesh matches")
   add_test(NAME gui.mesh_file_remesh
            COMMAND ${SYSTEM_SH} ${CMAKE_CURRENT_SOURCE_DIR}/gui_mesh_open.sh ${XVFB_RUN} $<TARGET_FILE:ultramesh> ${CLI}
                    ${PROJECT_SOURCE_DIR}/sample_data/phantom/phantom.ser ${CMAKE_CURRENT_BINARY_DIR}/gui_mesh_open)
-  set_tests_properties(gui.mesh_file_remesh PROPERTIES LABELS gui TIMEOUT 500 PASS_REGULAR_EXPRESSION "mesh files open")
+  set_tests_properties(gui.mesh_file_remesh PROPERTIES LABELS gui RESOURCE_LOCK xvfb TIMEOUT 500 PASS_REGULAR_EXPRESSION "mesh files open")
   add_test(NAME gui.simulation_matches_cli
            COMMAND ${SYSTEM_SH} ${CMAKE_CURRENT_SOURCE_DIR}/gui_simulation.sh ${XVFB_RUN} $<TARGET_FILE:ultramesh> ${CLI}
                    ${PROJECT_SOURCE_DIR}/sample_data/phantom/phantom.ser ${CMAKE_CURRENT_BINARY_DIR}/gui_simulation
                    1,1,1,2,2,2)
-  set_tests_properties(gui.simulation_matches_cli PROPERTIES LABELS gui TIMEOUT 400 SKIP_RETURN_CODE 77
+  set_tests_properties(gui.simulation_matches_cli PROPERTIES LABELS gui RESOURCE_LOCK xvfb TIMEOUT 400 SKIP_RETURN_CODE 77
                        PASS_REGULAR_EXPRESSION "app = CLI|skipped")
 endif()
 
