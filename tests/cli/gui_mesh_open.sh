@@ -30,8 +30,11 @@ for name in ra:
 print("%d objects remeshed alike" % len(ra))
 PY
 printf 'v 0 0 0\nv 1 0 0\nf 1 2 7\n' > "$OUT/broken.obj"
-timeout 120 "$XVFB" -a -s "-screen 0 1280x800x24" "$APP" "$OUT/broken.obj" --screenshot "$OUT/b.png" > "$OUT/b.log" 2>&1
-rc=$?
-[ $rc -eq 1 ] || { cat "$OUT/b.log"; echo "a broken mesh file: exit $rc, not 1"; exit 1; }
+# The app's own exit code, recorded inside the X session: xvfb-run's exit code can be its own
+# (it exits 5 when cleaning up its temporary directory fails).
+timeout 120 "$XVFB" -a -s "-screen 0 1280x800x24" sh -c '"$0" "$@"; echo $? > "'"$OUT"'/b.rc"' \
+  "$APP" "$OUT/broken.obj" --screenshot "$OUT/b.png" > "$OUT/b.log" 2>&1
+rc=$(cat "$OUT/b.rc" 2>/dev/null || echo "none")
+[ "$rc" = 1 ] || { cat "$OUT/b.log"; echo "a broken mesh file: exit $rc, not 1"; exit 1; }
 grep -q "broken.obj" "$OUT/b.log" || { cat "$OUT/b.log"; echo "the file is not named"; exit 1; }
 echo "mesh files open"
