@@ -11,6 +11,7 @@
 #include <array>
 #include <chrono>
 #include <cmath>
+#include <future>
 #include <map>
 #include <numeric>
 #include <queue>
@@ -18,6 +19,7 @@
 #include <unordered_map>
 #include <unordered_set>
 
+#include "algo/verify.h"
 #include "core/errors.h"
 
 namespace um::cable_detail {
@@ -626,6 +628,15 @@ CableModel build_cable_model(const SurfaceMesh& mesh, const CableOptions& option
   const Box3 box = mesh.bounding_box();
   const Vec3 origin = 0.5 * (box.lo + box.hi);
 
+  // The contraction runs on one core; the exact self-intersection test runs beside it on the
+  // other and costs no wall time. (A future from std::async waits for its task when destroyed,
+  // so an exception below leaves no thread behind; cancellation reaches it through `checking`.)
+  Progress checking;
+  checking.follow_cancellation_of(&progress);
+  std::future<MeshCertificate> input_check;
+  if (options.check_self_intersections)
+    input_check = std::async(std::launch::async, [&] { return certify_mesh(mesh, checking); });
+
   // 1. Contraction and surgery, per connected component.
   auto t0 = std::chrono::steady_clock::now();
   progress.begin_stage("contracting the mesh to a skeleton", 0.85);
@@ -1027,6 +1038,22 @@ CableModel build_cable_model(const SurfaceMesh& mesh, const CableOptions& option
     model.warnings.push_back(std::to_string(model.cycles_cut) + " interface(s) cut to break cycles (the mesh has handles): "
                              "the cable is a tree, the cut rings are listed in the regions table");
   model.seconds_fitting = seconds_since(t0);
+  if (input_check.valid()) {
+    const MeshCertificate cert = input_check.get();
+    model.input_self_intersecting_pairs = static_cast<long>(cert.self_intersecting_pairs);
+    model.input_degenerate_triangles = static_cast<long>(cert.degenerate_triangles);
+    if (cert.self_intersecting_pairs > 0) {
+      const auto& first = cert.intersecting_pairs.front();
+      model.warnings.push_back(
+          "the mesh intersects itself (" + std::to_string(cert.self_intersecting_pairs) +
+          " triangle pair(s), the first " + std::to_string(first.first) + " and " + std::to_string(first.second) +
+          "): the sections' areas and volumes still sum to the mesh's, but the regions around the crossing "
+          "overlap in space; repair the mesh first (`ultramesh-cli repair`) for a faithful cable");
+    }
+    if (cert.degenerate_triangles > 0)
+      model.warnings.push_back("the mesh has " + std::to_string(cert.degenerate_triangles) +
+                               " degenerate triangle(s) (collinear corners); `ultramesh-cli repair` removes them");
+  }
   progress.advance(1.0);
   return model;
 }

@@ -23,9 +23,12 @@
 //     the ring towards its parent; its 1 end the child ring of perimeter closest to the 0 ring;
 //     other children attach at t = (1 - u_l . u_0) / 2 (Fig. 4.7).
 //
-// Not done yet (said in the report's warnings where it matters): the interfaces are mesh edge
-// rings, not smoothed and not cut by least-squares planes (§4.3.3), so a region's own volume
-// depends on how its zigzag ring closes; the sums do not.
+// Input check: the mesh's self-intersections and degenerate triangles are counted (exactly,
+// beside the contraction) and reported in the warnings; the model is built either way.
+//
+// Not done yet: interfaces follow mesh edges, so a ring cut along its least-squares plane
+// zigzags within a triangle of that plane (perimeters are edge-loop lengths); ring centroids
+// that fall outside the object are not moved inside (§4.3.4 does); the sums are unaffected.
 //
 // Units: the mesh's (lengths in units, areas units^2, volumes units^3).
 #include <cstddef>
@@ -50,6 +53,10 @@ struct CableOptions {
   double min_aspect = 1.0;
   /// Straighten every interface along its least-squares plane (§4.3.3).
   bool fit_planes = true;
+  /// Look for self-intersections and degenerate triangles (the exact test of certify_mesh, run
+  /// beside the contraction on a second thread). The model is built either way; where they
+  /// are found the warnings say so, since the regions' volumes near them are not meaningful.
+  bool check_self_intersections = true;
 };
 
 /// Reduces a closed, manifold, outward mesh (any number of components) to a cable model.

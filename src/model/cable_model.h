@@ -51,6 +51,8 @@ struct CableModel {
   /// Handles not seen as cycles of sections: genus minus cycles cut, each inside one region
   /// (a section whose region is not a tube); reported in the warnings.
   std::size_t handles_inside_sections = 0;
+  /// From the input check (CableOptions::check_self_intersections); -1 when not checked.
+  long input_self_intersecting_pairs = -1, input_degenerate_triangles = -1;
   double seconds_contraction = 0, seconds_regions = 0, seconds_fitting = 0;
   std::vector<std::string> warnings;
 

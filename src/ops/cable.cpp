@@ -177,6 +177,9 @@ std::string cable_report_json(const CableRunResult& result, const CableRunOption
     o["cycles_cut"] = m.cycles_cut;
     o["genus"] = m.genus;
     o["handles_inside_sections"] = m.handles_inside_sections;
+    if (m.input_self_intersecting_pairs >= 0)
+      o["input_check"] = {{"self_intersecting_pairs", m.input_self_intersecting_pairs},
+                          {"degenerate_triangles", m.input_degenerate_triangles}};
     o["skeleton"] = {{"vertices", m.skeleton_vertices}, {"edges", m.skeleton_edges},
                      {"contraction_iterations", m.contraction_iterations}};
     o["regions"] = {{"initial", m.initial_regions}, {"merged_illegal_interface", m.merged_illegal},

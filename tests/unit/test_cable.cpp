@@ -175,6 +175,28 @@ TEST(Cable, ComponentsBecomeSeparateTrees) {
   EXPECT_EQ(roots, 2u);
 }
 
+TEST(Cable, SelfIntersectingInputIsReducedWithAWarning) {
+  // Two capsules crossing each other, as one mesh: closed, manifold and outward, but the
+  // regions around the crossing overlap in space. Before, the model came without a word.
+  SurfaceMesh crossing = capsule_mesh(6, 0.8, 0.15);
+  append_mesh(crossing, implicit_mesh(capsule({3, -3, 0}, {3, 3, 0}, 0.6), {1.5, -4, -1.5}, {4.5, 4, 1.5}, 0.15));
+  NullProgress progress;
+  const CableModel m = build_cable_model(crossing, CableOptions{}, progress);
+  expect_model_invariants(crossing, m);
+  EXPECT_GT(m.input_self_intersecting_pairs, 0);
+  bool warned = false;
+  for (const std::string& w : m.warnings) warned = warned || w.find("intersects itself") != std::string::npos;
+  EXPECT_TRUE(warned);
+
+  const CableModel clean = build_cable_model(capsule_mesh(6, 0.8, 0.15), CableOptions{}, progress);
+  EXPECT_EQ(clean.input_self_intersecting_pairs, 0);
+  for (const std::string& w : clean.warnings) EXPECT_EQ(w.find("intersects itself"), std::string::npos) << w;
+
+  CableOptions unchecked;
+  unchecked.check_self_intersections = false;
+  EXPECT_EQ(build_cable_model(crossing, unchecked, progress).input_self_intersecting_pairs, -1);
+}
+
 TEST(Cable, CavityWallHollowsTheSectionAroundIt) {
   // A capsule with a spherical cavity: the cavity's wall is a second component facing inward.
   SurfaceMesh m = capsule_mesh(6, 1, 0.15);
@@ -360,6 +382,10 @@ TEST(CableReal, KinneyNeuropilMeshes) {
       SCOPED_TRACE(name);
       expect_model_invariants(nm.mesh, m);
       EXPECT_GE(m.sections.size(), 3u);
+      // a001's healed axon has 4 self-intersecting pairs (meshcheck agrees): said, not hidden.
+      if (std::string(name) == "a001_healed.mesh") {
+        EXPECT_EQ(m.input_self_intersecting_pairs, 4);
+      }
       ++reduced;
     }
   }
