@@ -55,6 +55,7 @@ add_library(um_algo STATIC
   algo/cvt.cpp
   algo/remesh.cpp
   algo/segmentation.cpp
+  algo/gvd.cpp
 )
 # Clipper (libpolyclipping-dev): integer polygon Booleans and offsets for the 2-D curation.
 find_library(POLYCLIPPING_LIBRARY polyclipping REQUIRED)

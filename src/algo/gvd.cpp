@@ -1,0 +1,907 @@
+#include "algo/gvd.h"
+
+#include <CGAL/Exact_predicates_inexact_constructions_kernel.h>
+#include <CGAL/Simple_cartesian.h>
+#include <CGAL/intersections.h>
+
+#include <algorithm>
+#include <chrono>
+#include <cmath>
+#include <limits>
+#include <map>
+#include <queue>
+#include <type_traits>
+#include <unordered_map>
+#include <unordered_set>
+
+#include "core/errors.h"
+#include "core/parallel.h"
+
+namespace um {
+
+namespace {
+
+using Epick = CGAL::Exact_predicates_inexact_constructions_kernel;
+using Cartesian = CGAL::Simple_cartesian<double>;
+
+template <int D>
+using Coord = std::array<std::uint32_t, D>;
+template <int D>
+using Point = std::array<double, D>;
+/// Morton (Z-order) code of a cell's low corner: D interleaved 30-bit coordinates.
+template <int D>
+using Morton = std::conditional_t<D == 2, std::uint64_t, unsigned __int128>;
+
+constexpr int kMaxDepth = 30;
+
+double seconds_since(std::chrono::steady_clock::time_point t0) {
+  return std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
+}
+
+template <int D>
+double distance2(const Point<D>& a, const Point<D>& b) {
+  double s = 0;
+  for (int k = 0; k < D; ++k) s += (a[k] - b[k]) * (a[k] - b[k]);
+  return s;
+}
+
+template <int D>
+Morton<D> morton(const Coord<D>& c) {
+  Morton<D> m = 0;
+  for (int bit = kMaxDepth - 1; bit >= 0; --bit)
+    for (int k = 0; k < D; ++k) m = (m << 1) | static_cast<Morton<D>>((c[k] >> bit) & 1u);
+  return m;
+}
+
+/// A segment (2-D) or a triangle (3-D) of one object, with its bounding box.
+template <int D>
+struct Primitive {
+  std::array<Point<D>, D> v;
+  Point<D> lo, hi;
+  std::int32_t object = -1;
+};
+
+template <int D>
+Primitive<D> make_primitive(const std::array<Point<D>, D>& v, std::int32_t object) {
+  Primitive<D> p;
+  p.v = v;
+  p.object = object;
+  p.lo = p.hi = v[0];
+  for (const auto& q : v)
+    for (int k = 0; k < D; ++k) p.lo[k] = std::min(p.lo[k], q[k]), p.hi[k] = std::max(p.hi[k], q[k]);
+  return p;
+}
+
+/// Whether the primitive meets the closed box [lo, hi] (exact predicates).
+bool meets_box(const Primitive<2>& p, const Point<2>& lo, const Point<2>& hi) {
+  for (int k = 0; k < 2; ++k)
+    if (p.hi[k] < lo[k] || p.lo[k] > hi[k]) return false;
+  const Epick::Iso_rectangle_2 box(Epick::Point_2(lo[0], lo[1]), Epick::Point_2(hi[0], hi[1]));
+  return CGAL::do_intersect(box, Epick::Segment_2(Epick::Point_2(p.v[0][0], p.v[0][1]),
+                                                  Epick::Point_2(p.v[1][0], p.v[1][1])));
+}
+
+bool meets_box(const Primitive<3>& p, const Point<3>& lo, const Point<3>& hi) {
+  for (int k = 0; k < 3; ++k)
+    if (p.hi[k] < lo[k] || p.lo[k] > hi[k]) return false;
+  const CGAL::Bbox_3 box(lo[0], lo[1], lo[2], hi[0], hi[1], hi[2]);
+  auto pt = [&](int i) { return Epick::Point_3(p.v[i][0], p.v[i][1], p.v[i][2]); };
+  return CGAL::do_intersect(Epick::Triangle_3(pt(0), pt(1), pt(2)), box);
+}
+
+Point<2> closest_on(const Primitive<2>& s, const Point<2>& q) {
+  const double dx = s.v[1][0] - s.v[0][0], dy = s.v[1][1] - s.v[0][1];
+  const double len2 = dx * dx + dy * dy;
+  double t = len2 > 0 ? ((q[0] - s.v[0][0]) * dx + (q[1] - s.v[0][1]) * dy) / len2 : 0.0;
+  t = std::clamp(t, 0.0, 1.0);
+  return {s.v[0][0] + t * dx, s.v[0][1] + t * dy};
+}
+
+Point<3> closest_on(const Primitive<3>& t, const Point<3>& q) {
+  auto pt = [&](int i) { return Cartesian::Point_3(t.v[i][0], t.v[i][1], t.v[i][2]); };
+  const Cartesian::Point_3 c = Cartesian::Construct_projected_point_3()(Cartesian::Triangle_3(pt(0), pt(1), pt(2)),
+                                                                        Cartesian::Point_3(q[0], q[1], q[2]));
+  return {c.x(), c.y(), c.z()};
+}
+
+template <int D>
+Vec3 to_vec3(const Point<D>& p) {
+  if constexpr (D == 2)
+    return {p[0], p[1], 0.0};
+  else
+    return {p[0], p[1], p[2]};
+}
+
+/// Hash of a small array of integers (cell or face keys).
+template <class A>
+struct ArrayHash {
+  std::size_t operator()(const A& a) const {
+    std::size_t h = 1469598103934665603ull;
+    for (auto x : a) h = (h ^ static_cast<std::size_t>(x)) * 1099511628211ull;
+    return h;
+  }
+};
+
+/// The octree, its distance field and the GVD, in D dimensions.
+template <int D>
+class Engine {
+ public:
+  static constexpr int kCorners = 1 << D;
+  struct Leaf {
+    Coord<D> lo{};
+    std::uint8_t level = 0;
+    std::int32_t object = -1;  ///< -1 meets nothing, >= 0 the object it meets, -2 several
+  };
+
+  Engine(std::vector<Primitive<D>> primitives, std::size_t objects, const GvdOptions& options)
+      : prims_(std::move(primitives)), objects_(objects), options_(options) {
+    if (!(options.max_depth >= 1 && options.max_depth <= kMaxDepth))
+      throw InvalidInput("", 0, "the maximum depth must be between 1 and " + std::to_string(kMaxDepth),
+                         "give --max-depth in that range");
+    M_ = options.max_depth;
+    Point<D> lo, hi;
+    lo.fill(std::numeric_limits<double>::infinity());
+    hi.fill(-std::numeric_limits<double>::infinity());
+    for (const auto& p : prims_)
+      for (int k = 0; k < D; ++k) lo[k] = std::min(lo[k], p.lo[k]), hi[k] = std::max(hi[k], p.hi[k]);
+    double extent = 0;
+    for (int k = 0; k < D; ++k) extent = std::max(extent, hi[k] - lo[k]);
+    if (!(extent > 0)) extent = 1;
+    const double margin = std::max(0.0, options.margin) * extent;
+    // A root width of the extent plus margins, slightly enlarged so that no object touches
+    // the root box (its vertices must be able to take any label).
+    const double width = (extent + 2 * margin) * (1 + 1e-9) + 2e-3 * extent + 1e-300;
+    // The root is shifted off the objects' centre by an irrational fraction of its width
+    // (different per axis), so that symmetric inputs do not put octree vertices exactly on
+    // their bisectors, where a tie would leave a facet lying in an octree face, unoriented.
+    const double shift[3] = {0.41421356237 * 1e-3, 0.73205080757 * 1e-3, 0.23606797750 * 1e-3};
+    for (int k = 0; k < D; ++k) origin_[k] = 0.5 * (lo[k] + hi[k]) - 0.5 * width + shift[k] * extent;
+    unit_ = width / static_cast<double>(1u << M_);
+  }
+
+  void run(Progress& progress, GvdStatistics& stats) {
+    stats.dimension = D;
+    for (int round = 0;; ++round) {
+      auto t0 = std::chrono::steady_clock::now();
+      build_octree(progress);
+      (round == 0 ? stats.seconds_octree : stats.seconds_refinement) += seconds_since(t0);
+      t0 = std::chrono::steady_clock::now();
+      compute_distances(progress);
+      (round == 0 ? stats.seconds_distance : stats.seconds_refinement) += seconds_since(t0);
+      t0 = std::chrono::steady_clock::now();
+      std::vector<std::uint32_t> to_split = unseparated_leaves();
+      extract_surface(progress, &to_split);
+      stats.seconds_surface = seconds_since(t0);
+      std::sort(to_split.begin(), to_split.end());
+      to_split.erase(std::unique(to_split.begin(), to_split.end()), to_split.end());
+      std::size_t added = 0;
+      for (std::uint32_t l : to_split)
+        if (leaves_[l].level < M_) added += forced_.insert(cell_key(leaves_[l])).second;
+      if (added == 0 || round >= options_.max_refinement_rounds) break;
+      ++stats.refinement_rounds;
+    }
+    // Final figures.
+    stats.leaves = leaves_.size();
+    stats.vertices = vertex_keys_.size();
+    stats.closest_points = closest_.size();
+    stats.unresolved_leaves = unresolved_;
+    stats.unseparated_leaves = unseparated_leaves().size();
+    stats.ambiguous_faces = ambiguous_faces_;
+    stats.nonempty_leaves = 0;
+    int depth = 0;
+    for (const Leaf& l : leaves_) {
+      depth = std::max<int>(depth, l.level);
+      stats.nonempty_leaves += l.object != -1;
+    }
+    stats.depth_reached = depth;
+    const double per_axis = std::ldexp(1.0, depth);
+    const double uniform = std::pow(per_axis, D);
+    stats.uniform_cells = uniform >= static_cast<double>(std::numeric_limits<std::size_t>::max())
+                              ? std::numeric_limits<std::size_t>::max()
+                              : static_cast<std::size_t>(uniform);
+    stats.memory_bytes = leaves_.size() * (sizeof(Leaf) + sizeof(Morton<D>)) +
+                         leaf_prims_.size() * sizeof(std::uint32_t) + leaf_prim_offset_.size() * sizeof(std::uint32_t) +
+                         vertex_keys_.size() * sizeof(Coord<D>) + corners_.size() * sizeof(std::uint32_t) +
+                         orthants_.size() * sizeof(std::int32_t) + boundary_offset_.size() * sizeof(std::uint32_t) +
+                         boundary_.size() * sizeof(std::uint32_t) +
+                         vertex_point_.size() * (sizeof(std::int32_t) + sizeof(double)) +
+                         closest_.size() * (sizeof(Point<D>) + sizeof(std::int32_t));
+  }
+
+  // ---- results --------------------------------------------------------------------------
+  std::vector<Vec3> points;
+  std::vector<GvdFacet> facets;
+
+  std::vector<GvdDiagram::LeafBox> leaf_boxes() const {
+    std::vector<GvdDiagram::LeafBox> out;
+    out.reserve(leaves_.size());
+    for (const Leaf& l : leaves_) {
+      Coord<D> hi = l.lo;
+      for (int k = 0; k < D; ++k) hi[k] += width_of(l.level);
+      out.push_back({to_vec3<D>(position(l.lo)), to_vec3<D>(position(hi)), l.object < 0 ? -1 : l.object});
+    }
+    return out;
+  }
+
+  std::vector<GvdDiagram::Sample> samples() const {
+    std::vector<GvdDiagram::Sample> out(vertex_keys_.size());
+    for (std::size_t v = 0; v < out.size(); ++v) {
+      out[v].position = to_vec3<D>(position(vertex_keys_[v]));
+      out[v].distance = std::sqrt(vertex_dist2_[v]);
+      out[v].object = vertex_label(static_cast<std::uint32_t>(v));
+    }
+    return out;
+  }
+
+  GvdQuery query(Vec3 q3) const {
+    GvdQuery r;
+    Point<D> q;
+    q[0] = q3.x, q[1] = q3.y;
+    if constexpr (D == 3) q[2] = q3.z;
+    Coord<D> voxel;
+    const double n = static_cast<double>(1u << M_);
+    for (int k = 0; k < D; ++k) {
+      const double c = (q[k] - origin_[k]) / unit_;
+      if (!(c >= 0 && c <= n)) return r;
+      voxel[k] = static_cast<std::uint32_t>(std::min(std::floor(c), n - 1));
+    }
+    const std::int32_t leaf = locate(voxel);
+    if (leaf < 0) return r;
+    r.leaf_width = unit_ * width_of(leaves_[leaf].level);
+    double best = std::numeric_limits<double>::infinity();
+    for (std::uint32_t i = boundary_offset_[leaf]; i < boundary_offset_[leaf + 1]; ++i) {
+      const std::int32_t p = vertex_point_[boundary_[i]];
+      if (p < 0) continue;
+      const double d = distance2<D>(q, closest_[p]);
+      if (d < best) best = d, r.object = closest_object_[p], r.closest = to_vec3<D>(closest_[p]);
+    }
+    for (std::uint32_t i = leaf_prim_offset_[leaf]; i < leaf_prim_offset_[leaf + 1]; ++i) {
+      const Primitive<D>& prim = prims_[leaf_prims_[i]];
+      const Point<D> c = closest_on(prim, q);
+      const double d = distance2<D>(q, c);
+      if (d < best) best = d, r.object = prim.object, r.closest = to_vec3<D>(c);
+    }
+    r.inside = r.object >= 0;
+    r.distance = std::sqrt(best);
+    return r;
+  }
+
+ private:
+  std::vector<Primitive<D>> prims_;
+  std::size_t objects_;
+  GvdOptions options_;
+  int M_ = 0;
+  Point<D> origin_{};
+  double unit_ = 1;
+
+  std::vector<Leaf> leaves_;              // in Morton order
+  std::vector<Morton<D>> codes_;          // of the leaves' low corners
+  std::vector<std::uint32_t> leaf_prim_offset_, leaf_prims_;  // primitives meeting each leaf
+  std::vector<Coord<D>> vertex_keys_;     // sorted
+  std::vector<std::uint32_t> corners_;    // kCorners vertex ids per leaf
+  std::vector<std::int32_t> orthants_;    // kCorners leaf ids per vertex (-1: outside the root)
+  std::vector<std::uint32_t> boundary_offset_, boundary_;  // vertices on each leaf's boundary
+  std::vector<std::int32_t> vertex_point_;  // closest point per vertex (-1: none yet)
+  std::vector<double> vertex_dist2_;
+  std::vector<Point<D>> closest_;
+  std::vector<std::int32_t> closest_object_;
+  std::size_t unresolved_ = 0, ambiguous_faces_ = 0;
+  using CellKey = std::array<std::uint32_t, D + 1>;
+  std::unordered_set<CellKey, ArrayHash<CellKey>> forced_;  // cells a refinement round splits
+
+  std::uint32_t width_of(int level) const { return 1u << (M_ - level); }
+  Point<D> position(const Coord<D>& c) const {
+    Point<D> p;
+    for (int k = 0; k < D; ++k) p[k] = origin_[k] + unit_ * static_cast<double>(c[k]);
+    return p;
+  }
+  CellKey cell_key(const Leaf& l) const {
+    CellKey key;
+    for (int k = 0; k < D; ++k) key[k] = l.lo[k];
+    key[D] = l.level;
+    return key;
+  }
+  std::int32_t vertex_id(const Coord<D>& c) const {
+    auto it = std::lower_bound(vertex_keys_.begin(), vertex_keys_.end(), c);
+    return it != vertex_keys_.end() && *it == c ? static_cast<std::int32_t>(it - vertex_keys_.begin()) : -1;
+  }
+  /// The leaf containing the finest-level voxel with low corner `voxel`.
+  std::int32_t locate(const Coord<D>& voxel) const {
+    auto it = std::upper_bound(codes_.begin(), codes_.end(), morton<D>(voxel));
+    if (it == codes_.begin()) return -1;
+    return static_cast<std::int32_t>(it - codes_.begin()) - 1;
+  }
+  std::int32_t vertex_label(std::uint32_t v) const {
+    const std::int32_t p = vertex_point_[v];
+    return p < 0 ? -1 : closest_object_[p];
+  }
+
+  // ---- 1. octree ---------------------------------------------------------------------------
+  struct Subtree {
+    std::vector<Leaf> leaves;
+    std::vector<std::vector<std::uint32_t>> prims;
+    std::size_t unresolved = 0;
+  };
+
+  void subdivide(const Coord<D>& lo, int level, const std::vector<std::uint32_t>& candidates, Subtree& out,
+                 const Progress& progress) const {
+    if ((out.leaves.size() & 1023u) == 0) progress.throw_if_cancelled();
+    const std::uint32_t w = width_of(level);
+    // The cell dilated by its own width.
+    Point<D> dlo, dhi;
+    for (int k = 0; k < D; ++k) {
+      dlo[k] = origin_[k] + unit_ * (static_cast<double>(lo[k]) - w);
+      dhi[k] = origin_[k] + unit_ * (static_cast<double>(lo[k]) + 2.0 * w);
+    }
+    std::vector<std::uint32_t> near;
+    near.reserve(candidates.size());
+    std::int32_t first = -1;
+    bool several = false;
+    for (std::uint32_t p : candidates)
+      if (meets_box(prims_[p], dlo, dhi)) {
+        near.push_back(p);
+        if (first < 0) first = prims_[p].object;
+        else if (prims_[p].object != first) several = true;
+      }
+    Leaf leaf;
+    leaf.lo = lo;
+    leaf.level = static_cast<std::uint8_t>(level);
+    const bool forced = !forced_.empty() && forced_.count(cell_key(leaf)) > 0;
+    if ((several || forced) && level < M_) {
+      const std::uint32_t h = w / 2;
+      for (int c = 0; c < kCorners; ++c) {
+        Coord<D> child = lo;
+        for (int k = 0; k < D; ++k)
+          if ((c >> (D - 1 - k)) & 1) child[k] += h;  // Morton order of the children
+        subdivide(child, level + 1, near, out, progress);
+      }
+      return;
+    }
+    Point<D> clo = position(lo), chi;
+    for (int k = 0; k < D; ++k) chi[k] = origin_[k] + unit_ * (static_cast<double>(lo[k]) + w);
+    std::vector<std::uint32_t> inside;
+    for (std::uint32_t p : near)
+      if (meets_box(prims_[p], clo, chi)) {
+        inside.push_back(p);
+        const std::int32_t o = prims_[p].object;
+        leaf.object = leaf.object == -1 ? o : (leaf.object == o ? o : -2);
+      }
+    if (several) ++out.unresolved;  // at the finest level, another object within one cell
+    out.leaves.push_back(leaf);
+    out.prims.push_back(std::move(inside));
+  }
+
+  void build_octree(Progress& progress) {
+    progress.begin_stage("octree", 0.3);
+    std::vector<std::uint32_t> all(prims_.size());
+    for (std::size_t i = 0; i < all.size(); ++i) all[i] = static_cast<std::uint32_t>(i);
+    // The root's children are independent subtrees: one per thread, concatenated in Morton
+    // order (the same octree on any number of threads).
+    std::vector<Subtree> parts(kCorners);
+    const std::uint32_t h = width_of(1);
+    parallel_for(
+        kCorners, 0,
+        [&](std::size_t c) {
+          Coord<D> child{};
+          for (int k = 0; k < D; ++k)
+            if ((c >> (D - 1 - k)) & 1) child[k] = h;
+          subdivide(child, 1, all, parts[c], progress);
+        },
+        progress);
+    leaves_.clear();
+    std::vector<std::vector<std::uint32_t>> prims;
+    unresolved_ = 0;
+    for (auto& part : parts) {
+      leaves_.insert(leaves_.end(), part.leaves.begin(), part.leaves.end());
+      for (auto& p : part.prims) prims.push_back(std::move(p));
+      unresolved_ += part.unresolved;
+    }
+    codes_.resize(leaves_.size());
+    for (std::size_t i = 0; i < leaves_.size(); ++i) codes_[i] = morton<D>(leaves_[i].lo);
+    leaf_prim_offset_.assign(1, 0);
+    leaf_prims_.clear();
+    for (const auto& p : prims) {
+      leaf_prims_.insert(leaf_prims_.end(), p.begin(), p.end());
+      leaf_prim_offset_.push_back(static_cast<std::uint32_t>(leaf_prims_.size()));
+    }
+    // Vertices: every leaf corner, sorted and unique.
+    std::vector<Coord<D>> keys;
+    keys.reserve(leaves_.size() * kCorners);
+    for (const Leaf& l : leaves_)
+      for (int c = 0; c < kCorners; ++c) keys.push_back(corner_of(l, c));
+    std::sort(keys.begin(), keys.end());
+    keys.erase(std::unique(keys.begin(), keys.end()), keys.end());
+    vertex_keys_ = std::move(keys);
+    corners_.resize(leaves_.size() * kCorners);
+    orthants_.assign(vertex_keys_.size() * kCorners, -1);
+    for (std::size_t i = 0; i < leaves_.size(); ++i)
+      for (int c = 0; c < kCorners; ++c) {
+        const auto v = static_cast<std::uint32_t>(vertex_id(corner_of(leaves_[i], c)));
+        corners_[i * kCorners + c] = v;
+        // The leaf lies on the + side of its corner c along axis k where c's bit k is 0.
+        orthants_[static_cast<std::size_t>(v) * kCorners + (kCorners - 1 - c)] = static_cast<std::int32_t>(i);
+      }
+    // Orthants not filled by a corner: the vertex hangs on a coarser leaf's face or edge.
+    const std::uint32_t n = 1u << M_;
+    for (std::size_t v = 0; v < vertex_keys_.size(); ++v)
+      for (int o = 0; o < kCorners; ++o) {
+        std::int32_t& slot = orthants_[v * kCorners + o];
+        if (slot >= 0) continue;
+        Coord<D> voxel = vertex_keys_[v];
+        bool in = true;
+        for (int k = 0; k < D; ++k) {
+          const bool plus = (o >> (D - 1 - k)) & 1;
+          if (plus) {
+            in = in && voxel[k] < n;
+          } else if (voxel[k] == 0) {
+            in = false;
+          } else {
+            --voxel[k];
+          }
+        }
+        if (in) slot = locate(voxel);
+      }
+    // Each leaf's boundary vertices (corners and hanging vertices), from the orthants.
+    std::vector<std::uint32_t> count(leaves_.size() + 1, 0);
+    auto each_leaf_of = [&](std::size_t v, auto&& fn) {
+      for (int o = 0; o < kCorners; ++o) {
+        const std::int32_t l = orthants_[v * kCorners + o];
+        if (l < 0) continue;
+        bool seen = false;
+        for (int p = 0; p < o; ++p) seen = seen || orthants_[v * kCorners + p] == l;
+        if (!seen) fn(static_cast<std::uint32_t>(l));
+      }
+    };
+    for (std::size_t v = 0; v < vertex_keys_.size(); ++v) each_leaf_of(v, [&](std::uint32_t l) { ++count[l + 1]; });
+    for (std::size_t i = 1; i < count.size(); ++i) count[i] += count[i - 1];
+    boundary_offset_ = count;
+    boundary_.resize(count.back());
+    for (std::size_t v = 0; v < vertex_keys_.size(); ++v)
+      each_leaf_of(v, [&](std::uint32_t l) { boundary_[count[l]++] = static_cast<std::uint32_t>(v); });
+    progress.advance(1.0);
+  }
+
+  Coord<D> corner_of(const Leaf& l, int c) const {
+    Coord<D> p = l.lo;
+    const std::uint32_t w = width_of(l.level);
+    for (int k = 0; k < D; ++k)
+      if ((c >> (D - 1 - k)) & 1) p[k] += w;
+    return p;
+  }
+
+  // ---- 2. distance transform -------------------------------------------------------------
+  void compute_distances(Progress& progress) {
+    progress.begin_stage("distance transform", 0.4);
+    const std::size_t nv = vertex_keys_.size();
+    vertex_point_.assign(nv, -1);
+    vertex_dist2_.assign(nv, std::numeric_limits<double>::infinity());
+    std::vector<Point<D>> own(nv);
+    std::vector<std::int32_t> own_object(nv, -1);
+    // Exact closest points of non-empty vertices: over the primitives of their incident
+    // leaves. Per vertex, so the loop runs on both cores with no shared writes.
+    parallel_for(
+        nv, 0,
+        [&](std::size_t v) {
+          const Point<D> q = position(vertex_keys_[v]);
+          for (int o = 0; o < kCorners; ++o) {
+            const std::int32_t l = orthants_[v * kCorners + o];
+            if (l < 0 || leaves_[l].object == -1) continue;
+            for (std::uint32_t i = leaf_prim_offset_[l]; i < leaf_prim_offset_[l + 1]; ++i) {
+              const Primitive<D>& p = prims_[leaf_prims_[i]];
+              const Point<D> c = closest_on(p, q);
+              const double d = distance2<D>(q, c);
+              if (d < vertex_dist2_[v]) vertex_dist2_[v] = d, own[v] = c, own_object[v] = p.object;
+            }
+          }
+        },
+        progress);
+    closest_.clear();
+    closest_object_.clear();
+    using Entry = std::pair<double, std::uint32_t>;
+    std::priority_queue<Entry, std::vector<Entry>, std::greater<Entry>> front;
+    for (std::size_t v = 0; v < nv; ++v)
+      if (own_object[v] >= 0) {
+        vertex_point_[v] = static_cast<std::int32_t>(closest_.size());
+        closest_.push_back(own[v]);
+        closest_object_.push_back(own_object[v]);
+        front.push({vertex_dist2_[v], static_cast<std::uint32_t>(v)});
+      }
+    // Wavefront: the vertex nearest its closest point pushes that point to the corners of
+    // its incident leaves.
+    std::size_t popped = 0;
+    while (!front.empty()) {
+      const auto [d, v] = front.top();
+      front.pop();
+      if (d != vertex_dist2_[v]) continue;
+      if ((++popped & 4095u) == 0) progress.throw_if_cancelled();
+      const Point<D>& c = closest_[vertex_point_[v]];
+      for (int o = 0; o < kCorners; ++o) {
+        const std::int32_t l = orthants_[static_cast<std::size_t>(v) * kCorners + o];
+        if (l < 0) continue;
+        for (int k = 0; k < kCorners; ++k) {
+          const std::uint32_t a = corners_[static_cast<std::size_t>(l) * kCorners + k];
+          if (a == v) continue;
+          const double da = distance2<D>(position(vertex_keys_[a]), c);
+          if (da < vertex_dist2_[a]) {
+            vertex_dist2_[a] = da;
+            vertex_point_[a] = vertex_point_[v];
+            front.push({da, a});
+          }
+        }
+      }
+    }
+    progress.advance(1.0);
+  }
+
+  // ---- 3. separation -----------------------------------------------------------------------
+  /// Leaves that meet one object but have a boundary vertex of another label.
+  std::vector<std::uint32_t> unseparated_leaves() const {
+    std::vector<std::uint32_t> out;
+    for (std::size_t l = 0; l < leaves_.size(); ++l) {
+      const std::int32_t o = leaves_[l].object;
+      if (o < 0) continue;
+      for (std::uint32_t i = boundary_offset_[l]; i < boundary_offset_[l + 1]; ++i)
+        if (vertex_label(boundary_[i]) != o) {
+          out.push_back(static_cast<std::uint32_t>(l));
+          break;
+        }
+    }
+    return out;
+  }
+
+  // ---- 4. the GVD surface ------------------------------------------------------------------
+  std::unordered_map<std::uint64_t, std::uint32_t> edge_point_;
+  using FaceKey = std::array<std::uint32_t, D + 2>;  // low corner, level, normal axis
+  std::unordered_map<FaceKey, std::uint32_t, ArrayHash<FaceKey>> face_point_;
+
+  /// The bisector point of the vertices a and b (labels differ): on segment ab, equidistant
+  /// from their closest points (eq. 5.1 for any segment), shared by all cells.
+  std::uint32_t bisector(std::uint32_t a, std::uint32_t b) {
+    if (a > b) std::swap(a, b);
+    const std::uint64_t key = (static_cast<std::uint64_t>(a) << 32) | b;
+    auto it = edge_point_.find(key);
+    if (it != edge_point_.end()) return it->second;
+    const Point<D> pa = position(vertex_keys_[a]), pb = position(vertex_keys_[b]);
+    const Point<D>& A = closest_[vertex_point_[a]];
+    const Point<D>& B = closest_[vertex_point_[b]];
+    double num = 0, den = 0;
+    for (int k = 0; k < D; ++k) {
+      const double ak = A[k] - pa[k], bk = B[k] - pa[k];
+      num += bk * bk - ak * ak;
+      den += 2 * (pb[k] - pa[k]) * (bk - ak);
+    }
+    const double t = den != 0 ? std::clamp(num / den, 0.0, 1.0) : 0.5;
+    Point<D> q;
+    for (int k = 0; k < D; ++k) q[k] = pa[k] + t * (pb[k] - pa[k]);
+    const auto id = static_cast<std::uint32_t>(points.size());
+    points.push_back(to_vec3<D>(q));
+    edge_point_.emplace(key, id);
+    return id;
+  }
+
+  struct LabelledPoint {
+    std::uint32_t point;
+    std::uint32_t a_vertex, b_vertex;  ///< the edge's ends labelled a and b
+    std::int32_t a, b;
+  };
+
+  /// Bisector points on the minimal edges of the segment from `lo` along `axis`, `length`
+  /// long (split wherever a vertex lies at its midpoint).
+  void edge_bisectors(Coord<D> lo, int axis, std::uint32_t length, std::vector<LabelledPoint>& out) {
+    Coord<D> hi = lo;
+    hi[axis] += length;
+    if (length > 1) {
+      Coord<D> mid = lo;
+      mid[axis] += length / 2;
+      if (vertex_id(mid) >= 0) {
+        edge_bisectors(lo, axis, length / 2, out);
+        edge_bisectors(mid, axis, length / 2, out);
+        return;
+      }
+    }
+    const std::int32_t a = vertex_id(lo), b = vertex_id(hi);
+    if (a < 0 || b < 0) return;  // not an octree edge (cannot happen for a leaf's boundary)
+    const std::int32_t la = vertex_label(a), lb = vertex_label(b);
+    if (la == lb || la < 0 || lb < 0) return;
+    out.push_back({bisector(a, b), static_cast<std::uint32_t>(a), static_cast<std::uint32_t>(b), la, lb});
+  }
+
+  Vec3 centroid_of(const std::vector<LabelledPoint>& pts) const {
+    Vec3 c{};
+    for (const auto& p : pts) c = c + points[p.point];
+    return (1.0 / static_cast<double>(pts.size())) * c;
+  }
+
+  void add_facet(std::uint32_t p, std::uint32_t q, std::uint32_t r, const LabelledPoint& lp) {
+    // Oriented towards the cell of the `a` label: the normal along the octree edge from its
+    // b end to its a end (robust where the bisector point falls on an end, e.g. a vertex on
+    // the bisector); the a end itself decides only when the edge lies in the facet's plane.
+    const Vec3 a_end = to_vec3<D>(position(vertex_keys_[lp.a_vertex]));
+    const Vec3 towards_a = a_end - to_vec3<D>(position(vertex_keys_[lp.b_vertex]));
+    GvdFacet f;
+    f.inner = lp.a, f.outer = lp.b;
+    if constexpr (D == 2) {
+      const Vec3 d = points[q] - points[p];
+      const Vec3 left{-d.y, d.x, 0};
+      double side = dot(left, towards_a);
+      if (side == 0) side = dot(left, a_end - points[p]);
+      const bool flip = side < 0;
+      f.v = {flip ? q : p, flip ? p : q, flip ? p : q};
+    } else {
+      const Vec3 n = cross(points[q] - points[p], points[r] - points[p]);
+      double side = dot(n, towards_a);
+      if (side == 0) side = dot(n, a_end - points[r]);
+      const bool flip = side < 0;
+      f.v = {p, flip ? r : q, flip ? q : r};
+    }
+    facets.push_back(f);
+  }
+
+  void extract_surface(Progress& progress, std::vector<std::uint32_t>* to_split) {
+    progress.begin_stage("GVD surface", 0.3);
+    points.clear();
+    facets.clear();
+    edge_point_.clear();
+    face_point_.clear();
+    ambiguous_faces_ = 0;
+    for (std::size_t l = 0; l < leaves_.size(); ++l) {
+      if ((l & 4095u) == 0) {
+        progress.throw_if_cancelled();
+        progress.advance(static_cast<double>(l) / leaves_.size());
+      }
+      std::int32_t first = -2;
+      bool mixed = false;
+      for (std::uint32_t i = boundary_offset_[l]; i < boundary_offset_[l + 1] && !mixed; ++i) {
+        const std::int32_t lab = vertex_label(boundary_[i]);
+        if (first == -2) first = lab;
+        else mixed = lab != first;
+      }
+      if (!mixed) continue;
+      const Leaf& leaf = leaves_[l];
+      const std::uint32_t w = width_of(leaf.level);
+      if constexpr (D == 2) {
+        std::vector<LabelledPoint> pts;
+        for (int axis = 0; axis < 2; ++axis)
+          for (int side = 0; side < 2; ++side) {
+            Coord<D> lo = leaf.lo;
+            lo[1 - axis] += side * w;
+            edge_bisectors(lo, axis, w, pts);
+          }
+        if (pts.empty()) continue;
+        if (pts.size() > 3) {
+          if (leaf.level < M_) to_split->push_back(static_cast<std::uint32_t>(l));
+          else ++ambiguous_faces_;
+        }
+        const auto rc = static_cast<std::uint32_t>(points.size());
+        points.push_back(centroid_of(pts));
+        for (const auto& p : pts) add_facet(p.point, rc, rc, p);
+      } else {
+        // Faces of the leaf, split as finely as either side is subdivided.
+        struct FaceEdges {
+          std::uint32_t rf;
+          std::vector<LabelledPoint> pts;
+        };
+        std::vector<FaceEdges> faces;
+        std::vector<LabelledPoint> all;
+        for (int axis = 0; axis < 3; ++axis)
+          for (int side = 0; side < 2; ++side) {
+            Coord<D> lo = leaf.lo;
+            lo[axis] += side * w;
+            collect_faces(lo, axis, w, faces, all, l, to_split);
+          }
+        if (all.empty()) continue;
+        // The cell's centroid: of the distinct bisector points on its boundary.
+        std::sort(all.begin(), all.end(), [](const auto& x, const auto& y) { return x.point < y.point; });
+        all.erase(std::unique(all.begin(), all.end(), [](const auto& x, const auto& y) { return x.point == y.point; }),
+                  all.end());
+        const auto rc = static_cast<std::uint32_t>(points.size());
+        points.push_back(centroid_of(all));
+        for (const FaceEdges& f : faces)
+          for (const auto& p : f.pts) add_facet(p.point, f.rf, rc, p);
+      }
+    }
+    progress.advance(1.0);
+  }
+
+  /// 3-D: the minimal faces of the square at `lo` with normal `axis` and side `size`, with
+  /// their bisector points and centroid.
+  template <class FaceEdges>
+  void collect_faces(Coord<D> lo, int axis, std::uint32_t size, std::vector<FaceEdges>& faces,
+                     std::vector<LabelledPoint>& all, std::size_t leaf, std::vector<std::uint32_t>* to_split) {
+    const int t1 = (axis + 1) % 3, t2 = (axis + 2) % 3;
+    if (size > 1) {
+      Coord<D> centre = lo;
+      centre[t1] += size / 2, centre[t2] += size / 2;
+      if (vertex_id(centre) >= 0) {
+        for (int q = 0; q < 4; ++q) {
+          Coord<D> sub = lo;
+          sub[t1] += (q & 1) * (size / 2), sub[t2] += (q >> 1) * (size / 2);
+          collect_faces(sub, axis, size / 2, faces, all, leaf, to_split);
+        }
+        return;
+      }
+    }
+    std::vector<LabelledPoint> pts;
+    for (int side = 0; side < 2; ++side) {
+      Coord<D> a = lo;
+      a[t2] += side * size;
+      edge_bisectors(a, t1, size, pts);
+      Coord<D> b = lo;
+      b[t1] += side * size;
+      edge_bisectors(b, t2, size, pts);
+    }
+    if (pts.empty()) return;
+    if (pts.size() > 3) {
+      // Ambiguous (§5.6): split the cells on both sides of the face.
+      if (leaves_[leaf].level < M_) to_split->push_back(static_cast<std::uint32_t>(leaf));
+      else ++ambiguous_faces_;
+    }
+    FaceKey key;
+    for (int k = 0; k < 3; ++k) key[k] = lo[k];
+    key[3] = size, key[4] = static_cast<std::uint32_t>(axis);
+    auto it = face_point_.find(key);
+    std::uint32_t rf;
+    if (it != face_point_.end()) {
+      rf = it->second;
+    } else {
+      rf = static_cast<std::uint32_t>(points.size());
+      points.push_back(centroid_of(pts));
+      face_point_.emplace(key, rf);
+    }
+    all.insert(all.end(), pts.begin(), pts.end());
+    faces.push_back({rf, std::move(pts)});
+  }
+};
+
+template <int D>
+void check_objects(const std::vector<std::size_t>& counts, const std::vector<std::string>& names) {
+  if (names.size() < 2)
+    throw InvalidInput("", 0, "a generalized Voronoi diagram needs at least two objects, got " +
+                                  std::to_string(names.size()),
+                       "give two or more meshes (or objects)");
+  for (std::size_t i = 0; i < names.size(); ++i)
+    if (counts[i] == 0)
+      throw InvalidInput(names[i], 0,
+                         std::string("object '") + names[i] + "' has no usable " + (D == 2 ? "segment" : "triangle") +
+                             " (empty, or every one degenerate)",
+                         "leave it out or repair it");
+}
+
+bool finite(const Vec3& p) { return std::isfinite(p.x) && std::isfinite(p.y) && std::isfinite(p.z); }
+
+}  // namespace
+
+struct GvdDiagram::Impl {
+  int dimension = 3;
+  std::vector<std::string> names;
+  GvdStatistics stats;
+  std::vector<Vec3> points;
+  std::vector<GvdFacet> facets;
+  std::unique_ptr<Engine<2>> engine2;
+  std::unique_ptr<Engine<3>> engine3;
+};
+
+GvdDiagram::GvdDiagram() : impl_(std::make_unique<Impl>()) {}
+GvdDiagram::~GvdDiagram() = default;
+GvdDiagram::GvdDiagram(GvdDiagram&&) noexcept = default;
+GvdDiagram& GvdDiagram::operator=(GvdDiagram&&) noexcept = default;
+
+GvdDiagram GvdDiagram::of_polygons(const std::vector<GvdPolygonObject>& objects, const GvdOptions& options,
+                                   Progress& progress) {
+  std::vector<Primitive<2>> prims;
+  std::vector<std::size_t> counts(objects.size(), 0);
+  std::vector<std::string> names;
+  for (std::size_t i = 0; i < objects.size(); ++i) {
+    names.push_back(objects[i].name);
+    for (const auto& ring : objects[i].rings)
+      for (std::size_t k = 0; k < ring.size(); ++k) {
+        const Vec2 a = ring[k], b = ring[(k + 1) % ring.size()];
+        if (!std::isfinite(a.x) || !std::isfinite(a.y))
+          throw InvalidInput(objects[i].name, 0, "object '" + objects[i].name + "' has a non-finite point");
+        if (a == b) continue;
+        prims.push_back(make_primitive<2>({Point<2>{a.x, a.y}, Point<2>{b.x, b.y}}, static_cast<std::int32_t>(i)));
+        ++counts[i];
+      }
+  }
+  check_objects<2>(counts, names);
+  GvdDiagram d;
+  d.impl_->dimension = 2;
+  d.impl_->names = names;
+  d.impl_->engine2 = std::make_unique<Engine<2>>(std::move(prims), objects.size(), options);
+  d.impl_->engine2->run(progress, d.impl_->stats);
+  d.impl_->points = std::move(d.impl_->engine2->points);
+  d.impl_->facets = std::move(d.impl_->engine2->facets);
+  return d;
+}
+
+GvdDiagram GvdDiagram::of_meshes(const std::vector<GvdMeshObject>& objects, const GvdOptions& options,
+                                 Progress& progress) {
+  std::vector<Primitive<3>> prims;
+  std::vector<std::size_t> counts(objects.size(), 0);
+  std::vector<std::string> names;
+  for (std::size_t i = 0; i < objects.size(); ++i) {
+    names.push_back(objects[i].name);
+    const auto& pos = objects[i].mesh.positions();
+    for (const auto& t : objects[i].mesh.triangles()) {
+      const Vec3 a = pos[t[0]], b = pos[t[1]], c = pos[t[2]];
+      if (!finite(a) || !finite(b) || !finite(c))
+        throw InvalidInput(objects[i].name, 0, "object '" + objects[i].name + "' has a non-finite vertex");
+      const Vec3 n = cross(b - a, c - a);
+      if (n.x == 0 && n.y == 0 && n.z == 0) continue;  // its points lie on its neighbours' edges
+      prims.push_back(make_primitive<3>({Point<3>{a.x, a.y, a.z}, Point<3>{b.x, b.y, b.z}, Point<3>{c.x, c.y, c.z}},
+                                        static_cast<std::int32_t>(i)));
+      ++counts[i];
+    }
+  }
+  check_objects<3>(counts, names);
+  GvdDiagram d;
+  d.impl_->dimension = 3;
+  d.impl_->names = names;
+  d.impl_->engine3 = std::make_unique<Engine<3>>(std::move(prims), objects.size(), options);
+  d.impl_->engine3->run(progress, d.impl_->stats);
+  d.impl_->points = std::move(d.impl_->engine3->points);
+  d.impl_->facets = std::move(d.impl_->engine3->facets);
+  return d;
+}
+
+int GvdDiagram::dimension() const { return impl_->dimension; }
+const std::vector<std::string>& GvdDiagram::object_names() const { return impl_->names; }
+const std::vector<Vec3>& GvdDiagram::points() const { return impl_->points; }
+const std::vector<GvdFacet>& GvdDiagram::facets() const { return impl_->facets; }
+const GvdStatistics& GvdDiagram::statistics() const { return impl_->stats; }
+
+SurfaceMesh GvdDiagram::cell_boundary(std::int32_t object) const {
+  SurfaceMesh mesh;
+  if (impl_->dimension != 3) return mesh;
+  std::unordered_map<std::uint32_t, std::uint32_t> local;
+  auto vertex = [&](std::uint32_t p) {
+    auto [it, fresh] = local.emplace(p, static_cast<std::uint32_t>(mesh.num_vertices()));
+    if (fresh) mesh.add_vertex(impl_->points[p]);
+    return it->second;
+  };
+  for (const GvdFacet& f : impl_->facets) {
+    if (f.inner != object && f.outer != object) continue;
+    const bool reversed = f.outer == object;
+    const std::uint32_t a = vertex(f.v[0]);
+    const std::uint32_t b = vertex(reversed ? f.v[2] : f.v[1]);
+    const std::uint32_t c = vertex(reversed ? f.v[1] : f.v[2]);
+    mesh.add_triangle(a, b, c);
+  }
+  return mesh;
+}
+
+std::vector<std::array<Vec3, 2>> GvdDiagram::cell_boundary_segments(std::int32_t object) const {
+  std::vector<std::array<Vec3, 2>> out;
+  if (impl_->dimension != 2) return out;
+  for (const GvdFacet& f : impl_->facets) {
+    if (f.inner == object) out.push_back({impl_->points[f.v[0]], impl_->points[f.v[1]]});
+    else if (f.outer == object) out.push_back({impl_->points[f.v[1]], impl_->points[f.v[0]]});
+  }
+  return out;
+}
+
+std::vector<GvdDiagram::LeafBox> GvdDiagram::leaves() const {
+  return impl_->engine2 ? impl_->engine2->leaf_boxes() : impl_->engine3->leaf_boxes();
+}
+
+std::vector<GvdDiagram::Sample> GvdDiagram::samples() const {
+  return impl_->engine2 ? impl_->engine2->samples() : impl_->engine3->samples();
+}
+
+GvdQuery GvdDiagram::query(Vec3 p) const {
+  return impl_->engine2 ? impl_->engine2->query(p) : impl_->engine3->query(p);
+}
+
+std::vector<GvdDiagram::Adjacency> GvdDiagram::adjacency() const {
+  std::map<std::pair<std::int32_t, std::int32_t>, double> sums;
+  for (const GvdFacet& f : impl_->facets) {
+    const auto key = std::minmax(f.inner, f.outer);
+    const Vec3 a = impl_->points[f.v[0]], b = impl_->points[f.v[1]], c = impl_->points[f.v[2]];
+    sums[{key.first, key.second}] += impl_->dimension == 2 ? norm(b - a) : 0.5 * norm(cross(b - a, c - a));
+  }
+  std::vector<Adjacency> out;
+  for (const auto& [k, m] : sums) out.push_back({k.first, k.second, m});
+  return out;
+}
+
+}  // namespace um
