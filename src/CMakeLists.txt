@@ -73,6 +73,7 @@ add_library(um_ops STATIC
   ops/curate.cpp
   ops/export.cpp
   ops/cable.cpp
+  ops/gvd.cpp
   ops/mesh_ops.cpp
   ops/simulation_mesh.cpp
 )

@@ -1,12 +1,12 @@
 #include "algo/gvd.h"
 
 #include <CGAL/Exact_predicates_inexact_constructions_kernel.h>
-#include <CGAL/Simple_cartesian.h>
 #include <CGAL/intersections.h>
 
 #include <algorithm>
 #include <chrono>
 #include <cmath>
+#include <deque>
 #include <limits>
 #include <map>
 #include <queue>
@@ -22,7 +22,6 @@ namespace um {
 namespace {
 
 using Epick = CGAL::Exact_predicates_inexact_constructions_kernel;
-using Cartesian = CGAL::Simple_cartesian<double>;
 
 template <int D>
 using Coord = std::array<std::uint32_t, D>;
@@ -97,11 +96,38 @@ Point<2> closest_on(const Primitive<2>& s, const Point<2>& q) {
   return {s.v[0][0] + t * dx, s.v[0][1] + t * dy};
 }
 
+/// The closest point of triangle t to q, by the Voronoi regions of its vertices, edges and face
+/// (Ericson, Real-Time Collision Detection, 5.1.5): a construction, not a decision, so plain
+/// double arithmetic; about five times faster than CGAL's projected point, which dominated
+/// the distance transform.
 Point<3> closest_on(const Primitive<3>& t, const Point<3>& q) {
-  auto pt = [&](int i) { return Cartesian::Point_3(t.v[i][0], t.v[i][1], t.v[i][2]); };
-  const Cartesian::Point_3 c = Cartesian::Construct_projected_point_3()(Cartesian::Triangle_3(pt(0), pt(1), pt(2)),
-                                                                        Cartesian::Point_3(q[0], q[1], q[2]));
-  return {c.x(), c.y(), c.z()};
+  auto sub = [](const Point<3>& x, const Point<3>& y) { return Point<3>{x[0] - y[0], x[1] - y[1], x[2] - y[2]}; };
+  auto dot3 = [](const Point<3>& x, const Point<3>& y) { return x[0] * y[0] + x[1] * y[1] + x[2] * y[2]; };
+  auto along = [](const Point<3>& o, const Point<3>& d1, double s1, const Point<3>& d2, double s2) {
+    return Point<3>{o[0] + s1 * d1[0] + s2 * d2[0], o[1] + s1 * d1[1] + s2 * d2[1], o[2] + s1 * d1[2] + s2 * d2[2]};
+  };
+  const Point<3>&a = t.v[0], &b = t.v[1], &c = t.v[2];
+  const Point<3> ab = sub(b, a), ac = sub(c, a), ap = sub(q, a);
+  const double d1 = dot3(ab, ap), d2 = dot3(ac, ap);
+  if (d1 <= 0 && d2 <= 0) return a;
+  const Point<3> bp = sub(q, b);
+  const double d3 = dot3(ab, bp), d4 = dot3(ac, bp);
+  if (d3 >= 0 && d4 <= d3) return b;
+  const double vc = d1 * d4 - d3 * d2;
+  if (vc <= 0 && d1 >= 0 && d3 <= 0) return along(a, ab, d1 / (d1 - d3), ac, 0);
+  const Point<3> cp = sub(q, c);
+  const double d5 = dot3(ab, cp), d6 = dot3(ac, cp);
+  if (d6 >= 0 && d5 <= d6) return c;
+  const double vb = d5 * d2 - d1 * d6;
+  if (vb <= 0 && d2 >= 0 && d6 <= 0) return along(a, ab, 0, ac, d2 / (d2 - d6));
+  const double va = d3 * d6 - d5 * d4;
+  if (va <= 0 && (d4 - d3) >= 0 && (d5 - d6) >= 0) {
+    const double w = (d4 - d3) / ((d4 - d3) + (d5 - d6));
+    const Point<3> bc = sub(c, b);
+    return along(b, bc, w, bc, 0);
+  }
+  const double denom = 1 / (va + vb + vc);
+  return along(a, ab, vb * denom, ac, vc * denom);
 }
 
 template <int D>
@@ -130,6 +156,7 @@ class Engine {
   struct Leaf {
     Coord<D> lo{};
     std::uint8_t level = 0;
+    bool unresolved = false;   ///< at the finest level with another object within one cell
     std::int32_t object = -1;  ///< -1 meets nothing, >= 0 the object it meets, -2 several
   };
 
@@ -161,10 +188,11 @@ class Engine {
 
   void run(Progress& progress, GvdStatistics& stats) {
     stats.dimension = D;
+    auto t0 = std::chrono::steady_clock::now();
+    build_bvh();
+    build_octree(progress);
+    stats.seconds_octree = seconds_since(t0);
     for (int round = 0;; ++round) {
-      auto t0 = std::chrono::steady_clock::now();
-      build_octree(progress);
-      (round == 0 ? stats.seconds_octree : stats.seconds_refinement) += seconds_since(t0);
       t0 = std::chrono::steady_clock::now();
       compute_distances(progress);
       (round == 0 ? stats.seconds_distance : stats.seconds_refinement) += seconds_since(t0);
@@ -174,10 +202,12 @@ class Engine {
       stats.seconds_surface = seconds_since(t0);
       std::sort(to_split.begin(), to_split.end());
       to_split.erase(std::unique(to_split.begin(), to_split.end()), to_split.end());
-      std::size_t added = 0;
-      for (std::uint32_t l : to_split)
-        if (leaves_[l].level < M_) added += forced_.insert(cell_key(leaves_[l])).second;
-      if (added == 0 || round >= options_.max_refinement_rounds) break;
+      to_split.erase(std::remove_if(to_split.begin(), to_split.end(), [&](std::uint32_t l) { return leaves_[l].level >= M_; }),
+                     to_split.end());
+      if (to_split.empty() || round >= options_.max_refinement_rounds) break;
+      t0 = std::chrono::steady_clock::now();
+      refine(to_split, progress);
+      stats.seconds_refinement += seconds_since(t0);
       ++stats.refinement_rounds;
     }
     // Final figures.
@@ -286,20 +316,69 @@ class Engine {
   std::vector<Point<D>> closest_;
   std::vector<std::int32_t> closest_object_;
   std::size_t unresolved_ = 0, ambiguous_faces_ = 0;
-  using CellKey = std::array<std::uint32_t, D + 1>;
-  std::unordered_set<CellKey, ArrayHash<CellKey>> forced_;  // cells a refinement round splits
+  // Primitives' bounding-volume hierarchy, for the candidates of a cell refined later.
+  struct BvhNode {
+    Point<D> lo, hi;
+    std::uint32_t first = 0, count = 0;  // a leaf's range in bvh_order_
+    std::int32_t left = -1, right = -1;
+  };
+  std::vector<BvhNode> bvh_;
+  std::vector<std::uint32_t> bvh_order_;
+
+  void build_bvh() {
+    bvh_order_.resize(prims_.size());
+    for (std::size_t i = 0; i < prims_.size(); ++i) bvh_order_[i] = static_cast<std::uint32_t>(i);
+    bvh_.clear();
+    bvh_build(0, static_cast<std::uint32_t>(prims_.size()));
+  }
+  std::int32_t bvh_build(std::uint32_t first, std::uint32_t last) {
+    BvhNode node;
+    node.lo = prims_[bvh_order_[first]].lo, node.hi = prims_[bvh_order_[first]].hi;
+    for (std::uint32_t i = first; i < last; ++i)
+      for (int k = 0; k < D; ++k)
+        node.lo[k] = std::min(node.lo[k], prims_[bvh_order_[i]].lo[k]), node.hi[k] = std::max(node.hi[k], prims_[bvh_order_[i]].hi[k]);
+    const auto id = static_cast<std::int32_t>(bvh_.size());
+    bvh_.push_back(node);
+    if (last - first <= 8) {
+      bvh_[id].first = first, bvh_[id].count = last - first;
+      return id;
+    }
+    int axis = 0;
+    for (int k = 1; k < D; ++k)
+      if (node.hi[k] - node.lo[k] > node.hi[axis] - node.lo[axis]) axis = k;
+    const std::uint32_t mid = first + (last - first) / 2;
+    std::nth_element(bvh_order_.begin() + first, bvh_order_.begin() + mid, bvh_order_.begin() + last,
+                     [&](std::uint32_t a, std::uint32_t b) {
+                       const double ca = prims_[a].lo[axis] + prims_[a].hi[axis], cb = prims_[b].lo[axis] + prims_[b].hi[axis];
+                       return ca < cb || (ca == cb && a < b);
+                     });
+    const std::int32_t left = bvh_build(first, mid), right = bvh_build(mid, last);
+    bvh_[id].left = left, bvh_[id].right = right;
+    return id;
+  }
+  /// Primitives whose bounding boxes meet the box (unordered).
+  void bvh_query(const Point<D>& lo, const Point<D>& hi, std::vector<std::uint32_t>& out) const {
+    if (bvh_.empty()) return;
+    std::vector<std::int32_t> stack{0};
+    while (!stack.empty()) {
+      const BvhNode& n = bvh_[stack.back()];
+      stack.pop_back();
+      bool overlaps = true;
+      for (int k = 0; k < D; ++k) overlaps = overlaps && n.lo[k] <= hi[k] && lo[k] <= n.hi[k];
+      if (!overlaps) continue;
+      if (n.left < 0) {
+        for (std::uint32_t i = n.first; i < n.first + n.count; ++i) out.push_back(bvh_order_[i]);
+      } else {
+        stack.push_back(n.left), stack.push_back(n.right);
+      }
+    }
+  }
 
   std::uint32_t width_of(int level) const { return 1u << (M_ - level); }
   Point<D> position(const Coord<D>& c) const {
     Point<D> p;
     for (int k = 0; k < D; ++k) p[k] = origin_[k] + unit_ * static_cast<double>(c[k]);
     return p;
-  }
-  CellKey cell_key(const Leaf& l) const {
-    CellKey key;
-    for (int k = 0; k < D; ++k) key[k] = l.lo[k];
-    key[D] = l.level;
-    return key;
   }
   std::int32_t vertex_id(const Coord<D>& c) const {
     auto it = std::lower_bound(vertex_keys_.begin(), vertex_keys_.end(), c);
@@ -320,11 +399,10 @@ class Engine {
   struct Subtree {
     std::vector<Leaf> leaves;
     std::vector<std::vector<std::uint32_t>> prims;
-    std::size_t unresolved = 0;
   };
 
   void subdivide(const Coord<D>& lo, int level, const std::vector<std::uint32_t>& candidates, Subtree& out,
-                 const Progress& progress) const {
+                 const Progress& progress, bool forced = false) const {
     if ((out.leaves.size() & 1023u) == 0) progress.throw_if_cancelled();
     const std::uint32_t w = width_of(level);
     // The cell dilated by its own width.
@@ -346,7 +424,6 @@ class Engine {
     Leaf leaf;
     leaf.lo = lo;
     leaf.level = static_cast<std::uint8_t>(level);
-    const bool forced = !forced_.empty() && forced_.count(cell_key(leaf)) > 0;
     if ((several || forced) && level < M_) {
       const std::uint32_t h = w / 2;
       for (int c = 0; c < kCorners; ++c) {
@@ -366,7 +443,7 @@ class Engine {
         const std::int32_t o = prims_[p].object;
         leaf.object = leaf.object == -1 ? o : (leaf.object == o ? o : -2);
       }
-    if (several) ++out.unresolved;  // at the finest level, another object within one cell
+    leaf.unresolved = several;  // at the finest level, another object within one cell
     out.leaves.push_back(leaf);
     out.prims.push_back(std::move(inside));
   }
@@ -390,20 +467,70 @@ class Engine {
         progress);
     leaves_.clear();
     std::vector<std::vector<std::uint32_t>> prims;
-    unresolved_ = 0;
     for (auto& part : parts) {
       leaves_.insert(leaves_.end(), part.leaves.begin(), part.leaves.end());
       for (auto& p : part.prims) prims.push_back(std::move(p));
-      unresolved_ += part.unresolved;
     }
-    codes_.resize(leaves_.size());
-    for (std::size_t i = 0; i < leaves_.size(); ++i) codes_[i] = morton<D>(leaves_[i].lo);
+    set_leaf_primitives(prims);
+    index_octree();
+    progress.advance(1.0);
+  }
+
+  void set_leaf_primitives(const std::vector<std::vector<std::uint32_t>>& prims) {
     leaf_prim_offset_.assign(1, 0);
     leaf_prims_.clear();
     for (const auto& p : prims) {
       leaf_prims_.insert(leaf_prims_.end(), p.begin(), p.end());
       leaf_prim_offset_.push_back(static_cast<std::uint32_t>(leaf_prims_.size()));
     }
+    unresolved_ = 0;
+    for (const Leaf& l : leaves_) unresolved_ += l.unresolved;
+  }
+
+  /// Subdivides the given leaves (sorted indices) once more and on by the predicate, in place:
+  /// the octree a rebuild with these cells forced would give, at the cost of these cells only.
+  void refine(const std::vector<std::uint32_t>& split, Progress& progress) {
+    progress.begin_stage("refining", 0.1);
+    std::vector<Subtree> parts(split.size());
+    parallel_for(
+        split.size(), 0,
+        [&](std::size_t k) {
+          const Leaf& leaf = leaves_[split[k]];
+          const std::uint32_t w = width_of(leaf.level);
+          Point<D> dlo, dhi;
+          for (int a = 0; a < D; ++a) {
+            dlo[a] = origin_[a] + unit_ * (static_cast<double>(leaf.lo[a]) - w);
+            dhi[a] = origin_[a] + unit_ * (static_cast<double>(leaf.lo[a]) + 2.0 * w);
+          }
+          std::vector<std::uint32_t> candidates;
+          bvh_query(dlo, dhi, candidates);
+          std::sort(candidates.begin(), candidates.end());  // the order the initial build uses
+          subdivide(leaf.lo, leaf.level, candidates, parts[k], progress, true);
+        },
+        progress);
+    std::vector<Leaf> leaves;
+    std::vector<std::vector<std::uint32_t>> prims;
+    std::size_t next = 0;
+    for (std::size_t l = 0; l < leaves_.size(); ++l) {
+      if (next < split.size() && split[next] == l) {
+        Subtree& part = parts[next++];
+        leaves.insert(leaves.end(), part.leaves.begin(), part.leaves.end());
+        for (auto& p : part.prims) prims.push_back(std::move(p));
+        continue;
+      }
+      leaves.push_back(leaves_[l]);
+      prims.emplace_back(leaf_prims_.begin() + leaf_prim_offset_[l], leaf_prims_.begin() + leaf_prim_offset_[l + 1]);
+    }
+    leaves_ = std::move(leaves);
+    set_leaf_primitives(prims);
+    index_octree();
+    progress.advance(1.0);
+  }
+
+  /// Morton codes, vertices, corners, orthants and boundary lists of the current leaves.
+  void index_octree() {
+    codes_.resize(leaves_.size());
+    for (std::size_t i = 0; i < leaves_.size(); ++i) codes_[i] = morton<D>(leaves_[i].lo);
     // Vertices: every leaf corner, sorted and unique.
     std::vector<Coord<D>> keys;
     keys.reserve(leaves_.size() * kCorners);
@@ -458,7 +585,6 @@ class Engine {
     boundary_.resize(count.back());
     for (std::size_t v = 0; v < vertex_keys_.size(); ++v)
       each_leaf_of(v, [&](std::uint32_t l) { boundary_[count[l]++] = static_cast<std::uint32_t>(v); });
-    progress.advance(1.0);
   }
 
   Coord<D> corner_of(const Leaf& l, int c) const {
@@ -761,7 +887,7 @@ void check_objects(const std::vector<std::size_t>& counts, const std::vector<std
                        "give two or more meshes (or objects)");
   for (std::size_t i = 0; i < names.size(); ++i)
     if (counts[i] == 0)
-      throw InvalidInput(names[i], 0,
+      throw InvalidInput("", 0,
                          std::string("object '") + names[i] + "' has no usable " + (D == 2 ? "segment" : "triangle") +
                              " (empty, or every one degenerate)",
                          "leave it out or repair it");
@@ -797,7 +923,7 @@ GvdDiagram GvdDiagram::of_polygons(const std::vector<GvdPolygonObject>& objects,
       for (std::size_t k = 0; k < ring.size(); ++k) {
         const Vec2 a = ring[k], b = ring[(k + 1) % ring.size()];
         if (!std::isfinite(a.x) || !std::isfinite(a.y))
-          throw InvalidInput(objects[i].name, 0, "object '" + objects[i].name + "' has a non-finite point");
+          throw InvalidInput("", 0, "object '" + objects[i].name + "' has a non-finite point");
         if (a == b) continue;
         prims.push_back(make_primitive<2>({Point<2>{a.x, a.y}, Point<2>{b.x, b.y}}, static_cast<std::int32_t>(i)));
         ++counts[i];
@@ -825,7 +951,7 @@ GvdDiagram GvdDiagram::of_meshes(const std::vector<GvdMeshObject>& objects, cons
     for (const auto& t : objects[i].mesh.triangles()) {
       const Vec3 a = pos[t[0]], b = pos[t[1]], c = pos[t[2]];
       if (!finite(a) || !finite(b) || !finite(c))
-        throw InvalidInput(objects[i].name, 0, "object '" + objects[i].name + "' has a non-finite vertex");
+        throw InvalidInput("", 0, "object '" + objects[i].name + "' has a non-finite vertex");
       const Vec3 n = cross(b - a, c - a);
       if (n.x == 0 && n.y == 0 && n.z == 0) continue;  // its points lie on its neighbours' edges
       prims.push_back(make_primitive<3>({Point<3>{a.x, a.y, a.z}, Point<3>{b.x, b.y, b.z}, Point<3>{c.x, c.y, c.z}},
@@ -902,6 +1028,133 @@ std::vector<GvdDiagram::Adjacency> GvdDiagram::adjacency() const {
   std::vector<Adjacency> out;
   for (const auto& [k, m] : sums) out.push_back({k.first, k.second, m});
   return out;
+}
+
+std::vector<std::pair<std::uint32_t, std::uint32_t>> GvdDiagram::edges() const {
+  std::vector<std::pair<std::uint32_t, std::uint32_t>> out;
+  for (const GvdFacet& f : impl_->facets) {
+    if (impl_->dimension == 2) {
+      out.push_back(std::minmax(f.v[0], f.v[1]));
+      continue;
+    }
+    for (int k = 0; k < 3; ++k) out.push_back(std::minmax(f.v[k], f.v[(k + 1) % 3]));
+  }
+  std::sort(out.begin(), out.end());
+  out.erase(std::unique(out.begin(), out.end()), out.end());
+  return out;
+}
+
+std::vector<int> GvdDiagram::rings_from(std::int32_t object) const {
+  const std::size_t n = impl_->names.size();
+  std::vector<int> ring(n, -1);
+  if (object < 0 || static_cast<std::size_t>(object) >= n) return ring;
+  std::vector<std::vector<std::int32_t>> neighbours(n);
+  for (const Adjacency& a : adjacency())
+    if (a.a >= 0 && a.b >= 0) neighbours[a.a].push_back(a.b), neighbours[a.b].push_back(a.a);
+  std::deque<std::int32_t> queue{object};
+  ring[object] = 0;
+  while (!queue.empty()) {
+    const std::int32_t o = queue.front();
+    queue.pop_front();
+    for (std::int32_t m : neighbours[o])
+      if (ring[m] < 0) ring[m] = ring[o] + 1, queue.push_back(m);
+  }
+  return ring;
+}
+
+std::vector<Vec3> GvdDiagram::explode(std::int32_t anchor, double lambda) const {
+  const std::size_t n = impl_->names.size();
+  std::vector<Vec3> displacement(n, Vec3{});
+  const std::vector<int> ring = rings_from(anchor);
+  // Per ordered pair (from, to): the sum of n_t A_t with normals towards `to`, and the area.
+  std::map<std::pair<std::int32_t, std::int32_t>, std::pair<Vec3, double>> towards;
+  for (const GvdFacet& f : impl_->facets) {
+    const Vec3 a = impl_->points[f.v[0]], b = impl_->points[f.v[1]], c = impl_->points[f.v[2]];
+    Vec3 weighted;  // normal times area (2-D: left normal times length), towards f.inner
+    if (impl_->dimension == 2) {
+      const Vec3 d = b - a;
+      weighted = Vec3{-d.y, d.x, 0};
+    } else {
+      weighted = 0.5 * cross(b - a, c - a);
+    }
+    const double measure = norm(weighted);
+    auto& in = towards[{f.outer, f.inner}];
+    in.first = in.first + weighted, in.second += measure;
+    auto& out = towards[{f.inner, f.outer}];
+    out.first = out.first - weighted, out.second += measure;
+  }
+  std::vector<Vec3> direction(n, Vec3{});
+  int deepest = 0;
+  for (int r : ring) deepest = std::max(deepest, r);
+  for (int i = 1; i <= deepest; ++i)
+    for (std::size_t d = 0; d < n; ++d) {
+      if (ring[d] != i) continue;
+      Vec3 sum{};
+      double weight = 0;
+      for (std::size_t m = 0; m < n; ++m) {
+        if (ring[m] != i - 1) continue;
+        auto it = towards.find({static_cast<std::int32_t>(m), static_cast<std::int32_t>(d)});
+        if (it == towards.end() || !(it->second.second > 0)) continue;
+        // Ring 1: the anchor's facet normals; further out: the inner neighbours' directions.
+        sum = sum + (i == 1 ? it->second.first : it->second.second * direction[m]);
+        weight += it->second.second;
+      }
+      if (weight > 0) direction[d] = (1.0 / weight) * sum;
+      displacement[d] = (lambda * i) * direction[d];
+    }
+  return displacement;
+}
+
+GvdPath shortest_gvd_path(const std::vector<Vec3>& points, const std::vector<std::pair<std::uint32_t, std::uint32_t>>& edges,
+                          Vec3 from, Vec3 to, const std::vector<std::uint32_t>& from_candidates,
+                          const std::vector<std::uint32_t>& to_candidates) {
+  GvdPath path;
+  if (points.empty() || edges.empty()) return path;
+  auto nearest = [&](Vec3 q, const std::vector<std::uint32_t>& candidates) {
+    std::uint32_t best = 0;
+    double bd = std::numeric_limits<double>::infinity();
+    auto consider = [&](std::uint32_t i) {
+      const double d = norm(points[i] - q);
+      if (d < bd) bd = d, best = i;
+    };
+    if (candidates.empty())
+      for (std::uint32_t i = 0; i < points.size(); ++i) consider(i);
+    else
+      for (std::uint32_t i : candidates) consider(i);
+    return best;
+  };
+  const std::uint32_t s = nearest(from, from_candidates), t = nearest(to, to_candidates);
+  std::vector<std::vector<std::pair<std::uint32_t, double>>> adjacent(points.size());
+  for (const auto& [a, b] : edges) {
+    const double w = norm(points[a] - points[b]);
+    adjacent[a].push_back({b, w});
+    adjacent[b].push_back({a, w});
+  }
+  std::vector<double> dist(points.size(), std::numeric_limits<double>::infinity());
+  std::vector<std::int64_t> previous(points.size(), -1);
+  using Entry = std::pair<double, std::uint32_t>;
+  std::priority_queue<Entry, std::vector<Entry>, std::greater<Entry>> front;
+  dist[s] = 0;
+  front.push({0, s});
+  while (!front.empty()) {
+    const auto [d, v] = front.top();
+    front.pop();
+    if (d != dist[v]) continue;
+    if (v == t) break;
+    for (const auto& [w, len] : adjacent[v])
+      if (d + len < dist[w]) dist[w] = d + len, previous[w] = v, front.push({d + len, w});
+  }
+  if (!std::isfinite(dist[t])) return path;
+  std::vector<Vec3> reversed;
+  for (std::int64_t v = t; v >= 0; v = previous[static_cast<std::size_t>(v)]) reversed.push_back(points[v]);
+  path.found = true;
+  path.points.push_back(from);
+  path.points.insert(path.points.end(), reversed.rbegin(), reversed.rend());
+  path.points.push_back(to);
+  path.snap_from = norm(points[s] - from);
+  path.snap_to = norm(points[t] - to);
+  path.length = dist[t] + path.snap_from + path.snap_to;
+  return path;
 }
 
 }  // namespace um

@@ -162,10 +162,41 @@ class GvdDiagram {
   };
   std::vector<Adjacency> adjacency() const;
 
+  /// The unique edges of the facets (the GVD's boundary complex as a graph), sorted.
+  std::vector<std::pair<std::uint32_t, std::uint32_t>> edges() const;
+
+  /// Rings of the dual graph (§5.8.2) around `object`: 0 for it, 1 for the objects whose cells
+  /// share facets with its cell, ...; -1 for objects not connected to it.
+  std::vector<int> rings_from(std::int32_t object) const;
+
+  /// Exploded view (§5.8.3) around `anchor`: a displacement per object. A neighbour D of the
+  /// anchor C moves along D1(D) = (sum of n_t A_t over the facets between C and D, normals
+  /// towards D) / (their area); an object in ring i along the area-weighted mean Di of the
+  /// D(i-1) of its ring i-1 neighbours. The displacement is lambda * i * Di, so each ring moves
+  /// further than the one inside it and the rings come apart (the dissertation leaves the
+  /// magnitude open). The anchor and unconnected objects do not move.
+  std::vector<Vec3> explode(std::int32_t anchor, double lambda) const;
+
   struct Impl;
 
  private:
   std::unique_ptr<Impl> impl_;
 };
+
+/// A shortest path along the edges of a GVD's boundary complex (§5.8.1).
+struct GvdPath {
+  bool found = false;
+  std::vector<Vec3> points;  ///< from, the complex's vertices along the way, to
+  double length = 0;         ///< of the whole polyline
+  double snap_from = 0, snap_to = 0;  ///< the legs from `from` and to `to` onto the complex
+};
+
+/// Dijkstra over the complex (points and edges) from its vertex nearest `from` to its vertex
+/// nearest `to` (nearest among `from_candidates` / `to_candidates` when given, e.g. the
+/// vertices of the cell holding the point). The legs onto the complex are straight and may
+/// cross an object; the rest lies on the GVD, as far as it can be from the objects.
+GvdPath shortest_gvd_path(const std::vector<Vec3>& points, const std::vector<std::pair<std::uint32_t, std::uint32_t>>& edges,
+                          Vec3 from, Vec3 to, const std::vector<std::uint32_t>& from_candidates = {},
+                          const std::vector<std::uint32_t>& to_candidates = {});
 
 }  // namespace um

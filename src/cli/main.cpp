@@ -29,6 +29,7 @@
 #include "ops/cable.h"
 #include "ops/curate.h"
 #include "ops/export.h"
+#include "ops/gvd.h"
 #include "ops/info.h"
 #include "ops/mesh_ops.h"
 #include "ops/simulation_mesh.h"
@@ -335,6 +336,58 @@ int main(int argc, char** argv) {
   cable_cmd->add_option("--threads", cab.threads, "Objects reduced at once (0: one per core; the output is the same)")
       ->capture_default_str();
   add_input_options(cable_cmd, common);
+
+  // gvd, path, explode
+  std::vector<std::string> gvd_in;
+  std::string gvd_out, gvd_objects;
+  int gvd_dim = 3;
+  std::optional<int> gvd_section;
+  GvdOptions gvd_opts;
+  auto* gvd_cmd = app.add_subcommand(
+      "gvd", "Generalized Voronoi diagram of the objects on an adaptive octree (2-D: of one section's contours): the "
+             "bisector between every pair, each object in its own cell. Writes OUT (.obj: one group per cell named "
+             "after its object; .ply: each facet once with the two cells' indices; .vtk) and report.json beside it "
+             "(octree depth, leaves, memory, times, separation). Exit 1 when some objects could not be separated "
+             "at --max-depth (they touch or are closer than the finest cell)");
+  gvd_cmd->add_option("INPUT", gvd_in, "Mesh files (.obj groups, .off .ply .stl .mesh .mdl), or one series "
+                                       "(3-D: reconstructed first; 2-D: with --section)")->required();
+  gvd_cmd->add_option("-o,--output", gvd_out, "Output file: .obj, .ply or .vtk")->required();
+  gvd_cmd->add_option("--dim", gvd_dim, "3: of surfaces; 2: of one section's contours")
+      ->check(CLI::IsMember({2, 3}))->capture_default_str();
+  gvd_cmd->add_option("--section", gvd_section, "With --dim 2: the section number");
+  gvd_cmd->add_option("--max-depth", gvd_opts.max_depth, "Deepest octree level (1-30): finest cells are "
+                                                         "2^-depth of the root's width")
+      ->check(CLI::Range(1, 30))->capture_default_str();
+  gvd_cmd->add_option("--refinement-rounds", gvd_opts.max_refinement_rounds,
+                      "Rebuilds to separate cells and resolve ambiguities (0: none)")->capture_default_str();
+  gvd_cmd->add_option("--objects", gvd_objects, "Only objects whose name matches this regular expression");
+  add_input_options(gvd_cmd, common);
+
+  std::string path_in, path_from, path_to, path_out;
+  auto* path_cmd = app.add_subcommand(
+      "path", "Shortest path between two points along a GVD that `gvd` wrote as .obj (on the bisectors, away from "
+              "the objects): prints its length and writes the polyline with -o (.obj as a line, or .csv)");
+  path_cmd->add_option("GVD", path_in, "A GVD written by `ultramesh-cli gvd ... -o GVD.obj`")->required();
+  path_cmd->add_option("--from", path_from, "Start point X,Y,Z (X,Y for a 2-D GVD)")->required();
+  path_cmd->add_option("--to", path_to, "End point X,Y,Z")->required();
+  path_cmd->add_option("-o,--output", path_out, "Write the path (.obj or .csv)");
+
+  std::vector<std::string> expl_in;
+  std::string expl_out, expl_anchor, expl_objects;
+  double expl_lambda = 1.0;
+  GvdOptions expl_opts;
+  expl_opts.max_depth = 10;
+  auto* explode_cmd = app.add_subcommand(
+      "explode", "Exploded view: every object moved away from the anchor along the normals of the GVD between them "
+                 "(ring by ring of the cells' dual graph); writes the moved meshes to OUT (.obj)");
+  explode_cmd->add_option("MESH", expl_in, "Mesh files or one series (reconstructed first)")->required();
+  explode_cmd->add_option("--anchor", expl_anchor, "The object that stays")->required();
+  explode_cmd->add_option("--lambda", expl_lambda, "Explosion distance per ring (mesh units)")->capture_default_str();
+  explode_cmd->add_option("-o,--output", expl_out, "Output mesh file (.obj for several objects)")->required();
+  explode_cmd->add_option("--max-depth", expl_opts.max_depth, "Deepest octree level of the GVD")
+      ->check(CLI::Range(1, 30))->capture_default_str();
+  explode_cmd->add_option("--objects", expl_objects, "Only objects whose name matches this regular expression");
+  add_input_options(explode_cmd, common);
 
   // repair
   std::string rep_in, rep_out;
@@ -700,6 +753,116 @@ int main(int argc, char** argv) {
                 << " um3; " << r.wall_seconds << " s; report in " << (fs::path(cab_out) / "report.json").string() << "\n";
       if (!r.not_selected.empty()) std::cout << r.not_selected.size() << " object(s) not selected by --objects\n";
       return t.failed ? 1 : 0;
+    });
+  }
+  if (*gvd_cmd) {
+    return guarded([&]() -> int {
+      const auto t0 = std::chrono::steady_clock::now();
+      GvdDiagram g;
+      if (gvd_dim == 2) {
+        if (gvd_in.size() != 1 || !gvd_section)
+          throw InvalidInput("", 0, "--dim 2 takes one series and --section N", "e.g. gvd S.ser --dim 2 --section 40 -o G.obj");
+        Series series = read_any(gvd_in.front(), progress, common.label_options());
+        if (!gvd_objects.empty()) {
+          ops::ReconstructOptions ro;
+          ro.objects_regex = gvd_objects;
+          series = ops::select(series, ro);
+        }
+        g = ops::gvd_of_section(series, *gvd_section, gvd_opts, progress);
+      } else {
+        if (gvd_section) throw InvalidInput("", 0, "--section needs --dim 2");
+        std::vector<NamedMesh> meshes;
+        for (const std::string& in : gvd_in) {
+          double scale = 0;
+          for (auto& m : read_mesh_input(in, gvd_objects, 0, common, progress, scale)) meshes.push_back(std::move(m));
+        }
+        g = ops::gvd_of_meshes(meshes, gvd_opts, progress);
+      }
+      ops::write_gvd(g, gvd_out);
+      const double wall = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
+      const fs::path report = fs::path(gvd_out).parent_path() / "report.json";
+      io::write_file(report, ops::gvd_report_json(g, gvd_opts, command_line(argc, argv),
+                                                  fs::path(gvd_in.front()).filename().string(), wall));
+      const GvdStatistics& st = g.statistics();
+      std::cout << g.object_names().size() << " objects (" << st.dimension << "-D): octree depth " << st.depth_reached
+                << ", " << st.leaves << " leaves (a uniform grid at the finest leaf: " << st.uniform_cells << " cells), "
+                << std::fixed << std::setprecision(1) << st.memory_bytes / 1048576.0 << " MB; " << g.facets().size()
+                << " facets; " << std::defaultfloat << std::setprecision(4) << wall << " s; wrote " << gvd_out
+                << "; report in " << report.string() << "\n";
+      if (!st.separated()) {
+        std::cerr << "warning: not every object is separated: " << st.unresolved_leaves
+                  << " finest leaves still meet or touch two objects, " << st.unseparated_leaves
+                  << " leaves meet an object but border another's label (raise --max-depth, or the objects touch)\n";
+        return 1;
+      }
+      return 0;
+    });
+  }
+  if (*path_cmd) {
+    return guarded([&]() -> int {
+      auto parse_point = [](const std::string& text, const char* what) {
+        std::vector<double> v;
+        std::stringstream ss(text);
+        std::string item;
+        while (std::getline(ss, item, ',')) {
+          try {
+            v.push_back(std::stod(item));
+          } catch (const std::exception&) {
+            v.clear();
+            break;
+          }
+        }
+        if (v.size() != 2 && v.size() != 3)
+          throw InvalidInput("", 0, std::string(what) + " '" + text + "' is not X,Y,Z", "e.g. " + std::string(what) + " 1.5,2,0.25");
+        return Vec3{v[0], v[1], v.size() == 3 ? v[2] : 0.0};
+      };
+      const Vec3 from = parse_point(path_from, "--from"), to = parse_point(path_to, "--to");
+      const ops::GvdComplex c = ops::read_gvd_complex(path_in);
+      const GvdPath p = shortest_gvd_path(c.points, c.edges, from, to);
+      if (!p.found) {
+        std::cerr << "error: no path on the GVD between the two points (its pieces are not connected)\n";
+        return 1;
+      }
+      std::cout << "path of " << p.points.size() << " points, length " << p.length << " (" << p.snap_from << " and "
+                << p.snap_to << " of it from the points onto the GVD)\n";
+      if (!path_out.empty()) {
+        std::ostringstream out;
+        out.precision(17);
+        if (fs::path(path_out).extension() == ".csv") {
+          out << "x,y,z\n";
+          for (const Vec3& q : p.points) out << q.x << ',' << q.y << ',' << q.z << '\n';
+        } else {
+          for (const Vec3& q : p.points) out << "v " << q.x << ' ' << q.y << ' ' << q.z << '\n';
+          out << "l";
+          for (std::size_t i = 1; i <= p.points.size(); ++i) out << ' ' << i;
+          out << '\n';
+        }
+        io::write_file(path_out, out.str());
+        std::cout << "wrote " << path_out << "\n";
+      }
+      return 0;
+    });
+  }
+  if (*explode_cmd) {
+    return guarded([&]() -> int {
+      std::vector<NamedMesh> meshes;
+      for (const std::string& in : expl_in) {
+        double scale = 0;
+        for (auto& m : read_mesh_input(in, expl_objects, 0, common, progress, scale)) meshes.push_back(std::move(m));
+      }
+      const GvdDiagram g = ops::gvd_of_meshes(meshes, expl_opts, progress);
+      const std::vector<NamedMesh> moved = ops::exploded_meshes(meshes, g, expl_anchor, expl_lambda);
+      ops::write_mesh_file(moved, expl_out);
+      std::size_t anchor = 0;
+      for (std::size_t i = 0; i < meshes.size(); ++i)
+        if (meshes[i].name == expl_anchor) anchor = i;
+      const std::vector<int> rings = g.rings_from(static_cast<std::int32_t>(anchor));
+      const int deepest = rings.empty() ? 0 : *std::max_element(rings.begin(), rings.end());
+      std::cout << meshes.size() << " objects exploded around '" << expl_anchor << "' in " << deepest
+                << " ring(s) of the GVD's dual graph; wrote " << expl_out << "\n";
+      if (!g.statistics().separated())
+        std::cerr << "warning: the GVD did not separate every object (raise --max-depth): directions near those may be off\n";
+      return 0;
     });
   }
   if (*verify) {

@@ -458,3 +458,49 @@ TEST(GvdReal, CalibrationForestIsSeparated) {
   EXPECT_EQ(uncrossed_segments(g, pts, 200, 7), 0u);
   for (int o = 0; o < static_cast<int>(objects.size()); ++o) EXPECT_TRUE(flood_fill_separates(g, pts, o, 96));
 }
+
+TEST(Gvd2, ShortestPathStaysOnTheDiagramAndOffTheObjects) {
+  // A wall of three squares between the two ends: the path goes round them on the GVD.
+  std::vector<GvdPolygonObject> objects;
+  for (int i = 0; i < 3; ++i)
+    objects.push_back({"s" + std::to_string(i), {regular_polygon({0, -1.0 + i}, 0.45, 4, kPi / 4)}});
+  objects.push_back({"left", {regular_polygon({-2, 0}, 0.2, 6)}});
+  objects.push_back({"right", {regular_polygon({2, 0}, 0.2, 6)}});
+  NullProgress progress;
+  GvdOptions options;
+  options.max_depth = 9;
+  const GvdDiagram g = GvdDiagram::of_polygons(objects, options, progress);
+  const Vec3 from{-1.2, 0.05, 0}, to{1.2, -0.05, 0};
+  const GvdPath path = shortest_gvd_path(g.points(), g.edges(), from, to);
+  ASSERT_TRUE(path.found);
+  ASSERT_GE(path.points.size(), 4u);
+  EXPECT_GT(path.length, norm(to - from));
+  // Apart from the two legs onto the diagram, no step crosses an object's boundary.
+  for (std::size_t i = 1; i + 2 < path.points.size(); ++i)
+    for (const auto& o : objects)
+      for (const auto& ring : o.rings)
+        for (std::size_t k = 0; k < ring.size(); ++k) {
+          const Vec2 a = ring[k], b = ring[(k + 1) % ring.size()];
+          EXPECT_FALSE(segments_meet(path.points[i], path.points[i + 1], {a.x, a.y, 0}, {b.x, b.y, 0}))
+              << "step " << i << " crosses " << o.name;
+        }
+}
+
+TEST(Gvd3, ExplodedViewMovesRingsAwayFromTheAnchor) {
+  const std::vector<GvdMeshObject> objects{{"left", sphere_mesh({-2.2, 0, 0}, 0.8, 0.15)},
+                                           {"anchor", sphere_mesh({0, 0, 0}, 0.8, 0.15)},
+                                           {"right", sphere_mesh({2.2, 0.1, 0}, 0.8, 0.15)},
+                                           {"far right", sphere_mesh({4.4, -0.1, 0}, 0.8, 0.15)}};
+  NullProgress progress;
+  GvdOptions options;
+  options.max_depth = 6;
+  const GvdDiagram g = GvdDiagram::of_meshes(objects, options, progress);
+  const std::vector<int> rings = g.rings_from(1);
+  EXPECT_EQ(rings, (std::vector<int>{1, 0, 1, 2}));
+  const std::vector<Vec3> d = g.explode(1, 0.5);
+  EXPECT_EQ(d[1], Vec3{});
+  EXPECT_LT(d[0].x, -0.3);
+  EXPECT_GT(d[2].x, 0.3);
+  EXPECT_GT(d[3].x, d[2].x + 0.2);  // the outer ring moves further
+  for (const Vec3& v : d) EXPECT_LT(std::abs(v.z), 0.2);
+}
