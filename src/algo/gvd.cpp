@@ -96,38 +96,11 @@ Point<2> closest_on(const Primitive<2>& s, const Point<2>& q) {
   return {s.v[0][0] + t * dx, s.v[0][1] + t * dy};
 }
 
-/// The closest point of triangle t to q, by the Voronoi regions of its vertices, edges and face
-/// (Ericson, Real-Time Collision Detection, 5.1.5): a construction, not a decision, so plain
-/// double arithmetic; about five times faster than CGAL's projected point, which dominated
-/// the distance transform.
 Point<3> closest_on(const Primitive<3>& t, const Point<3>& q) {
-  auto sub = [](const Point<3>& x, const Point<3>& y) { return Point<3>{x[0] - y[0], x[1] - y[1], x[2] - y[2]}; };
-  auto dot3 = [](const Point<3>& x, const Point<3>& y) { return x[0] * y[0] + x[1] * y[1] + x[2] * y[2]; };
-  auto along = [](const Point<3>& o, const Point<3>& d1, double s1, const Point<3>& d2, double s2) {
-    return Point<3>{o[0] + s1 * d1[0] + s2 * d2[0], o[1] + s1 * d1[1] + s2 * d2[1], o[2] + s1 * d1[2] + s2 * d2[2]};
-  };
-  const Point<3>&a = t.v[0], &b = t.v[1], &c = t.v[2];
-  const Point<3> ab = sub(b, a), ac = sub(c, a), ap = sub(q, a);
-  const double d1 = dot3(ab, ap), d2 = dot3(ac, ap);
-  if (d1 <= 0 && d2 <= 0) return a;
-  const Point<3> bp = sub(q, b);
-  const double d3 = dot3(ab, bp), d4 = dot3(ac, bp);
-  if (d3 >= 0 && d4 <= d3) return b;
-  const double vc = d1 * d4 - d3 * d2;
-  if (vc <= 0 && d1 >= 0 && d3 <= 0) return along(a, ab, d1 / (d1 - d3), ac, 0);
-  const Point<3> cp = sub(q, c);
-  const double d5 = dot3(ab, cp), d6 = dot3(ac, cp);
-  if (d6 >= 0 && d5 <= d6) return c;
-  const double vb = d5 * d2 - d1 * d6;
-  if (vb <= 0 && d2 >= 0 && d6 <= 0) return along(a, ab, 0, ac, d2 / (d2 - d6));
-  const double va = d3 * d6 - d5 * d4;
-  if (va <= 0 && (d4 - d3) >= 0 && (d5 - d6) >= 0) {
-    const double w = (d4 - d3) / ((d4 - d3) + (d5 - d6));
-    const Point<3> bc = sub(c, b);
-    return along(b, bc, w, bc, 0);
-  }
-  const double denom = 1 / (va + vb + vc);
-  return along(a, ab, vb * denom, ac, vc * denom);
+  auto v = [](const Point<3>& x) { return Vec3{x[0], x[1], x[2]}; };
+  // A construction, not a decision: plain doubles (CGAL's projected point was five times slower).
+  const Vec3 c = closest_point_on_triangle(v(q), v(t.v[0]), v(t.v[1]), v(t.v[2]));
+  return {c.x, c.y, c.z};
 }
 
 template <int D>
@@ -198,8 +171,9 @@ class Engine {
       (round == 0 ? stats.seconds_distance : stats.seconds_refinement) += seconds_since(t0);
       t0 = std::chrono::steady_clock::now();
       std::vector<std::uint32_t> to_split = unseparated_leaves();
+      building_ = false;  // this pass only finds the ambiguous faces
       extract_surface(progress, &to_split);
-      stats.seconds_surface = seconds_since(t0);
+      stats.seconds_refinement += seconds_since(t0);
       std::sort(to_split.begin(), to_split.end());
       to_split.erase(std::unique(to_split.begin(), to_split.end()), to_split.end());
       to_split.erase(std::remove_if(to_split.begin(), to_split.end(), [&](std::uint32_t l) { return leaves_[l].level >= M_; }),
@@ -210,6 +184,11 @@ class Engine {
       stats.seconds_refinement += seconds_since(t0);
       ++stats.refinement_rounds;
     }
+    t0 = std::chrono::steady_clock::now();
+    building_ = true;
+    std::vector<std::uint32_t> unused;
+    extract_surface(progress, &unused);
+    stats.seconds_surface = seconds_since(t0);
     // Final figures.
     stats.leaves = leaves_.size();
     stats.vertices = vertex_keys_.size();
@@ -231,7 +210,8 @@ class Engine {
                               : static_cast<std::size_t>(uniform);
     stats.memory_bytes = leaves_.size() * (sizeof(Leaf) + sizeof(Morton<D>)) +
                          leaf_prims_.size() * sizeof(std::uint32_t) + leaf_prim_offset_.size() * sizeof(std::uint32_t) +
-                         vertex_keys_.size() * sizeof(Coord<D>) + corners_.size() * sizeof(std::uint32_t) +
+                         vertex_keys_.size() * sizeof(Coord<D>) + vertex_hash_.size() * sizeof(std::uint32_t) +
+                         corners_.size() * sizeof(std::uint32_t) +
                          orthants_.size() * sizeof(std::int32_t) + boundary_offset_.size() * sizeof(std::uint32_t) +
                          boundary_.size() * sizeof(std::uint32_t) +
                          vertex_point_.size() * (sizeof(std::int32_t) + sizeof(double)) +
@@ -307,7 +287,54 @@ class Engine {
   std::vector<Leaf> leaves_;              // in Morton order
   std::vector<Morton<D>> codes_;          // of the leaves' low corners
   std::vector<std::uint32_t> leaf_prim_offset_, leaf_prims_;  // primitives meeting each leaf
-  std::vector<Coord<D>> vertex_keys_;     // sorted
+  std::vector<Coord<D>> vertex_keys_;
+  static constexpr std::uint32_t kNoVertex = 0xffffffffu;
+  // The previous round's vertices and exact closest points, and which leaves a refinement made.
+  std::vector<char> fresh_leaf_;
+  std::vector<Coord<D>> previous_keys_;
+  std::vector<std::uint32_t> previous_hash_;
+  std::vector<Point<D>> previous_own_;
+  std::vector<std::int32_t> previous_own_object_;
+  std::vector<double> previous_own_dist2_;
+  std::int32_t previous_vertex(const Coord<D>& c) const {
+    if (previous_hash_.empty()) return -1;
+    const std::size_t mask = previous_hash_.size() - 1;
+    for (std::size_t slot = key_hash(c) & mask;; slot = (slot + 1) & mask) {
+      const std::uint32_t id = previous_hash_[slot];
+      if (id == kNoVertex) return -1;
+      if (previous_keys_[id] == c) return static_cast<std::int32_t>(id);
+    }
+  }
+  std::vector<std::uint32_t> vertex_hash_;  // open addressing, at most half full: vertex ids by key
+
+  static std::size_t key_hash(const Coord<D>& c) {
+    std::uint64_t h = 0x9e3779b97f4a7c15ull;
+    for (int k = 0; k < D; ++k) {
+      h ^= c[k] + 0x9e3779b97f4a7c15ull + (h << 6) + (h >> 2);
+      h *= 0xbf58476d1ce4e5b9ull;
+      h ^= h >> 31;
+    }
+    return static_cast<std::size_t>(h);
+  }
+  std::uint32_t insert_vertex(const Coord<D>& c) {
+    const std::int32_t found = vertex_id(c);
+    if (found >= 0) return static_cast<std::uint32_t>(found);
+    const auto id = static_cast<std::uint32_t>(vertex_keys_.size());
+    vertex_keys_.push_back(c);
+    if (2 * vertex_keys_.size() > vertex_hash_.size()) {
+      vertex_hash_.assign(vertex_hash_.size() * 2, kNoVertex);
+      for (std::uint32_t v = 0; v < vertex_keys_.size(); ++v) place(v);
+    } else {
+      place(id);
+    }
+    return id;
+  }
+  void place(std::uint32_t v) {
+    const std::size_t mask = vertex_hash_.size() - 1;
+    std::size_t slot = key_hash(vertex_keys_[v]) & mask;
+    while (vertex_hash_[slot] != kNoVertex) slot = (slot + 1) & mask;
+    vertex_hash_[slot] = v;
+  }
   std::vector<std::uint32_t> corners_;    // kCorners vertex ids per leaf
   std::vector<std::int32_t> orthants_;    // kCorners leaf ids per vertex (-1: outside the root)
   std::vector<std::uint32_t> boundary_offset_, boundary_;  // vertices on each leaf's boundary
@@ -381,8 +408,12 @@ class Engine {
     return p;
   }
   std::int32_t vertex_id(const Coord<D>& c) const {
-    auto it = std::lower_bound(vertex_keys_.begin(), vertex_keys_.end(), c);
-    return it != vertex_keys_.end() && *it == c ? static_cast<std::int32_t>(it - vertex_keys_.begin()) : -1;
+    const std::size_t mask = vertex_hash_.size() - 1;
+    for (std::size_t slot = key_hash(c) & mask;; slot = (slot + 1) & mask) {
+      const std::uint32_t id = vertex_hash_[slot];
+      if (id == kNoVertex) return -1;
+      if (vertex_keys_[id] == c) return static_cast<std::int32_t>(id);
+    }
   }
   /// The leaf containing the finest-level voxel with low corner `voxel`.
   std::int32_t locate(const Coord<D>& voxel) const {
@@ -510,18 +541,24 @@ class Engine {
         progress);
     std::vector<Leaf> leaves;
     std::vector<std::vector<std::uint32_t>> prims;
+    std::vector<char> fresh;
     std::size_t next = 0;
     for (std::size_t l = 0; l < leaves_.size(); ++l) {
       if (next < split.size() && split[next] == l) {
         Subtree& part = parts[next++];
+        fresh.insert(fresh.end(), part.leaves.size(), 1);
         leaves.insert(leaves.end(), part.leaves.begin(), part.leaves.end());
         for (auto& p : part.prims) prims.push_back(std::move(p));
         continue;
       }
+      fresh.push_back(0);
       leaves.push_back(leaves_[l]);
       prims.emplace_back(leaf_prims_.begin() + leaf_prim_offset_[l], leaf_prims_.begin() + leaf_prim_offset_[l + 1]);
     }
     leaves_ = std::move(leaves);
+    fresh_leaf_ = std::move(fresh);
+    previous_keys_ = std::move(vertex_keys_);
+    previous_hash_ = std::move(vertex_hash_);
     set_leaf_primitives(prims);
     index_octree();
     progress.advance(1.0);
@@ -531,21 +568,18 @@ class Engine {
   void index_octree() {
     codes_.resize(leaves_.size());
     for (std::size_t i = 0; i < leaves_.size(); ++i) codes_[i] = morton<D>(leaves_[i].lo);
-    // Vertices: every leaf corner, sorted and unique.
-    std::vector<Coord<D>> keys;
-    keys.reserve(leaves_.size() * kCorners);
-    for (const Leaf& l : leaves_)
-      for (int c = 0; c < kCorners; ++c) keys.push_back(corner_of(l, c));
-    std::sort(keys.begin(), keys.end());
-    keys.erase(std::unique(keys.begin(), keys.end()), keys.end());
-    vertex_keys_ = std::move(keys);
+    // Vertices: every leaf corner, numbered in the order the leaves (in Morton order) first
+    // reach them, found through an open-addressing hash of their keys.
+    vertex_keys_.clear();
+    vertex_hash_.assign(std::size_t{1} << 10, kNoVertex);
     corners_.resize(leaves_.size() * kCorners);
+    for (std::size_t i = 0; i < leaves_.size(); ++i)
+      for (int c = 0; c < kCorners; ++c) corners_[i * kCorners + c] = insert_vertex(corner_of(leaves_[i], c));
     orthants_.assign(vertex_keys_.size() * kCorners, -1);
     for (std::size_t i = 0; i < leaves_.size(); ++i)
       for (int c = 0; c < kCorners; ++c) {
-        const auto v = static_cast<std::uint32_t>(vertex_id(corner_of(leaves_[i], c)));
-        corners_[i * kCorners + c] = v;
         // The leaf lies on the + side of its corner c along axis k where c's bit k is 0.
+        const std::uint32_t v = corners_[i * kCorners + c];
         orthants_[static_cast<std::size_t>(v) * kCorners + (kCorners - 1 - c)] = static_cast<std::int32_t>(i);
       }
     // Orthants not filled by a corner: the vertex hangs on a coarser leaf's face or edge.
@@ -604,11 +638,25 @@ class Engine {
     std::vector<Point<D>> own(nv);
     std::vector<std::int32_t> own_object(nv, -1);
     // Exact closest points of non-empty vertices: over the primitives of their incident
-    // leaves. Per vertex, so the loop runs on both cores with no shared writes.
+    // leaves. Per vertex, so the loop runs on both cores with no shared writes. After a
+    // refinement, a vertex none of whose leaves is new keeps what it had (the same leaves, the
+    // same primitives, the same result).
     parallel_for(
         nv, 0,
         [&](std::size_t v) {
           const Point<D> q = position(vertex_keys_[v]);
+          if (!fresh_leaf_.empty()) {
+            bool touched = false;
+            for (int o = 0; o < kCorners && !touched; ++o) {
+              const std::int32_t l = orthants_[v * kCorners + o];
+              touched = l >= 0 && fresh_leaf_[l];
+            }
+            const std::int32_t old = touched ? -1 : previous_vertex(vertex_keys_[v]);
+            if (old >= 0) {
+              vertex_dist2_[v] = previous_own_dist2_[old], own[v] = previous_own_[old], own_object[v] = previous_own_object_[old];
+              return;
+            }
+          }
           for (int o = 0; o < kCorners; ++o) {
             const std::int32_t l = orthants_[v * kCorners + o];
             if (l < 0 || leaves_[l].object == -1) continue;
@@ -621,6 +669,7 @@ class Engine {
           }
         },
         progress);
+    previous_own_ = own, previous_own_object_ = own_object, previous_own_dist2_ = vertex_dist2_;
     closest_.clear();
     closest_object_.clear();
     using Entry = std::pair<double, std::uint32_t>;
@@ -677,6 +726,8 @@ class Engine {
 
   // ---- 4. the GVD surface ------------------------------------------------------------------
   std::unordered_map<std::uint64_t, std::uint32_t> edge_point_;
+  /// False while a refinement round only looks for leaves to split (no points or facets made).
+  bool building_ = true;
   using FaceKey = std::array<std::uint32_t, D + 2>;  // low corner, level, normal axis
   std::unordered_map<FaceKey, std::uint32_t, ArrayHash<FaceKey>> face_point_;
 
@@ -729,7 +780,7 @@ class Engine {
     if (a < 0 || b < 0) return;  // not an octree edge (cannot happen for a leaf's boundary)
     const std::int32_t la = vertex_label(a), lb = vertex_label(b);
     if (la == lb || la < 0 || lb < 0) return;
-    out.push_back({bisector(a, b), static_cast<std::uint32_t>(a), static_cast<std::uint32_t>(b), la, lb});
+    out.push_back({building_ ? bisector(a, b) : 0u, static_cast<std::uint32_t>(a), static_cast<std::uint32_t>(b), la, lb});
   }
 
   Vec3 centroid_of(const std::vector<LabelledPoint>& pts) const {
@@ -798,6 +849,7 @@ class Engine {
           if (leaf.level < M_) to_split->push_back(static_cast<std::uint32_t>(l));
           else ++ambiguous_faces_;
         }
+        if (!building_) continue;
         const auto rc = static_cast<std::uint32_t>(points.size());
         points.push_back(centroid_of(pts));
         for (const auto& p : pts) add_facet(p.point, rc, rc, p);
@@ -815,7 +867,7 @@ class Engine {
             lo[axis] += side * w;
             collect_faces(lo, axis, w, faces, all, l, to_split);
           }
-        if (all.empty()) continue;
+        if (!building_ || all.empty()) continue;
         // The cell's centroid: of the distinct bisector points on its boundary.
         std::sort(all.begin(), all.end(), [](const auto& x, const auto& y) { return x.point < y.point; });
         all.erase(std::unique(all.begin(), all.end(), [](const auto& x, const auto& y) { return x.point == y.point; }),
@@ -862,6 +914,7 @@ class Engine {
       if (leaves_[leaf].level < M_) to_split->push_back(static_cast<std::uint32_t>(leaf));
       else ++ambiguous_faces_;
     }
+    if (!building_) return;
     FaceKey key;
     for (int k = 0; k < 3; ++k) key[k] = lo[k];
     key[3] = size, key[4] = static_cast<std::uint32_t>(axis);

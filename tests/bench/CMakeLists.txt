@@ -32,3 +32,8 @@ target_link_libraries(bench_improve PRIVATE um_io um_algo)
 
 add_executable(bench_remesh bench_remesh.cpp)
 target_link_libraries(bench_remesh PRIVATE um_io um_algo)
+
+add_executable(bench_gvd bench_gvd.cpp)
+target_link_libraries(bench_gvd PRIVATE um_ops um_io um_algo)
+target_compile_definitions(bench_gvd PRIVATE ULTRAMESH_SHARED_DATA="${ULTRAMESH_SHARED_DATA}"
+                                             ULTRAMESH_SOURCE_DIR="${PROJECT_SOURCE_DIR}")

@@ -306,6 +306,14 @@ if(SYSTEM_SH)
   set_tests_properties(cli.remesh_sample PROPERTIES LABELS cli TIMEOUT 300 PASS_REGULAR_EXPRESSION "remesh passed")
 endif()
 
+# The GVD of issue 9 on the bundled phantom's forest: gvd, path, explode.
+if(SYSTEM_SH)
+  add_test(NAME cli.gvd_sample
+           COMMAND ${SYSTEM_SH} ${CMAKE_CURRENT_SOURCE_DIR}/gvd_cli.sh ${CLI}
+                   ${PROJECT_SOURCE_DIR}/sample_data/phantom/phantom.ser ${CMAKE_CURRENT_BINARY_DIR}/gvd_out)
+  set_tests_properties(cli.gvd_sample PROPERTIES LABELS cli TIMEOUT 300 PASS_REGULAR_EXPRESSION "gvd passed")
+endif()
+
 # The simulation chain of issue 7 on the bundled phantom: forest -> improve -> ECS -> tetgen.
 if(SYSTEM_SH)
   add_test(NAME cli.simulation_chain_sample

@@ -12,6 +12,7 @@
 
 #include "algo/gvd.h"
 #include "core/errors.h"
+#include "gvd_inputs.h"
 #include "implicit_mesh.h"
 #include "io/readers.h"
 #include "ops/reconstruct.h"
@@ -19,6 +20,7 @@
 
 using namespace um;
 using um::test::box_mesh;
+using um::test::regular_polygon;
 using um::test::implicit_mesh;
 
 namespace {
@@ -28,15 +30,6 @@ constexpr double kPi = 3.14159265358979323846;
 SurfaceMesh sphere_mesh(Vec3 c, double r, double h) {
   return implicit_mesh([=](Vec3 p) { return norm(p - c) - r; }, c - Vec3{r + 2 * h, r + 2 * h, r + 2 * h},
                        c + Vec3{r + 2 * h, r + 2 * h, r + 2 * h}, h);
-}
-
-std::vector<Vec2> regular_polygon(Vec2 c, double r, int n, double phase = 0) {
-  std::vector<Vec2> ring;
-  for (int i = 0; i < n; ++i) {
-    const double a = phase + 2 * kPi * i / n;
-    ring.push_back({c.x + r * std::cos(a), c.y + r * std::sin(a)});
-  }
-  return ring;
 }
 
 /// Whether segment pq meets triangle abc (Möller-Trumbore, with a small tolerance so that a
@@ -314,21 +307,8 @@ TEST(Gvd3, DepthGrowsOnlyWhereObjectsComeClose) {
 TEST(Gvd2, HundredsOfPolygonsOfWidelyVaryingSizeAndSpacing) {
   // 400 polygons on a jittered 20 x 20 layout, radii over three orders of magnitude, and in 20
   // of them a second polygon as close as 1e-7 (Fig. 5.11's depth 24).
-  std::mt19937 rng(11);
-  std::uniform_real_distribution<double> unit(0, 1);
-  std::vector<GvdPolygonObject> objects;
   int close_pairs = 0;
-  for (int i = 0; i < 20; ++i)
-    for (int j = 0; j < 20; ++j) {
-      const double r = 0.02 * std::pow(10.0, -3 * unit(rng));
-      const Vec2 c{(i + 0.5) / 20 + 0.02 * (unit(rng) - 0.5), (j + 0.5) / 20 + 0.02 * (unit(rng) - 0.5)};
-      objects.push_back({"p" + std::to_string(objects.size()), {regular_polygon(c, r, 8)}});
-      if ((i * 20 + j) % 20 == 7) {
-        const double g = std::pow(10.0, -3 - 4 * (close_pairs++ / 19.0));
-        const double r2 = 0.5 * r;
-        objects.push_back({"q" + std::to_string(objects.size()), {regular_polygon({c.x + r + g + r2, c.y}, r2, 8, kPi)}});
-      }
-    }
+  const std::vector<GvdPolygonObject> objects = test::scattered_polygons(20, 8, &close_pairs);
   ASSERT_EQ(close_pairs, 20);
   NullProgress progress;
   GvdOptions options;
