@@ -63,6 +63,14 @@ int main(int argc, char** argv) {
   parser.addOption(remesh_json_opt);
   QCommandLineOption quality_csv("quality-csv", "With --screenshot: also write the quality table (Surfaces > Mesh quality) as CSV.", "csv");
   parser.addOption(quality_csv);
+  QCommandLineOption gvd_opt("gvd", "After the surfaces (and --ecs): compute their generalized Voronoi diagram with the octree down to this depth (as Surfaces > Generalized Voronoi diagram).", "depth");
+  parser.addOption(gvd_opt);
+  QCommandLineOption gvd_export("gvd-export", "After --gvd: write the diagram (.obj, .ply or .vtk) and report.json beside it (as File > Export generalized Voronoi diagram).", "file");
+  parser.addOption(gvd_export);
+  QCommandLineOption gvd_rings("gvd-rings", "After --gvd, with --select: show the selected object's neighbours up to K cells away (the Voronoi cells panel's Rings).", "k", "-1");
+  parser.addOption(gvd_rings);
+  QCommandLineOption gvd_explode("gvd-explode", "After --gvd, with --select: explode the view around the selected object (the panel's Explode, 0-1).", "f", "0");
+  parser.addOption(gvd_explode);
   parser.addOption(export_dir);
   parser.addOption(export_format);
   parser.addOption(contact);
@@ -80,7 +88,9 @@ int main(int argc, char** argv) {
     struct Script {
       int first = 0;
       QString shot, chosen, csv_path, quality_path, exp_dir, exp_format, cab_dir, picked, improve_text;
-      QString ecs_box, ecs_path, tet_dir, quality_shot, remesh_text, remesh_shot, remesh_json;
+      QString ecs_box, ecs_path, tet_dir, quality_shot, remesh_text, remesh_shot, remesh_json, gvd_path;
+      int gvd_depth = 0, gvd_rings = -1;
+      double gvd_explode = 0;
       bool rec = false;
       double curate_delta = 0, forest_delta = 0, contact_distance = 0, radius_edge = 2;
     } script;
@@ -106,9 +116,13 @@ int main(int argc, char** argv) {
     script.ecs_path = parser.value(ecs_export);
     script.tet_dir = parser.value(tetmesh_opt);
     script.radius_edge = parser.value(radius_edge_opt).toDouble();
+    script.gvd_depth = parser.isSet(gvd_opt) ? parser.value(gvd_opt).toInt() : 0;
+    script.gvd_path = parser.value(gvd_export);
+    script.gvd_rings = parser.value(gvd_rings).toInt();
+    script.gvd_explode = parser.value(gvd_explode).toDouble();
     // With an output asked for, nobody is there to close a message box.
     window.set_scripted(!script.shot.isEmpty() || !script.exp_dir.isEmpty() || !script.tet_dir.isEmpty() ||
-                        !script.cab_dir.isEmpty());
+                        !script.cab_dir.isEmpty() || !script.gvd_path.isEmpty());
     window.open_path(args.front(), [&window, script] {
       window.go_to_section(script.first);
       auto write_text = [](const QString& path, const std::string& text) {
@@ -148,12 +162,20 @@ int main(int argc, char** argv) {
         if (!script.exp_dir.isEmpty()) window.export_surfaces(script.exp_dir, script.exp_format, script.contact_distance, after_export);
         else after_export();
       };
-      auto after_ecs = [&window, after_simulation, script] {
-        if (!script.ecs_path.isEmpty()) window.export_extracellular_space(script.ecs_path);
+      auto after_gvd = [&window, after_simulation, script] {
         if (script.tet_dir.isEmpty()) return after_simulation();
         um::ops::TetOptions options;
         options.radius_edge = script.radius_edge;
         window.tetrahedralize(script.tet_dir, !script.ecs_box.isEmpty(), options, after_simulation);
+      };
+      auto after_ecs = [&window, after_gvd, script] {
+        if (!script.ecs_path.isEmpty()) window.export_extracellular_space(script.ecs_path);
+        if (script.gvd_depth <= 0) return after_gvd();
+        window.compute_gvd(script.gvd_depth, [&window, after_gvd, script] {
+          if (!script.gvd_path.isEmpty()) window.export_gvd(script.gvd_path);
+          window.set_gvd_view(script.gvd_rings, script.gvd_explode);
+          after_gvd();
+        });
       };
       auto after_remesh = [&window, after_ecs, script, write_text] {
         if (!script.remesh_json.isEmpty()) {

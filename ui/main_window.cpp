@@ -45,6 +45,8 @@
 #include "io/readers.h"
 #include "io/mdl_io.h"
 #include "ops/cable.h"
+#include "io/text_scan.h"
+#include "ops/gvd.h"
 #include "ops/mesh_ops.h"
 #include "ops/curate.h"
 #include "ops/export.h"
@@ -222,6 +224,34 @@ MainWindow::MainWindow() : tasks_(new TaskRunner(this)) {
   info_dock->setWidget(info_);
   addDockWidget(Qt::LeftDockWidgetArea, info_dock);
 
+  // The generalized Voronoi diagram: the selected object's neighbourhood and an exploded view.
+  auto* gvd_panel = new QWidget;
+  auto* gvd_layout = new QVBoxLayout(gvd_panel);
+  gvd_layout->setContentsMargins(2, 2, 2, 2);
+  gvd_summary_ = new QLabel(tr("No diagram yet: Surfaces > Generalized Voronoi diagram"));
+  gvd_summary_->setWordWrap(true);
+  auto* gvd_row = new QHBoxLayout;
+  gvd_rings_ = new QSpinBox;
+  gvd_rings_->setRange(-1, 50);
+  gvd_rings_->setValue(-1);
+  gvd_rings_->setSpecialValueText(tr("all"));
+  gvd_rings_->setToolTip(tr("Show the selected object and its neighbours up to this many cells away (the GVD's dual graph)"));
+  gvd_explode_ = new QSlider(Qt::Horizontal);
+  gvd_explode_->setRange(0, 100);
+  gvd_explode_->setToolTip(tr("Move the objects away from the selected one along the GVD's normals, ring by ring"));
+  gvd_row->addWidget(new QLabel(tr("Rings")));
+  gvd_row->addWidget(gvd_rings_);
+  gvd_row->addWidget(new QLabel(tr("Explode")));
+  gvd_row->addWidget(gvd_explode_, 1);
+  gvd_layout->addWidget(gvd_summary_);
+  gvd_layout->addLayout(gvd_row);
+  auto* gvd_dock = new QDockWidget(tr("Voronoi cells"), this);
+  gvd_dock->setObjectName("gvd");
+  gvd_dock->setWidget(gvd_panel);
+  addDockWidget(Qt::LeftDockWidgetArea, gvd_dock);
+  connect(gvd_rings_, qOverload<int>(&QSpinBox::valueChanged), this, [this] { refresh_gvd_view(); });
+  connect(gvd_explode_, &QSlider::valueChanged, this, [this] { refresh_gvd_view(); });
+
   // Section navigation.
   auto* nav = addToolBar(tr("Sections"));
   nav->setObjectName("sections");
@@ -256,6 +286,7 @@ MainWindow::MainWindow() : tasks_(new TaskRunner(this)) {
     section_view_->set_selected_object(items.isEmpty() ? std::string() : items.front()->text(0).toStdString());
     picked_section_ = {0, -1};
     refresh_measurements();
+    if (gvd_ && (gvd_rings_->value() >= 0 || gvd_explode_->value() > 0)) refresh_gvd_view();
   });
   connect(view3d_, &View3D::surface_clicked, this, &MainWindow::pick_surface);
   connect(section_view_, &SectionView::object_clicked, this, [this](const QString& name) {
@@ -287,6 +318,17 @@ void MainWindow::build_menus() {
   file->addAction(tr("Export ca&ble models (NEURON hoc, SWC)..."), this, [this] {
     const QString dir = QFileDialog::getExistingDirectory(this, tr("Folder to write the cable models into"));
     if (!dir.isEmpty()) export_cables(dir);
+  });
+  file->addAction(tr("Export &generalized Voronoi diagram..."), this, [this] {
+    if (!gvd_) {
+      QMessageBox::information(this, tr("Export generalized Voronoi diagram"),
+                               tr("No diagram yet: use Surfaces > Generalized Voronoi diagram first."));
+      return;
+    }
+    const QString path = QFileDialog::getSaveFileName(
+        this, tr("Export generalized Voronoi diagram"), "gvd.obj",
+        tr("OBJ, a group per cell (*.obj);;PLY, the two cells per facet (*.ply);;VTK (*.vtk)"));
+    if (!path.isEmpty()) export_gvd(path);
   });
   file->addAction(tr("Export extracellular &space..."), this, [this] {
     if (!ecs_) {
@@ -374,6 +416,16 @@ void MainWindow::build_menus() {
     }
   });
   surfaces->addAction(tr("&Tetrahedral mesh (TetGen)..."), this, [this] { ask_and_tetrahedralize(); });
+  surfaces->addAction(tr("&Generalized Voronoi diagram..."), this, [this] {
+    if (!surfaces_or_say(doc_.state(), tr("Generalized Voronoi diagram"))) return;
+    bool ok = false;
+    const int depth = QInputDialog::getInt(
+        this, tr("Generalized Voronoi diagram"),
+        tr("Deepest octree level (the finest cells are 2^-depth of the objects' extent;\n"
+           "objects closer than that cannot be separated):"),
+        gvd_depth_, 1, 30, 1, &ok);
+    if (ok) compute_gvd(depth);
+  });
   surfaces->addSeparator();
   surfaces->addAction(tr("Reduce to &cable models (NEURON)"), this, [this] { reduce_to_cables(); });
   QMenu* view = menuBar()->addMenu(tr("&View"));
@@ -796,16 +848,20 @@ void MainWindow::on_document_changed(std::uint32_t mask) {
     // A mesh file has no sections to show.
     section_view_->setVisible(s.format != "surface mesh");
   }
+  if ((mask & (kChangeMeshes | kChangeSeries)) && gvd_) {
+    // The diagram was computed from the surfaces before this change.
+    gvd_ = nullptr;
+    gvd_ids_.clear();
+    gvd_summary_->setText(tr("The surfaces changed: compute the diagram again"));
+    view3d_->set_gvd(nullptr, {});
+  }
   if ((mask & (kChangeMeshes | kChangeSeries)) && ecs_) {
     // The space was built from the surfaces before this change.
     ecs_ = nullptr;
     view3d_->set_extracellular_space(nullptr, {});
   }
   if (mask & (kChangeMeshes | kChangeObjects | kChangeSeries)) {
-    std::vector<View3D::Surface> surfaces;
-    for (const auto& [id, o] : doc_.state().objects)
-      if (o->mesh && o->visible) surfaces.push_back({o->name, o->color, o->mesh, o->cable, o->triangle_group});
-    view3d_->set_surfaces(surfaces);
+    refresh_gvd_view();
     // Surfaces opened from a mesh file have no sections to frame: frame the surfaces.
     if ((mask & kChangeSeries) && doc_.series().sections.empty()) view3d_->reset_camera();
   }
@@ -1316,6 +1372,155 @@ void MainWindow::build_extracellular_space(const EcsBox& box, std::function<void
                   note_problem(tr("Extracellular space"), QString::fromStdString(ops::ecs_summary(*run)));
                 if (then) then();
               });
+}
+
+std::string MainWindow::selected_name() const {
+  const auto items = objects_->selectedItems();
+  return items.isEmpty() ? std::string() : items.front()->text(0).toStdString();
+}
+
+void MainWindow::compute_gvd(int max_depth, std::function<void()> then) {
+  auto snapshot = doc_.snapshot();
+  const auto surfaces = surfaces_or_say(*snapshot, tr("Generalized Voronoi diagram"));
+  if (!surfaces) return;
+  if (surfaces->meshes->size() < 2) {
+    stop_with(tr("Generalized Voronoi diagram"), tr("A diagram needs two or more objects with surfaces."));
+    return;
+  }
+  gvd_depth_ = max_depth;
+  const auto meshes = surfaces->meshes;
+  const auto ids = surfaces->ids;
+  auto result = std::make_shared<GvdDiagram>();
+  tasks_->run(tr("Generalized Voronoi diagram of %1 objects").arg(meshes->size()),
+              [meshes, result, max_depth](Progress& progress) {
+                GvdOptions options;
+                options.max_depth = max_depth;
+                *result = ops::gvd_of_meshes(*meshes, options, progress);
+              },
+              [this, snapshot, result, ids, then](const QString& error) {
+                if (ended_without_result(error, tr("Generalized Voronoi diagram cancelled"),
+                                         tr("Generalized Voronoi diagram failed")))
+                  return;
+                if (doc_.snapshot() != snapshot) {
+                  status_->setText(tr("The surfaces changed while the diagram was computed; compute it again"));
+                  return;
+                }
+                gvd_ = result;
+                gvd_ids_ = *ids;
+                const GvdStatistics& st = result->statistics();
+                const QString text = tr("Generalized Voronoi diagram: %1 cells, octree depth %2, %3 leaves, %4 MB, %5 facets, "
+                                        "%6 s; %7")
+                                         .arg(result->object_names().size())
+                                         .arg(st.depth_reached)
+                                         .arg(st.leaves)
+                                         .arg(st.memory_bytes / 1048576.0, 0, 'f', 1)
+                                         .arg(result->facets().size())
+                                         .arg(st.seconds_octree + st.seconds_distance + st.seconds_refinement + st.seconds_surface,
+                                              0, 'f', 2)
+                                         .arg(st.separated() ? tr("every object separated")
+                                                             : tr("NOT every object separated"));
+                std::fprintf(stderr, "%s\n", qPrintable(text));
+                status_->setText(text);
+                gvd_summary_->setText(text);
+                refresh_gvd_view();
+                if (!st.separated())
+                  note_problem(tr("Generalized Voronoi diagram"),
+                               tr("%1 finest leaves still meet or touch two objects and %2 leaves border another "
+                                  "object's label: those objects touch or are closer than the finest cell. Raise the "
+                                  "depth, or reconstruct as a forest (Surfaces > Reconstruct as a forest).")
+                                   .arg(st.unresolved_leaves)
+                                   .arg(st.unseparated_leaves));
+                if (then) then();
+              });
+}
+
+void MainWindow::set_gvd_view(int rings, double explode) {
+  gvd_rings_->blockSignals(true);
+  gvd_explode_->blockSignals(true);
+  gvd_rings_->setValue(rings);
+  gvd_explode_->setValue(static_cast<int>(std::lround(100 * explode)));
+  gvd_rings_->blockSignals(false);
+  gvd_explode_->blockSignals(false);
+  refresh_gvd_view();
+}
+
+void MainWindow::refresh_gvd_view() {
+  // Which diagram cell is the selected object's, if any.
+  std::int32_t anchor = -1;
+  const std::string selected = selected_name();
+  std::map<ObjectId, std::int32_t> cell_of;
+  for (std::size_t k = 0; k < gvd_ids_.size(); ++k) cell_of[gvd_ids_[k]] = static_cast<std::int32_t>(k);
+  if (gvd_)
+    for (std::size_t k = 0; k < gvd_->object_names().size(); ++k)
+      if (gvd_->object_names()[k] == selected) anchor = static_cast<std::int32_t>(k);
+  const int k_rings = gvd_rings_->value();
+  // Explosion distance per ring: the slider's 0-100 % of a quarter of the surfaces' extent.
+  Box3 extent;
+  for (const auto& [id, o] : doc_.state().objects)
+    if (o->mesh && o->visible)
+      for (const Vec3& p : o->mesh->positions()) extent.extend(p);
+  const double lambda = extent.empty() ? 0 : 0.0025 * gvd_explode_->value() * norm(extent.hi - extent.lo);
+  std::vector<int> rings;
+  std::vector<Vec3> moved;
+  if (gvd_ && anchor >= 0) {
+    rings = gvd_->rings_from(anchor);
+    if (lambda > 0) moved = gvd_->explode(anchor, lambda);
+  }
+  std::vector<View3D::Surface> surfaces;
+  std::set<std::int32_t> shown_cells;
+  for (const auto& [id, o] : doc_.state().objects) {
+    if (!o->mesh || !o->visible) continue;
+    const auto it = cell_of.find(id);
+    const std::int32_t cell = it == cell_of.end() ? -1 : it->second;
+    if (!rings.empty() && k_rings >= 0 && cell >= 0 && (rings[cell] < 0 || rings[cell] > k_rings)) continue;
+    if (cell >= 0) shown_cells.insert(cell);
+    std::shared_ptr<const SurfaceMesh> mesh = o->mesh;
+    if (!moved.empty() && cell >= 0 && norm(moved[cell]) > 0) {
+      auto copy = std::make_shared<SurfaceMesh>(*o->mesh);
+      for (Vec3& p : copy->positions()) p = p + moved[cell];
+      mesh = copy;
+    }
+    surfaces.push_back({o->name, o->color, mesh, o->cable, o->triangle_group});
+  }
+  view3d_->set_surfaces(surfaces);
+  if (!gvd_ || !moved.empty()) {
+    // An exploded view moves the objects off their diagram: it is hidden meanwhile.
+    view3d_->set_gvd(nullptr, {});
+    return;
+  }
+  std::vector<Color> colour(gvd_->object_names().size(), Color{0.8f, 0.8f, 0.8f});
+  for (std::size_t k = 0; k < gvd_ids_.size() && k < colour.size(); ++k) {
+    const auto it = doc_.state().objects.find(gvd_ids_[k]);
+    if (it != doc_.state().objects.end()) colour[k] = it->second->color;
+  }
+  std::vector<View3D::GvdTriangle> triangles;
+  for (const GvdFacet& f : gvd_->facets()) {
+    // With rings: the selected cell's walls; without: every facet between shown objects.
+    const bool show = anchor >= 0 && k_rings >= 0 ? (f.inner == anchor || f.outer == anchor)
+                                                  : (shown_cells.count(f.inner) && shown_cells.count(f.outer));
+    if (show) triangles.push_back({f.v, colour[f.inner == anchor ? f.outer : f.inner]});
+  }
+  view3d_->set_gvd(std::make_shared<const std::vector<Vec3>>(gvd_->points()), triangles);
+}
+
+void MainWindow::export_gvd(const QString& path, std::function<void()> then) {
+  if (!gvd_) {
+    stop_with_notice(tr("Export generalized Voronoi diagram"), tr("No diagram yet."));
+    return;
+  }
+  try {
+    ops::write_gvd(*gvd_, path.toStdString());
+    const std::filesystem::path report = std::filesystem::path(path.toStdString()).parent_path() / "report.json";
+    GvdOptions options;
+    options.max_depth = gvd_depth_;
+    io::write_file(report, ops::gvd_report_json(*gvd_, options, "the Ultramesh app", doc_.series().name, 0));
+    status_->setText(tr("Generalized Voronoi diagram written to %1 (report in %2)")
+                         .arg(path, QString::fromStdString(report.string())));
+  } catch (const Error& e) {
+    stop_with(tr("Export generalized Voronoi diagram"), QString::fromStdString(e.what()));
+    return;
+  }
+  if (then) then();
 }
 
 void MainWindow::export_extracellular_space(const QString& path, std::function<void()> then) {

@@ -10,6 +10,7 @@
 #include <vector>
 
 #include "algo/curation.h"
+#include "algo/gvd.h"
 #include "io/mesh_io.h"
 #include "model/document.h"
 #include "algo/remesh.h"
@@ -92,6 +93,16 @@ class MainWindow : public QMainWindow {
   /// clipped objects, into `dir` (mesh.node/.ele/.face/.vtu, report.json), in the background;
   /// Cancel kills tetgen.
   void tetrahedralize(const QString& dir, bool with_ecs, const ops::TetOptions& options, std::function<void()> then = {});
+  /// Surfaces > Generalized Voronoi diagram: ops::gvd_of_meshes on every surface in the
+  /// background (octree to `max_depth`); the GVD is drawn over the surfaces, cells in their
+  /// objects' colours, and kept until a surface changes. The GVD panel then shows the selected
+  /// object's k-ring of neighbours (dual graph) and explodes the view around it.
+  void compute_gvd(int max_depth, std::function<void()> then = {});
+  /// File > Export GVD: ops::write_gvd (.obj, .ply or .vtk by the extension) and report.json.
+  void export_gvd(const QString& path, std::function<void()> then = {});
+  /// The GVD panel's settings: rings shown around the selected object (-1: all) and the
+  /// explosion distance per ring (series units, 0: none).
+  void set_gvd_view(int rings, double explode);
   /// File > Export cable models: NAME.hoc, NAME.swc, NAME_regions.csv, NAME_sections.ply and
   /// report.json into `dir`, as `ultramesh-cli cable` writes them.
   void export_cables(const QString& dir, std::function<void()> then = {});
@@ -169,6 +180,18 @@ class MainWindow : public QMainWindow {
   std::shared_ptr<const ops::EcsRun> ecs_;
   std::shared_ptr<const ops::RemeshRun> last_remesh_;  ///< for Surfaces > Remesh report
   std::optional<EcsBox> ecs_box_;
+  /// The GVD last computed, of the surfaces as they were then (null when none or stale), with
+  /// its objects' ids in its object order, and the panel's controls.
+  std::shared_ptr<const GvdDiagram> gvd_;
+  std::vector<ObjectId> gvd_ids_;
+  int gvd_depth_ = 12;
+  QSpinBox* gvd_rings_ = nullptr;
+  QSlider* gvd_explode_ = nullptr;
+  QLabel* gvd_summary_ = nullptr;
+  /// Redraws the surfaces (k-ring, explosion) and the GVD from the panel's settings.
+  void refresh_gvd_view();
+  /// The name of the first selected object in the list (empty: none).
+  std::string selected_name() const;
   bool scripted_ = false;
   /// The cable section last clicked in the 3-D view: object and section (-1: none).
   std::pair<ObjectId, std::int32_t> picked_section_{0, -1};

@@ -34,10 +34,11 @@ View3D::View3D(QWidget* parent) : QVTKOpenGLNativeWidget(parent) {
   surface_actor_ = vtkSmartPointer<vtkActor>::New();
   ecs_actor_ = vtkSmartPointer<vtkActor>::New();
   ecs_outline_actor_ = vtkSmartPointer<vtkActor>::New();
-  for (auto& a : {stack_actor_, current_actor_, plane_actor_, surface_actor_, ecs_actor_, ecs_outline_actor_})
+  gvd_actor_ = vtkSmartPointer<vtkActor>::New();
+  for (auto& a : {stack_actor_, current_actor_, plane_actor_, surface_actor_, ecs_actor_, ecs_outline_actor_, gvd_actor_})
     renderer_->AddActor(a);
   surface_actor_->VisibilityOff();
-  for (auto& a : {ecs_actor_, ecs_outline_actor_}) {
+  for (auto& a : {ecs_actor_, ecs_outline_actor_, gvd_actor_}) {
     a->VisibilityOff();
     a->SetPickable(false);
   }
@@ -158,6 +159,38 @@ void View3D::set_extracellular_space(std::shared_ptr<const SurfaceMesh> ecs, std
   ecs_outline_actor_->GetProperty()->SetColor(0.75, 0.88, 1.0);
   ecs_outline_actor_->GetProperty()->SetLineWidth(2);
   ecs_outline_actor_->SetVisibility(polys->GetNumberOfCells() > 0);
+  renderWindow()->Render();
+}
+
+void View3D::set_gvd(std::shared_ptr<const std::vector<Vec3>> points, const std::vector<GvdTriangle>& triangles) {
+  if (!points || triangles.empty()) {
+    gvd_actor_->VisibilityOff();
+    renderWindow()->Render();
+    return;
+  }
+  auto pts = vtkSmartPointer<vtkPoints>::New();
+  for (const Vec3& p : *points) pts->InsertNextPoint(p.x, p.y, p.z);
+  auto polys = vtkSmartPointer<vtkCellArray>::New();
+  auto colors = vtkSmartPointer<vtkUnsignedCharArray>::New();
+  colors->SetNumberOfComponents(3);
+  colors->SetName("cell");
+  for (const GvdTriangle& t : triangles) {
+    const vtkIdType ids[3] = {t.v[0], t.v[1], t.v[2]};
+    polys->InsertNextCell(3, ids);
+    const unsigned char rgb[3] = {static_cast<unsigned char>(255 * t.color.r), static_cast<unsigned char>(255 * t.color.g),
+                                  static_cast<unsigned char>(255 * t.color.b)};
+    colors->InsertNextTypedTuple(rgb);
+  }
+  auto poly = vtkSmartPointer<vtkPolyData>::New();
+  poly->SetPoints(pts);
+  poly->SetPolys(polys);
+  poly->GetCellData()->SetScalars(colors);
+  auto mapper = vtkSmartPointer<vtkPolyDataMapper>::New();
+  mapper->SetInputData(poly);
+  mapper->SetScalarModeToUseCellData();
+  gvd_actor_->SetMapper(mapper);
+  gvd_actor_->GetProperty()->SetOpacity(0.35);
+  gvd_actor_->VisibilityOn();
   renderWindow()->Render();
 }
 

@@ -11,6 +11,7 @@
 
 #include <vtkSmartPointer.h>
 
+#include <array>
 #include <tuple>
 
 #include "model/cable_model.h"
@@ -46,6 +47,14 @@ class View3D : public QVTKOpenGLNativeWidget {
   /// translucent over the objects, with their edges, so the box and the cut are visible; the
   /// walls coincide with the object surfaces and are not drawn again. Null hides it.
   void set_extracellular_space(std::shared_ptr<const SurfaceMesh> ecs, std::vector<std::int32_t> region);
+  /// A generalized Voronoi diagram over the surfaces: triangles (3 point indices each) in the
+  /// colour of one of the two cells they separate, translucent, so the surfaces show through.
+  /// Empty hides it.
+  struct GvdTriangle {
+    std::array<std::uint32_t, 3> v;
+    Color color;
+  };
+  void set_gvd(std::shared_ptr<const std::vector<Vec3>> points, const std::vector<GvdTriangle>& triangles);
   void reset_camera();
 
  signals:
@@ -65,7 +74,7 @@ class View3D : public QVTKOpenGLNativeWidget {
   std::set<std::string> hidden_;
   int current_ = -1;
   vtkSmartPointer<vtkRenderer> renderer_;
-  vtkSmartPointer<vtkActor> stack_actor_, current_actor_, plane_actor_, surface_actor_, ecs_actor_, ecs_outline_actor_;
+  vtkSmartPointer<vtkActor> stack_actor_, current_actor_, plane_actor_, surface_actor_, ecs_actor_, ecs_outline_actor_, gvd_actor_;
   std::vector<std::pair<int, std::string>> cell_owner_;  // per line cell: section, object
   std::vector<std::uint32_t> surface_owner_;  // per surface triangle: index into surface_names_
   std::vector<std::size_t> surface_first_cell_;  // per surface: its first triangle's cell
