@@ -71,6 +71,8 @@ int main(int argc, char** argv) {
   parser.addOption(gvd_rings);
   QCommandLineOption gvd_explode("gvd-explode", "After --gvd, with --select: explode the view around the selected object (the panel's Explode, 0-1).", "f", "0");
   parser.addOption(gvd_explode);
+  QCommandLineOption gvd_path_opt("gvd-path", "After --gvd: the shortest path along the diagram between two points (as the Voronoi cells panel's Path).", "X,Y,Z:X,Y,Z");
+  parser.addOption(gvd_path_opt);
   parser.addOption(export_dir);
   parser.addOption(export_format);
   parser.addOption(contact);
@@ -89,6 +91,7 @@ int main(int argc, char** argv) {
       int first = 0;
       QString shot, chosen, csv_path, quality_path, exp_dir, exp_format, cab_dir, picked, improve_text;
       QString ecs_box, ecs_path, tet_dir, quality_shot, remesh_text, remesh_shot, remesh_json, gvd_path;
+      QString gvd_route;
       int gvd_depth = 0, gvd_rings = -1;
       double gvd_explode = 0;
       bool rec = false;
@@ -120,6 +123,7 @@ int main(int argc, char** argv) {
     script.gvd_path = parser.value(gvd_export);
     script.gvd_rings = parser.value(gvd_rings).toInt();
     script.gvd_explode = parser.value(gvd_explode).toDouble();
+    script.gvd_route = parser.value(gvd_path_opt);
     // With an output asked for, nobody is there to close a message box.
     window.set_scripted(!script.shot.isEmpty() || !script.exp_dir.isEmpty() || !script.tet_dir.isEmpty() ||
                         !script.cab_dir.isEmpty() || !script.gvd_path.isEmpty());
@@ -174,6 +178,18 @@ int main(int argc, char** argv) {
         window.compute_gvd(script.gvd_depth, [&window, after_gvd, script] {
           if (!script.gvd_path.isEmpty()) window.export_gvd(script.gvd_path);
           window.set_gvd_view(script.gvd_rings, script.gvd_explode);
+          if (!script.gvd_route.isEmpty()) {
+            const QStringList ends = script.gvd_route.split(':');
+            auto point = [](const QString& t) {
+              const QStringList c = t.split(',');
+              return c.size() == 3 ? um::Vec3{c[0].toDouble(), c[1].toDouble(), c[2].toDouble()} : um::Vec3{};
+            };
+            if (ends.size() != 2 || !window.find_gvd_path(point(ends[0]), point(ends[1]))) {
+              std::fprintf(stderr, "--gvd-path: no path (give X,Y,Z:X,Y,Z)\n");
+              QApplication::exit(1);
+              return;
+            }
+          }
           after_gvd();
         });
       };

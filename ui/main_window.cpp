@@ -243,8 +243,34 @@ MainWindow::MainWindow() : tasks_(new TaskRunner(this)) {
   gvd_row->addWidget(gvd_rings_);
   gvd_row->addWidget(new QLabel(tr("Explode")));
   gvd_row->addWidget(gvd_explode_, 1);
+  auto* path_row = new QHBoxLayout;
+  gvd_from_ = new QLineEdit;
+  gvd_to_ = new QLineEdit;
+  gvd_from_->setPlaceholderText(tr("from X,Y,Z"));
+  gvd_to_->setPlaceholderText(tr("to X,Y,Z"));
+  auto* path_button = new QPushButton(tr("Path"));
+  path_button->setToolTip(tr("The shortest path along the diagram between the two points: on the bisectors, away from the objects"));
+  path_row->addWidget(gvd_from_, 1);
+  path_row->addWidget(gvd_to_, 1);
+  path_row->addWidget(path_button);
   gvd_layout->addWidget(gvd_summary_);
   gvd_layout->addLayout(gvd_row);
+  gvd_layout->addLayout(path_row);
+  connect(path_button, &QPushButton::clicked, this, [this] {
+    auto parse = [](const QString& text, Vec3& p) {
+      const QStringList parts = text.split(',');
+      if (parts.size() != 3) return false;
+      bool a = false, b = false, c = false;
+      p = {parts[0].trimmed().toDouble(&a), parts[1].trimmed().toDouble(&b), parts[2].trimmed().toDouble(&c)};
+      return a && b && c;
+    };
+    Vec3 from, to;
+    if (!parse(gvd_from_->text(), from) || !parse(gvd_to_->text(), to)) {
+      QMessageBox::information(this, tr("Path on the diagram"), tr("Give both points as X,Y,Z (series units)."));
+      return;
+    }
+    find_gvd_path(from, to);
+  });
   auto* gvd_dock = new QDockWidget(tr("Voronoi cells"), this);
   gvd_dock->setObjectName("gvd");
   gvd_dock->setWidget(gvd_panel);
@@ -854,6 +880,7 @@ void MainWindow::on_document_changed(std::uint32_t mask) {
     gvd_ids_.clear();
     gvd_summary_->setText(tr("The surfaces changed: compute the diagram again"));
     view3d_->set_gvd(nullptr, {});
+    view3d_->set_path({});
   }
   if ((mask & (kChangeMeshes | kChangeSeries)) && ecs_) {
     // The space was built from the surfaces before this change.
@@ -1501,6 +1528,37 @@ void MainWindow::refresh_gvd_view() {
     if (show) triangles.push_back({f.v, colour[f.inner == anchor ? f.outer : f.inner]});
   }
   view3d_->set_gvd(std::make_shared<const std::vector<Vec3>>(gvd_->points()), triangles);
+}
+
+bool MainWindow::find_gvd_path(Vec3 from, Vec3 to) {
+  if (!gvd_) {
+    stop_with_notice(tr("Path on the diagram"), tr("No diagram yet: use Surfaces > Generalized Voronoi diagram first."));
+    return false;
+  }
+  // Start and end on the walls of the cells that hold the points.
+  auto cell_points = [this](Vec3 p) {
+    std::vector<std::uint32_t> ids;
+    const GvdQuery q = gvd_->query(p);
+    if (!q.inside) return ids;
+    for (const GvdFacet& f : gvd_->facets())
+      if (f.inner == q.object || f.outer == q.object) ids.insert(ids.end(), f.v.begin(), f.v.end());
+    return ids;
+  };
+  const GvdPath path = shortest_gvd_path(gvd_->points(), gvd_->edges(), from, to, cell_points(from), cell_points(to));
+  if (!path.found) {
+    stop_with_notice(tr("Path on the diagram"), tr("No path on the diagram between the two points."));
+    view3d_->set_path({});
+    return false;
+  }
+  view3d_->set_path(path.points);
+  const QString text = tr("Path on the diagram: %1 points, length %2 (%3 and %4 of it from the points onto the diagram)")
+                           .arg(path.points.size())
+                           .arg(path.length, 0, 'g', 6)
+                           .arg(path.snap_from, 0, 'g', 4)
+                           .arg(path.snap_to, 0, 'g', 4);
+  std::fprintf(stderr, "%s\n", qPrintable(text));
+  status_->setText(text);
+  return true;
 }
 
 void MainWindow::export_gvd(const QString& path, std::function<void()> then) {

@@ -103,6 +103,10 @@ class MainWindow : public QMainWindow {
   /// The GVD panel's settings: rings shown around the selected object (-1: all) and the
   /// explosion distance per ring (series units, 0: none).
   void set_gvd_view(int rings, double explode);
+  /// The Voronoi cells panel's Path: the shortest path along the GVD between two points (series
+  /// units; shortest_gvd_path, the legs from the cells holding the points), drawn in the 3-D
+  /// view; the length in the status bar. False (and a note) without a diagram or a path.
+  bool find_gvd_path(Vec3 from, Vec3 to);
   /// File > Export cable models: NAME.hoc, NAME.swc, NAME_regions.csv, NAME_sections.ply and
   /// report.json into `dir`, as `ultramesh-cli cable` writes them.
   void export_cables(const QString& dir, std::function<void()> then = {});
@@ -188,6 +192,8 @@ class MainWindow : public QMainWindow {
   QSpinBox* gvd_rings_ = nullptr;
   QSlider* gvd_explode_ = nullptr;
   QLabel* gvd_summary_ = nullptr;
+  QLineEdit* gvd_from_ = nullptr;
+  QLineEdit* gvd_to_ = nullptr;
   /// Redraws the surfaces (k-ring, explosion) and the GVD from the panel's settings.
   void refresh_gvd_view();
   /// The name of the first selected object in the list (empty: none).

@@ -35,10 +35,12 @@ View3D::View3D(QWidget* parent) : QVTKOpenGLNativeWidget(parent) {
   ecs_actor_ = vtkSmartPointer<vtkActor>::New();
   ecs_outline_actor_ = vtkSmartPointer<vtkActor>::New();
   gvd_actor_ = vtkSmartPointer<vtkActor>::New();
-  for (auto& a : {stack_actor_, current_actor_, plane_actor_, surface_actor_, ecs_actor_, ecs_outline_actor_, gvd_actor_})
+  path_actor_ = vtkSmartPointer<vtkActor>::New();
+  for (auto& a : {stack_actor_, current_actor_, plane_actor_, surface_actor_, ecs_actor_, ecs_outline_actor_, gvd_actor_,
+                  path_actor_})
     renderer_->AddActor(a);
   surface_actor_->VisibilityOff();
-  for (auto& a : {ecs_actor_, ecs_outline_actor_, gvd_actor_}) {
+  for (auto& a : {ecs_actor_, ecs_outline_actor_, gvd_actor_, path_actor_}) {
     a->VisibilityOff();
     a->SetPickable(false);
   }
@@ -191,6 +193,29 @@ void View3D::set_gvd(std::shared_ptr<const std::vector<Vec3>> points, const std:
   gvd_actor_->SetMapper(mapper);
   gvd_actor_->GetProperty()->SetOpacity(0.35);
   gvd_actor_->VisibilityOn();
+  renderWindow()->Render();
+}
+
+void View3D::set_path(const std::vector<Vec3>& path) {
+  if (path.size() < 2) {
+    path_actor_->VisibilityOff();
+    renderWindow()->Render();
+    return;
+  }
+  auto points = vtkSmartPointer<vtkPoints>::New();
+  for (const Vec3& p : path) points->InsertNextPoint(p.x, p.y, p.z);
+  auto lines = vtkSmartPointer<vtkCellArray>::New();
+  lines->InsertNextCell(static_cast<vtkIdType>(path.size()));
+  for (vtkIdType i = 0; i < static_cast<vtkIdType>(path.size()); ++i) lines->InsertCellPoint(i);
+  auto poly = vtkSmartPointer<vtkPolyData>::New();
+  poly->SetPoints(points);
+  poly->SetLines(lines);
+  auto mapper = vtkSmartPointer<vtkPolyDataMapper>::New();
+  mapper->SetInputData(poly);
+  path_actor_->SetMapper(mapper);
+  path_actor_->GetProperty()->SetColor(1.0, 0.95, 0.2);
+  path_actor_->GetProperty()->SetLineWidth(5);
+  path_actor_->VisibilityOn();
   renderWindow()->Render();
 }
 

@@ -55,6 +55,8 @@ class View3D : public QVTKOpenGLNativeWidget {
     Color color;
   };
   void set_gvd(std::shared_ptr<const std::vector<Vec3>> points, const std::vector<GvdTriangle>& triangles);
+  /// A path (a polyline, drawn thick and bright over everything); empty hides it.
+  void set_path(const std::vector<Vec3>& path);
   void reset_camera();
 
  signals:
@@ -74,7 +76,7 @@ class View3D : public QVTKOpenGLNativeWidget {
   std::set<std::string> hidden_;
   int current_ = -1;
   vtkSmartPointer<vtkRenderer> renderer_;
-  vtkSmartPointer<vtkActor> stack_actor_, current_actor_, plane_actor_, surface_actor_, ecs_actor_, ecs_outline_actor_, gvd_actor_;
+  vtkSmartPointer<vtkActor> stack_actor_, current_actor_, plane_actor_, surface_actor_, ecs_actor_, ecs_outline_actor_, gvd_actor_, path_actor_;
   std::vector<std::pair<int, std::string>> cell_owner_;  // per line cell: section, object
   std::vector<std::uint32_t> surface_owner_;  // per surface triangle: index into surface_names_
   std::vector<std::size_t> surface_first_cell_;  // per surface: its first triangle's cell

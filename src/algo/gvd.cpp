@@ -72,9 +72,19 @@ Primitive<D> make_primitive(const std::array<Point<D>, D>& v, std::int32_t objec
 }
 
 /// Whether the primitive meets the closed box [lo, hi] (exact predicates).
+/// Whether the primitive's bounding box lies inside the box: then it meets the box (the quick
+/// accept that spares the exact test near the root, where nearly every primitive is inside).
+template <int D>
+bool box_inside(const Primitive<D>& p, const Point<D>& lo, const Point<D>& hi) {
+  for (int k = 0; k < D; ++k)
+    if (p.lo[k] < lo[k] || p.hi[k] > hi[k]) return false;
+  return true;
+}
+
 bool meets_box(const Primitive<2>& p, const Point<2>& lo, const Point<2>& hi) {
   for (int k = 0; k < 2; ++k)
     if (p.hi[k] < lo[k] || p.lo[k] > hi[k]) return false;
+  if (box_inside<2>(p, lo, hi)) return true;
   const Epick::Iso_rectangle_2 box(Epick::Point_2(lo[0], lo[1]), Epick::Point_2(hi[0], hi[1]));
   return CGAL::do_intersect(box, Epick::Segment_2(Epick::Point_2(p.v[0][0], p.v[0][1]),
                                                   Epick::Point_2(p.v[1][0], p.v[1][1])));
@@ -83,6 +93,7 @@ bool meets_box(const Primitive<2>& p, const Point<2>& lo, const Point<2>& hi) {
 bool meets_box(const Primitive<3>& p, const Point<3>& lo, const Point<3>& hi) {
   for (int k = 0; k < 3; ++k)
     if (p.hi[k] < lo[k] || p.lo[k] > hi[k]) return false;
+  if (box_inside<3>(p, lo, hi)) return true;
   const CGAL::Bbox_3 box(lo[0], lo[1], lo[2], hi[0], hi[1], hi[2]);
   auto pt = [&](int i) { return Epick::Point_3(p.v[i][0], p.v[i][1], p.v[i][2]); };
   return CGAL::do_intersect(Epick::Triangle_3(pt(0), pt(1), pt(2)), box);
@@ -130,6 +141,7 @@ class Engine {
     Coord<D> lo{};
     std::uint8_t level = 0;
     bool unresolved = false;   ///< at the finest level with another object within one cell
+    bool pending = false;      ///< while building: a subtree handed to a thread, spliced in later
     std::int32_t object = -1;  ///< -1 meets nothing, >= 0 the object it meets, -2 several
   };
 
@@ -432,8 +444,29 @@ class Engine {
     std::vector<std::vector<std::uint32_t>> prims;
   };
 
+  /// A cell whose subtree is built on its own (by one thread of build_octree).
+  struct Task {
+    Coord<D> lo;
+    int level;
+    std::vector<std::uint32_t> candidates;
+  };
+
+  /// Builds the subtree of the cell at `lo`, `level` into `out` (leaves in Morton order), from
+  /// the primitives among `candidates` that meet its dilated box. With `tasks`, a cell reached
+  /// at `hand_out_level` is not built but left as a pending leaf and listed in `tasks`.
   void subdivide(const Coord<D>& lo, int level, const std::vector<std::uint32_t>& candidates, Subtree& out,
-                 const Progress& progress, bool forced = false) const {
+                 const Progress& progress, bool forced = false, std::vector<Task>* tasks = nullptr,
+                 int hand_out_level = -1) const {
+    if (tasks && level == hand_out_level) {
+      Leaf pending;
+      pending.lo = lo;
+      pending.level = static_cast<std::uint8_t>(level);
+      pending.pending = true;
+      out.leaves.push_back(pending);
+      out.prims.emplace_back();
+      tasks->push_back({lo, level, candidates});
+      return;
+    }
     if ((out.leaves.size() & 1023u) == 0) progress.throw_if_cancelled();
     const std::uint32_t w = width_of(level);
     // The cell dilated by its own width.
@@ -442,38 +475,47 @@ class Engine {
       dlo[k] = origin_[k] + unit_ * (static_cast<double>(lo[k]) - w);
       dhi[k] = origin_[k] + unit_ * (static_cast<double>(lo[k]) + 2.0 * w);
     }
-    std::vector<std::uint32_t> near;
-    near.reserve(candidates.size());
+    // Whether two objects meet the dilated box: once one primitive of some object meets it,
+    // only the other objects' primitives need testing (most cells see one object).
     std::int32_t first = -1;
     bool several = false;
-    for (std::uint32_t p : candidates)
-      if (meets_box(prims_[p], dlo, dhi)) {
-        near.push_back(p);
-        if (first < 0) first = prims_[p].object;
-        else if (prims_[p].object != first) several = true;
+    for (std::uint32_t p : candidates) {
+      const std::int32_t o = prims_[p].object;
+      if (o == first) continue;
+      if (!meets_box(prims_[p], dlo, dhi)) continue;
+      if (first < 0) first = o;
+      else {
+        several = true;
+        break;
       }
+    }
     Leaf leaf;
     leaf.lo = lo;
     leaf.level = static_cast<std::uint8_t>(level);
     if ((several || forced) && level < M_) {
+      std::vector<std::uint32_t> near;
+      near.reserve(candidates.size());
+      for (std::uint32_t p : candidates)
+        if (meets_box(prims_[p], dlo, dhi)) near.push_back(p);
       const std::uint32_t h = w / 2;
       for (int c = 0; c < kCorners; ++c) {
         Coord<D> child = lo;
         for (int k = 0; k < D; ++k)
           if ((c >> (D - 1 - k)) & 1) child[k] += h;  // Morton order of the children
-        subdivide(child, level + 1, near, out, progress);
+        subdivide(child, level + 1, near, out, progress, false, tasks, hand_out_level);
       }
       return;
     }
     Point<D> clo = position(lo), chi;
     for (int k = 0; k < D; ++k) chi[k] = origin_[k] + unit_ * (static_cast<double>(lo[k]) + w);
     std::vector<std::uint32_t> inside;
-    for (std::uint32_t p : near)
-      if (meets_box(prims_[p], clo, chi)) {
-        inside.push_back(p);
-        const std::int32_t o = prims_[p].object;
-        leaf.object = leaf.object == -1 ? o : (leaf.object == o ? o : -2);
-      }
+    if (first >= 0)  // nothing meets the dilated box: nothing meets the cell
+      for (std::uint32_t p : candidates)
+        if (meets_box(prims_[p], clo, chi)) {
+          inside.push_back(p);
+          const std::int32_t o = prims_[p].object;
+          leaf.object = leaf.object == -1 ? o : (leaf.object == o ? o : -2);
+        }
     leaf.unresolved = several;  // at the finest level, another object within one cell
     out.leaves.push_back(leaf);
     out.prims.push_back(std::move(inside));
@@ -483,22 +525,28 @@ class Engine {
     progress.begin_stage("octree", 0.3);
     std::vector<std::uint32_t> all(prims_.size());
     for (std::size_t i = 0; i < all.size(); ++i) all[i] = static_cast<std::uint32_t>(i);
-    // The root's children are independent subtrees: one per thread, concatenated in Morton
-    // order (the same octree on any number of threads).
-    std::vector<Subtree> parts(kCorners);
-    const std::uint32_t h = width_of(1);
+    // The top of the tree is built here; the cells it reaches at hand_out_level (up to 64) are
+    // independent subtrees, built on the cores in any order and spliced back in Morton order:
+    // the same octree on any number of threads.
+    const int hand_out_level = std::min(M_, D == 3 ? 2 : 3);
+    std::vector<Task> tasks;
+    Subtree top;
+    subdivide(Coord<D>{}, 0, all, top, progress, true, &tasks, hand_out_level);
+    std::vector<Subtree> parts(tasks.size());
     parallel_for(
-        kCorners, 0,
-        [&](std::size_t c) {
-          Coord<D> child{};
-          for (int k = 0; k < D; ++k)
-            if ((c >> (D - 1 - k)) & 1) child[k] = h;
-          subdivide(child, 1, all, parts[c], progress);
-        },
+        tasks.size(), 0,
+        [&](std::size_t k) { subdivide(tasks[k].lo, tasks[k].level, tasks[k].candidates, parts[k], progress); },
         progress);
     leaves_.clear();
     std::vector<std::vector<std::uint32_t>> prims;
-    for (auto& part : parts) {
+    std::size_t next = 0;
+    for (std::size_t i = 0; i < top.leaves.size(); ++i) {
+      if (!top.leaves[i].pending) {
+        leaves_.push_back(top.leaves[i]);
+        prims.push_back(std::move(top.prims[i]));
+        continue;
+      }
+      Subtree& part = parts[next++];
       leaves_.insert(leaves_.end(), part.leaves.begin(), part.leaves.end());
       for (auto& p : part.prims) prims.push_back(std::move(p));
     }
@@ -630,6 +678,34 @@ class Engine {
   }
 
   // ---- 2. distance transform -------------------------------------------------------------
+  /// Exact closest point of vertex v on the primitives of its non-empty orthant leaves (or the
+  /// previous round's, when none of those leaves is new).
+  void closest_of_vertex(std::size_t v, std::vector<Point<D>>& own, std::vector<std::int32_t>& own_object) {
+    const Point<D> q = position(vertex_keys_[v]);
+    if (!fresh_leaf_.empty()) {
+      bool touched = false;
+      for (int o = 0; o < kCorners && !touched; ++o) {
+        const std::int32_t l = orthants_[v * kCorners + o];
+        touched = l >= 0 && fresh_leaf_[l];
+      }
+      const std::int32_t old = touched ? -1 : previous_vertex(vertex_keys_[v]);
+      if (old >= 0) {
+        vertex_dist2_[v] = previous_own_dist2_[old], own[v] = previous_own_[old], own_object[v] = previous_own_object_[old];
+        return;
+      }
+    }
+    for (int o = 0; o < kCorners; ++o) {
+      const std::int32_t l = orthants_[v * kCorners + o];
+      if (l < 0 || leaves_[l].object == -1) continue;
+      for (std::uint32_t i = leaf_prim_offset_[l]; i < leaf_prim_offset_[l + 1]; ++i) {
+        const Primitive<D>& p = prims_[leaf_prims_[i]];
+        const Point<D> c = closest_on(p, q);
+        const double d = distance2<D>(q, c);
+        if (d < vertex_dist2_[v]) vertex_dist2_[v] = d, own[v] = c, own_object[v] = p.object;
+      }
+    }
+  }
+
   void compute_distances(Progress& progress) {
     progress.begin_stage("distance transform", 0.4);
     const std::size_t nv = vertex_keys_.size();
@@ -641,32 +717,12 @@ class Engine {
     // leaves. Per vertex, so the loop runs on both cores with no shared writes. After a
     // refinement, a vertex none of whose leaves is new keeps what it had (the same leaves, the
     // same primitives, the same result).
+    // In blocks of vertices: one progress step (a lock) per block, not per vertex.
+    constexpr std::size_t kBlock = 2048;
     parallel_for(
-        nv, 0,
-        [&](std::size_t v) {
-          const Point<D> q = position(vertex_keys_[v]);
-          if (!fresh_leaf_.empty()) {
-            bool touched = false;
-            for (int o = 0; o < kCorners && !touched; ++o) {
-              const std::int32_t l = orthants_[v * kCorners + o];
-              touched = l >= 0 && fresh_leaf_[l];
-            }
-            const std::int32_t old = touched ? -1 : previous_vertex(vertex_keys_[v]);
-            if (old >= 0) {
-              vertex_dist2_[v] = previous_own_dist2_[old], own[v] = previous_own_[old], own_object[v] = previous_own_object_[old];
-              return;
-            }
-          }
-          for (int o = 0; o < kCorners; ++o) {
-            const std::int32_t l = orthants_[v * kCorners + o];
-            if (l < 0 || leaves_[l].object == -1) continue;
-            for (std::uint32_t i = leaf_prim_offset_[l]; i < leaf_prim_offset_[l + 1]; ++i) {
-              const Primitive<D>& p = prims_[leaf_prims_[i]];
-              const Point<D> c = closest_on(p, q);
-              const double d = distance2<D>(q, c);
-              if (d < vertex_dist2_[v]) vertex_dist2_[v] = d, own[v] = c, own_object[v] = p.object;
-            }
-          }
+        (nv + kBlock - 1) / kBlock, 0,
+        [&](std::size_t block) {
+          for (std::size_t v = block * kBlock; v < std::min(nv, (block + 1) * kBlock); ++v) closest_of_vertex(v, own, own_object);
         },
         progress);
     previous_own_ = own, previous_own_object_ = own_object, previous_own_dist2_ = vertex_dist2_;

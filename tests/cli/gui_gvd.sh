@@ -3,16 +3,18 @@
 # (run by --forest 0.01 --gvd 12) separates every object, File > Export generalized Voronoi
 # diagram (--gvd-export) writes the file `ultramesh-cli gvd` writes from the app's own exported
 # surfaces, byte for byte, with its report; the Voronoi cells panel's rings (--select d01
-# --gvd-rings 1) and explosion run and the window is saved.
+# --gvd-rings 1), path (--gvd-path) and explosion run and the window is saved.
 set -u
 XVFB=$1 APP=$2 CLI=$3 SERIES=$4 OUT=$5
 rm -rf "$OUT" && mkdir -p "$OUT"
 "$XVFB" -a -s "-screen 0 1600x1000x24" "$APP" "$SERIES" --forest 0.01 --gvd 12 --gvd-export "$OUT/app/gvd.obj" \
-  --export "$OUT/surfaces" --export-format obj1 --select d01 --gvd-rings 1 --screenshot "$OUT/rings.png" \
+  --export "$OUT/surfaces" --export-format obj1 --select d01 --gvd-rings 1 --gvd-path 0.4,0.4,0.5:2.6,2.6,2.2 \
+  --screenshot "$OUT/rings.png" \
   >"$OUT/app.log" 2>&1 || { echo "app failed"; cat "$OUT/app.log"; exit 1; }
 grep -q "Generalized Voronoi diagram: 10 cells.*every object separated" "$OUT/app.log" ||
   { echo "the app did not separate every object"; cat "$OUT/app.log"; exit 1; }
 [ -s "$OUT/rings.png" ] || { echo "no screenshot"; exit 1; }
+grep -q "Path on the diagram: [0-9]* points, length" "$OUT/app.log" || { echo "no path on the diagram"; cat "$OUT/app.log"; exit 1; }
 [ -s "$OUT/app/report.json" ] || { echo "no report beside the exported GVD"; exit 1; }
 surfaces=$(ls "$OUT"/surfaces/*.obj | head -1)
 "$CLI" -q gvd "$surfaces" --max-depth 12 -o "$OUT/cli/gvd.obj" >"$OUT/cli.log" 2>&1 || { cat "$OUT/cli.log"; echo "cli gvd failed"; exit 1; }
