@@ -68,6 +68,24 @@ void parse_sections(const std::string& text, ops::ReconstructOptions& o) {
 }
 
 
+/// "X,Y,Z" (or "X,Y", z = 0) given to `option`, or InvalidInput saying what is wrong.
+Vec3 parse_point(const std::string& text, const std::string& option) {
+  std::vector<double> v;
+  std::stringstream ss(text);
+  std::string item;
+  while (std::getline(ss, item, ',')) {
+    try {
+      v.push_back(std::stod(item));
+    } catch (const std::exception&) {
+      v.clear();
+      break;
+    }
+  }
+  if (v.size() != 2 && v.size() != 3)
+    throw InvalidInput("", 0, option + " '" + text + "' is not X,Y,Z", "e.g. " + option + " 1.5,2,0.25");
+  return Vec3{v[0], v[1], v.size() == 3 ? v[2] : 0.0};
+}
+
 std::string command_line(int argc, char** argv) {
   std::string c = "ultramesh-cli";
   for (int i = 1; i < argc; ++i) c += std::string(" ") + argv[i];
@@ -361,6 +379,9 @@ int main(int argc, char** argv) {
   gvd_cmd->add_option("--refinement-rounds", gvd_opts.max_refinement_rounds,
                       "Rebuilds to separate cells and resolve ambiguities (0: none)")->capture_default_str();
   gvd_cmd->add_option("--objects", gvd_objects, "Only objects whose name matches this regular expression");
+  std::vector<std::string> gvd_queries;
+  gvd_cmd->add_option("--query", gvd_queries, "Also print the distance and the nearest object at this point X,Y,Z "
+                                              "(X,Y in 2-D), from the octree's distance field; repeatable");
   add_input_options(gvd_cmd, common);
 
   std::string path_in, path_from, path_to, path_out;
@@ -778,6 +799,15 @@ int main(int argc, char** argv) {
         }
         g = ops::gvd_of_meshes(meshes, gvd_opts, progress);
       }
+      for (const std::string& text : gvd_queries) {
+        const GvdQuery q = g.query(parse_point(text, "--query"));
+        if (!q.inside)
+          std::cout << "query " << text << ": outside the octree's root box\n";
+        else
+          std::cout << "query " << text << ": nearest object '" << g.object_names()[q.object] << "', distance "
+                    << q.distance << ", at " << q.closest.x << "," << q.closest.y << "," << q.closest.z
+                    << " (leaf width " << q.leaf_width << ")\n";
+      }
       ops::write_gvd(g, gvd_out);
       const double wall = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
       const fs::path report = fs::path(gvd_out).parent_path() / "report.json";
@@ -800,22 +830,6 @@ int main(int argc, char** argv) {
   }
   if (*path_cmd) {
     return guarded([&]() -> int {
-      auto parse_point = [](const std::string& text, const char* what) {
-        std::vector<double> v;
-        std::stringstream ss(text);
-        std::string item;
-        while (std::getline(ss, item, ',')) {
-          try {
-            v.push_back(std::stod(item));
-          } catch (const std::exception&) {
-            v.clear();
-            break;
-          }
-        }
-        if (v.size() != 2 && v.size() != 3)
-          throw InvalidInput("", 0, std::string(what) + " '" + text + "' is not X,Y,Z", "e.g. " + std::string(what) + " 1.5,2,0.25");
-        return Vec3{v[0], v[1], v.size() == 3 ? v[2] : 0.0};
-      };
       const Vec3 from = parse_point(path_from, "--from"), to = parse_point(path_to, "--to");
       const ops::GvdComplex c = ops::read_gvd_complex(path_in);
       const GvdPath p = shortest_gvd_path(c.points, c.edges, from, to);

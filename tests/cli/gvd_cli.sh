@@ -10,7 +10,10 @@ rm -rf "$OUT" && mkdir -p "$OUT"
 "$CLI" -q reconstruct "$SERIES" --delta 0.01 --curate --separate --single-file -o "$OUT/forest" > "$OUT/forest.log" 2>&1 ||
   { cat "$OUT/forest.log"; echo "the forest did not reconstruct"; exit 1; }
 F="$OUT/forest/phantom.obj"
-"$CLI" -q gvd "$F" --max-depth 12 -o "$OUT/g/gvd.obj" > "$OUT/gvd.log" 2>&1 || { cat "$OUT/gvd.log"; echo "gvd failed"; exit 1; }
+"$CLI" -q gvd "$F" --max-depth 12 -o "$OUT/g/gvd.obj" --query 1.5,1.5,1.3 --query 50,50,50 > "$OUT/gvd.log" 2>&1 ||
+  { cat "$OUT/gvd.log"; echo "gvd failed"; exit 1; }
+grep -q "query 1.5,1.5,1.3: nearest object '.*', distance" "$OUT/gvd.log" || { cat "$OUT/gvd.log"; echo "no query answer"; exit 1; }
+grep -q "query 50,50,50: outside" "$OUT/gvd.log" || { cat "$OUT/gvd.log"; echo "a point outside not said"; exit 1; }
 grep -q "octree depth" "$OUT/gvd.log" || { cat "$OUT/gvd.log"; echo "no summary"; exit 1; }
 "$CLI" -q gvd "$F" --max-depth 12 -o "$OUT/g2/gvd.obj" > /dev/null 2>&1 || { echo "second gvd failed"; exit 1; }
 cmp -s "$OUT/g/gvd.obj" "$OUT/g2/gvd.obj" || { echo "the same input gave another GVD"; exit 1; }
