@@ -4,6 +4,7 @@
 #include <CGAL/intersections.h>
 
 #include <algorithm>
+#include <atomic>
 #include <chrono>
 #include <cmath>
 #include <deque>
@@ -191,6 +192,10 @@ class Engine {
       to_split.erase(std::remove_if(to_split.begin(), to_split.end(), [&](std::uint32_t l) { return leaves_[l].level >= M_; }),
                      to_split.end());
       if (to_split.empty() || round >= options_.max_refinement_rounds) break;
+      if (leaves_.size() + to_split.size() * (kCorners - 1) > options_.max_leaves / 2) {
+        stats.refinement_stopped_at_budget = true;
+        break;
+      }
       t0 = std::chrono::steady_clock::now();
       refine(to_split, progress);
       stats.seconds_refinement += seconds_since(t0);
@@ -362,6 +367,7 @@ class Engine {
     std::int32_t left = -1, right = -1;
   };
   std::vector<BvhNode> bvh_;
+  mutable std::atomic<std::size_t> built_leaves_{0};  // leaves made by the build, on all threads
   std::vector<std::uint32_t> bvh_order_;
 
   void build_bvh() {
@@ -517,6 +523,14 @@ class Engine {
           leaf.object = leaf.object == -1 ? o : (leaf.object == o ? o : -2);
         }
     leaf.unresolved = several;  // at the finest level, another object within one cell
+    if (built_leaves_.fetch_add(1, std::memory_order_relaxed) + 1 > options_.max_leaves)
+      throw InvalidInput("", 0,
+                         "the octree passed " + std::to_string(options_.max_leaves) + " leaves at depth " +
+                             std::to_string(level) + " of " + std::to_string(M_) +
+                             ": some objects touch, overlap or come closer than 2^-" + std::to_string(M_) +
+                             " of their extent, and the octree follows every contact to the maximum depth",
+                         "separate them first (reconstruct --delta D --curate --separate; for sections, curate), "
+                         "or lower --max-depth, or raise --max-leaves");
     out.leaves.push_back(leaf);
     out.prims.push_back(std::move(inside));
   }
@@ -528,6 +542,7 @@ class Engine {
     // The top of the tree is built here; the cells it reaches at hand_out_level (up to 64) are
     // independent subtrees, built on the cores in any order and spliced back in Morton order:
     // the same octree on any number of threads.
+    built_leaves_ = 0;
     const int hand_out_level = std::min(M_, D == 3 ? 2 : 3);
     std::vector<Task> tasks;
     Subtree top;
@@ -570,6 +585,7 @@ class Engine {
   /// the octree a rebuild with these cells forced would give, at the cost of these cells only.
   void refine(const std::vector<std::uint32_t>& split, Progress& progress) {
     progress.begin_stage("refining", 0.1);
+    built_leaves_ = leaves_.size() - split.size();
     std::vector<Subtree> parts(split.size());
     parallel_for(
         split.size(), 0,

@@ -57,6 +57,11 @@ struct GvdOptions {
   /// Rounds of subdivision for separation and ambiguities (step 3); 0 leaves the octree of
   /// step 1 as it is.
   int max_refinement_rounds = 8;
+  /// Leaves the octree may have (about 250 bytes each, and as much again while it is built).
+  /// Objects that touch or overlap make the octree go to the maximum depth all along the
+  /// contact; past this many leaves the build stops with an error that says so (and
+  /// refinement rounds stop at half of it), instead of exhausting memory.
+  std::size_t max_leaves = 8'000'000;
 };
 
 /// A 2-D object: closed polygon rings (orientation does not matter).
@@ -90,6 +95,7 @@ struct GvdStatistics {
   std::size_t unresolved_leaves = 0;   ///< finest leaves still meeting or touching two objects
   std::size_t unseparated_leaves = 0;  ///< leaves meeting an object with a boundary vertex of another label
   std::size_t ambiguous_faces = 0;     ///< minimal faces (2-D: cells) with 4+ bisector points left
+  bool refinement_stopped_at_budget = false;  ///< rounds stopped at half of GvdOptions::max_leaves
   double seconds_octree = 0, seconds_distance = 0, seconds_refinement = 0, seconds_surface = 0;
   /// True when every object is guaranteed its own region: nothing unresolved or unseparated.
   bool separated() const { return unresolved_leaves == 0 && unseparated_leaves == 0; }

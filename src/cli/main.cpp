@@ -379,6 +379,10 @@ int main(int argc, char** argv) {
   gvd_cmd->add_option("--refinement-rounds", gvd_opts.max_refinement_rounds,
                       "Rebuilds to separate cells and resolve ambiguities (0: none)")->capture_default_str();
   gvd_cmd->add_option("--objects", gvd_objects, "Only objects whose name matches this regular expression");
+  gvd_cmd->add_option("--max-leaves", gvd_opts.max_leaves,
+                      "Stop with an error past this many octree leaves (~500 bytes each while built): touching "
+                      "objects make the octree follow every contact to --max-depth")
+      ->capture_default_str();
   std::vector<std::string> gvd_queries;
   gvd_cmd->add_option("--query", gvd_queries, "Also print the distance and the nearest object at this point X,Y,Z "
                                               "(X,Y in 2-D), from the octree's distance field; repeatable");
@@ -822,7 +826,10 @@ int main(int argc, char** argv) {
       if (!st.separated()) {
         std::cerr << "warning: not every object is separated: " << st.unresolved_leaves
                   << " finest leaves still meet or touch two objects, " << st.unseparated_leaves
-                  << " leaves meet an object but border another's label (raise --max-depth, or the objects touch)\n";
+                  << " leaves meet an object but border another's label. Objects that touch or overlap cannot be "
+                     "separated: curate or separate them first (`ultramesh-cli curate SERIES --delta D`, or "
+                     "`reconstruct --delta D --curate --separate`); objects that are merely close need a larger "
+                     "--max-depth\n";
         return 1;
       }
       return 0;

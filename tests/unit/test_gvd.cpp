@@ -484,3 +484,26 @@ TEST(Gvd3, ExplodedViewMovesRingsAwayFromTheAnchor) {
   EXPECT_GT(d[3].x, d[2].x + 0.2);  // the outer ring moves further
   for (const Vec3& v : d) EXPECT_LT(std::abs(v.z), 0.2);
 }
+
+TEST(Gvd2, OverlappingObjectsAtGreatDepthStopAtTheLeafBudget) {
+  // Traced contours of neighbours often overlap: the quadtree would follow the overlap to the
+  // maximum depth (2^28 along each crossing). Before the budget a section of real tracings at
+  // depth 24 took 24 GB and was killed.
+  // Two squares whose facing edges run a billionth apart along their whole length.
+  const std::vector<GvdPolygonObject> objects{{"a", {{{0, 0}, {1, 0}, {1, 1}, {0, 1}}}},
+                                              {"b", {{{1 + 1e-9, 0}, {2, 0}, {2, 1}, {1 + 1e-9, 1}}}}};
+  NullProgress progress;
+  GvdOptions options;
+  options.max_depth = 28;
+  options.max_leaves = 20000;
+  try {
+    GvdDiagram::of_polygons(objects, options, progress);
+    FAIL() << "no error past the leaf budget";
+  } catch (const InvalidInput& e) {
+    EXPECT_NE(std::string(e.what()).find("touch, overlap"), std::string::npos) << e.what();
+  }
+  options.max_depth = 10;  // within the budget: a diagram, reported as not separated
+  const GvdDiagram g = GvdDiagram::of_polygons(objects, options, progress);
+  EXPECT_FALSE(g.statistics().separated());
+  EXPECT_GT(g.statistics().unresolved_leaves, 0u);
+}
