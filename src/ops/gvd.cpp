@@ -73,11 +73,17 @@ void write_gvd(const GvdDiagram& gvd, const fs::path& path) {
     out << "# Ultramesh generalized Voronoi diagram: one group per object's cell, facets oriented into the cell\n";
     for (const Vec3& p : pts) out << "v " << p.x << ' ' << p.y << ' ' << p.z << '\n';
     const auto& names = gvd.object_names();
+    // Each cell's facets, found in one pass (a forest has thousands of cells).
+    std::vector<std::vector<std::uint32_t>> of_cell(names.size());
+    for (std::uint32_t i = 0; i < facets.size(); ++i) {
+      if (facets[i].inner >= 0) of_cell[facets[i].inner].push_back(i);
+      if (facets[i].outer >= 0 && facets[i].outer != facets[i].inner) of_cell[facets[i].outer].push_back(i);
+    }
     for (std::size_t o = 0; o < names.size(); ++o) {
       out << "o " << (names[o].empty() ? "object" + std::to_string(o) : names[o]) << '\n';
-      for (const GvdFacet& f : facets) {
-        const bool in = f.inner == static_cast<std::int32_t>(o), outer = f.outer == static_cast<std::int32_t>(o);
-        if (!in && !outer) continue;
+      for (std::uint32_t i : of_cell[o]) {
+        const GvdFacet& f = facets[i];
+        const bool in = f.inner == static_cast<std::int32_t>(o);
         if (planar) {
           out << "l " << (in ? f.v[0] : f.v[1]) + 1 << ' ' << (in ? f.v[1] : f.v[0]) + 1 << '\n';
         } else {
