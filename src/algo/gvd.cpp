@@ -527,10 +527,11 @@ class Engine {
       throw InvalidInput("", 0,
                          "the octree passed " + std::to_string(options_.max_leaves) + " leaves at depth " +
                              std::to_string(level) + " of " + std::to_string(M_) +
-                             ": some objects touch, overlap or come closer than 2^-" + std::to_string(M_) +
-                             " of their extent, and the octree follows every contact to the maximum depth",
-                         "separate them first (reconstruct --delta D --curate --separate; for sections, curate), "
-                         "or lower --max-depth, or raise --max-leaves");
+                             ": the octree is finest wherever two objects come within a cell of each other, and "
+                             "here that is too much of the volume (objects that touch or overlap, followed to the "
+                             "maximum depth along every contact, or a dense forest at this depth)",
+                         "separate touching objects first (reconstruct --delta D --curate --separate; for sections, "
+                         "curate), or lower --max-depth, or raise --max-leaves (about 500 bytes a leaf)");
     out.leaves.push_back(leaf);
     out.prims.push_back(std::move(inside));
   }

@@ -500,7 +500,7 @@ TEST(Gvd2, OverlappingObjectsAtGreatDepthStopAtTheLeafBudget) {
     GvdDiagram::of_polygons(objects, options, progress);
     FAIL() << "no error past the leaf budget";
   } catch (const InvalidInput& e) {
-    EXPECT_NE(std::string(e.what()).find("touch, overlap"), std::string::npos) << e.what();
+    EXPECT_NE(std::string(e.what()).find("touch or overlap"), std::string::npos) << e.what();
   }
   options.max_depth = 10;  // within the budget: a diagram, reported as not separated
   const GvdDiagram g = GvdDiagram::of_polygons(objects, options, progress);
