@@ -1102,9 +1102,9 @@ int main(int argc, char** argv) {
                  ", in " + std::to_string(cables.wall_seconds) + " s\n";
       summary += "wrote: info.json, series/" + s.name + ".ser (RECONSTRUCT copy), surfaces.obj, report.json, report.csv, "
                  "cables/ (NAME.hoc, NAME.swc, NAME_regions.csv, NAME_sections.ply, report.json)\n";
-      summary += "next steps for simulation: ultramesh-cli improve, remesh (CVT, kappa-CVT), ecs and tetmesh (see "
-                 "--help); not yet in this release: forests of label volumes (reconstruct --separate runs out of memory "
-                 "on pinky40), GVD, volumes\n";
+      summary += "next steps for simulation: ultramesh-cli improve, remesh (CVT, kappa-CVT), ecs and tetmesh; for "
+                 "each object's Voronoi cell: gvd, path, explode (see --help); not yet in this release: aligned "
+                 "cells, forests of label volumes (reconstruct --separate runs out of memory on pinky40), volumes\n";
       io::write_file(fs::path(pipe_out) / "summary.txt", summary);
       std::cout << summary;
     }
