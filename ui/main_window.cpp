@@ -724,12 +724,7 @@ void MainWindow::reconstruct_forest(double delta, std::function<void()> then) {
   auto out = std::make_shared<Outcome>();
   tasks_->run(tr("Reconstructing the forest"),
               [snapshot, out, delta](Progress& progress) {
-                ops::ReconstructOptions o;
-                CurationOptions co;
-                co.delta = delta;
-                o.curation = co;
-                o.separation_delta = delta;
-                out->result = ops::reconstruct(*snapshot->series, o, progress);
+                out->result = ops::reconstruct(*snapshot->series, ops::forest_options(delta), progress);
                 out->forest = ops::certify_reconstructed_forest(out->result, delta, progress);
               },
               [this, out, delta, then](const QString& error) {

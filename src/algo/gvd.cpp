@@ -146,8 +146,8 @@ class Engine {
     std::int32_t object = -1;  ///< -1 meets nothing, >= 0 the object it meets, -2 several
   };
 
-  Engine(std::vector<Primitive<D>> primitives, std::size_t objects, const GvdOptions& options)
-      : prims_(std::move(primitives)), objects_(objects), options_(options) {
+  Engine(std::vector<Primitive<D>> primitives, const GvdOptions& options)
+      : prims_(std::move(primitives)), options_(options) {
     if (!(options.max_depth >= 1 && options.max_depth <= kMaxDepth))
       throw InvalidInput("", 0, "the maximum depth must be between 1 and " + std::to_string(kMaxDepth),
                          "give --max-depth in that range");
@@ -295,7 +295,6 @@ class Engine {
 
  private:
   std::vector<Primitive<D>> prims_;
-  std::size_t objects_;
   GvdOptions options_;
   int M_ = 0;
   Point<D> origin_{};
@@ -1031,6 +1030,19 @@ struct GvdDiagram::Impl {
   std::vector<GvdFacet> facets;
   std::unique_ptr<Engine<2>> engine2;
   std::unique_ptr<Engine<3>> engine3;
+
+  /// Runs the engine of dimension D on the primitives; keeps its points and facets here.
+  template <int D>
+  std::unique_ptr<Engine<D>> run(std::vector<Primitive<D>> prims, std::vector<std::string> object_names,
+                                 const GvdOptions& options, Progress& progress) {
+    dimension = D;
+    names = std::move(object_names);
+    auto engine = std::make_unique<Engine<D>>(std::move(prims), options);
+    engine->run(progress, stats);
+    points = std::move(engine->points);
+    facets = std::move(engine->facets);
+    return engine;
+  }
 };
 
 GvdDiagram::GvdDiagram() : impl_(std::make_unique<Impl>()) {}
@@ -1057,12 +1069,7 @@ GvdDiagram GvdDiagram::of_polygons(const std::vector<GvdPolygonObject>& objects,
   }
   check_objects<2>(counts, names);
   GvdDiagram d;
-  d.impl_->dimension = 2;
-  d.impl_->names = names;
-  d.impl_->engine2 = std::make_unique<Engine<2>>(std::move(prims), objects.size(), options);
-  d.impl_->engine2->run(progress, d.impl_->stats);
-  d.impl_->points = std::move(d.impl_->engine2->points);
-  d.impl_->facets = std::move(d.impl_->engine2->facets);
+  d.impl_->engine2 = d.impl_->run(std::move(prims), std::move(names), options, progress);
   return d;
 }
 
@@ -1087,12 +1094,7 @@ GvdDiagram GvdDiagram::of_meshes(const std::vector<GvdMeshObject>& objects, cons
   }
   check_objects<3>(counts, names);
   GvdDiagram d;
-  d.impl_->dimension = 3;
-  d.impl_->names = names;
-  d.impl_->engine3 = std::make_unique<Engine<3>>(std::move(prims), objects.size(), options);
-  d.impl_->engine3->run(progress, d.impl_->stats);
-  d.impl_->points = std::move(d.impl_->engine3->points);
-  d.impl_->facets = std::move(d.impl_->engine3->facets);
+  d.impl_->engine3 = d.impl_->run(std::move(prims), std::move(names), options, progress);
   return d;
 }
 

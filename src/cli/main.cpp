@@ -144,15 +144,9 @@ std::vector<NamedMesh> read_mesh_input(const std::string& input, const std::stri
     return meshes;
   }
   const Series s = read_any(input, progress, common.label_options());
-  ops::ReconstructOptions ro;
+  ops::ReconstructOptions ro = forest_delta > 0 ? ops::forest_options(forest_delta) : ops::ReconstructOptions{};
   ro.objects_regex = objects_regex;
   ro.threads = threads;
-  if (forest_delta > 0) {
-    CurationOptions co;
-    co.delta = forest_delta;
-    ro.curation = co;
-    ro.separation_delta = forest_delta;
-  }
   const ops::ReconstructResult r = ops::reconstruct(s, ro, progress);
   if (tiled_series) *tiled_series = r.curation ? r.curation->series : s;
   for (const auto& o : r.objects) {
@@ -164,6 +158,18 @@ std::vector<NamedMesh> read_mesh_input(const std::string& input, const std::stri
     throw InvalidInput(input, 0, "the series unit '" + s.units + "' cannot be converted to microns",
                        "give --microns-per-unit S");
   return meshes;
+}
+
+/// The meshes of several inputs (read_mesh_input on each, in order, one thread per object of a
+/// series, each input's own unit), all objects together.
+std::vector<NamedMesh> read_mesh_inputs(const std::vector<std::string>& inputs, const std::string& objects_regex,
+                                        const Common& common, Progress& progress) {
+  std::vector<NamedMesh> all;
+  for (const std::string& in : inputs) {
+    double scale = 0;
+    for (auto& m : read_mesh_input(in, objects_regex, 0, common, progress, scale)) all.push_back(std::move(m));
+  }
+  return all;
 }
 
 /// Writes a mesh operation's result to `output` and its JSON report beside it
@@ -743,11 +749,7 @@ int main(int argc, char** argv) {
   }
   if (*quality_cmd) {
     return guarded([&]() -> int {
-      std::vector<NamedMesh> all;
-      for (const std::string& in : qual_in) {
-        double scale = 0;
-        for (auto& m : read_mesh_input(in, qual_objects, 0, common, progress, scale)) all.push_back(std::move(m));
-      }
+      const std::vector<NamedMesh> all = read_mesh_inputs(qual_in, qual_objects, common, progress);
       std::cout << (qual_json ? ops::quality_table_json(all) + "\n" : ops::quality_table_text(all));
       return 0;
     });
@@ -796,12 +798,7 @@ int main(int argc, char** argv) {
         g = ops::gvd_of_section(series, *gvd_section, gvd_opts, progress);
       } else {
         if (gvd_section) throw InvalidInput("", 0, "--section needs --dim 2");
-        std::vector<NamedMesh> meshes;
-        for (const std::string& in : gvd_in) {
-          double scale = 0;
-          for (auto& m : read_mesh_input(in, gvd_objects, 0, common, progress, scale)) meshes.push_back(std::move(m));
-        }
-        g = ops::gvd_of_meshes(meshes, gvd_opts, progress);
+        g = ops::gvd_of_meshes(read_mesh_inputs(gvd_in, gvd_objects, common, progress), gvd_opts, progress);
       }
       for (const std::string& text : gvd_queries) {
         const GvdQuery q = g.query(parse_point(text, "--query"));
@@ -866,11 +863,7 @@ int main(int argc, char** argv) {
   }
   if (*explode_cmd) {
     return guarded([&]() -> int {
-      std::vector<NamedMesh> meshes;
-      for (const std::string& in : expl_in) {
-        double scale = 0;
-        for (auto& m : read_mesh_input(in, expl_objects, 0, common, progress, scale)) meshes.push_back(std::move(m));
-      }
+      const std::vector<NamedMesh> meshes = read_mesh_inputs(expl_in, expl_objects, common, progress);
       const GvdDiagram g = ops::gvd_of_meshes(meshes, expl_opts, progress);
       const std::vector<NamedMesh> moved = ops::exploded_meshes(meshes, g, expl_anchor, expl_lambda);
       ops::write_mesh_file(moved, expl_out);

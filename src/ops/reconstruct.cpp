@@ -22,6 +22,15 @@ double seconds_since(std::chrono::steady_clock::time_point t0) {
 }
 }  // namespace
 
+ReconstructOptions forest_options(double delta) {
+  ReconstructOptions o;
+  CurationOptions c;
+  c.delta = delta;
+  o.curation = c;
+  o.separation_delta = delta;
+  return o;
+}
+
 Series select(const Series& series, const ReconstructOptions& options) {
   std::optional<std::regex> re;
   if (!options.objects_regex.empty()) {

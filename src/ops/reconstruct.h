@@ -64,6 +64,10 @@ struct ReconstructResult {
   std::optional<SeparationReport> separation;  ///< when ReconstructOptions::separation_delta > 0
 };
 
+/// The options of a forest with gap `delta`: every section curated (contours of different
+/// objects at least delta apart), the objects tiled, then moved apart along z by delta.
+ReconstructOptions forest_options(double delta);
+
 /// Restricts the series to the selected sections (their contours only) and objects.
 Series select(const Series& series, const ReconstructOptions& options);
 

@@ -61,12 +61,8 @@ int main(int argc, char** argv) {
   const double read_s = now() - t0;
 
   // ---- ours
-  um::ops::ReconstructOptions ro;
-  um::CurationOptions co;
-  co.delta = delta;
-  co.threads = threads;
-  ro.curation = co;
-  ro.separation_delta = delta;
+  um::ops::ReconstructOptions ro = um::ops::forest_options(delta);
+  ro.curation->threads = threads;
   ro.threads = threads;
   t0 = now();
   const um::ops::ReconstructResult r = um::ops::reconstruct(s, ro, progress);

@@ -47,14 +47,8 @@ long peak_rss_kb() {
 std::vector<GvdMeshObject> forest(const fs::path& series, const std::string& regex, double delta) {
   Progress progress;
   const Series s = read_any(series, progress);
-  ops::ReconstructOptions o;
+  ops::ReconstructOptions o = delta > 0 ? ops::forest_options(delta) : ops::ReconstructOptions{};
   o.objects_regex = regex;
-  if (delta > 0) {
-    CurationOptions c;
-    c.delta = delta;
-    o.curation = c;
-    o.separation_delta = delta;
-  }
   const auto r = ops::reconstruct(s, o, progress);
   std::vector<GvdMeshObject> out;
   for (const auto& obj : r.objects)

@@ -121,12 +121,7 @@ TEST(EcsReal, PackedPhantomBundleTilesTheBox) {
   UM_REQUIRE_PATH(path);
   NullProgress p;
   const Series s = read_any(path, p, {});
-  ops::ReconstructOptions ro;
-  CurationOptions co;
-  co.delta = 0.01;
-  ro.curation = co;
-  ro.separation_delta = 0.01;
-  const ops::ReconstructResult rr = ops::reconstruct(s, ro, p);
+  const ops::ReconstructResult rr = ops::reconstruct(s, ops::forest_options(0.01), p);
   std::vector<NamedMesh> forest;
   for (const auto& o : rr.objects) {
     ASSERT_TRUE(o.certified()) << o.name;
