@@ -6,7 +6,7 @@ PACKAGES="build-essential cmake ninja-build ccache pkg-config git
   qtbase5-dev qttools5-dev libqt5svg5-dev
   libcgal-dev libgmp-dev libmpfr-dev libboost-dev libeigen3-dev
   libvtk9-dev libvtk9-qt-dev
-  libhdf5-dev libtiff-dev zlib1g-dev
+  libhdf5-dev hdf5-tools libtiff-dev libpng-dev zlib1g-dev
   libpugixml-dev nlohmann-json3-dev libcli11-dev libpolyclipping-dev liblbfgs-dev
   libgtest-dev libgmock-dev
   tetgen

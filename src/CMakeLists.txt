@@ -27,6 +27,7 @@ add_library(um_io STATIC
   io/mesh_io.cpp
   io/mdl_io.cpp
   io/cable_io.cpp
+  io/volume_io.cpp
 )
 target_link_libraries(um_io PUBLIC um_core
   PRIVATE pugixml::pugixml nlohmann_json::nlohmann_json ZLIB::ZLIB TIFF::TIFF
@@ -56,6 +57,8 @@ add_library(um_algo STATIC
   algo/remesh.cpp
   algo/segmentation.cpp
   algo/gvd.cpp
+  algo/sdf.cpp
+  algo/isosurface.cpp
 )
 # Clipper (libpolyclipping-dev): integer polygon Booleans and offsets for the 2-D curation.
 find_library(POLYCLIPPING_LIBRARY polyclipping REQUIRED)
@@ -76,6 +79,7 @@ add_library(um_ops STATIC
   ops/gvd.cpp
   ops/mesh_ops.cpp
   ops/simulation_mesh.cpp
+  ops/volume.cpp
 )
 target_link_libraries(um_ops PUBLIC um_core um_algo um_io PRIVATE nlohmann_json::nlohmann_json)
 

@@ -24,6 +24,7 @@ add_executable(um_tests
   unit/test_ecs.cpp
   unit/test_remesh.cpp
   unit/test_gvd.cpp
+  unit/test_volume.cpp
 )
 target_link_libraries(um_tests PRIVATE um_ops um_io um_algo GTest::gtest)
 target_include_directories(um_tests PRIVATE ${CMAKE_CURRENT_SOURCE_DIR}/unit)

@@ -33,6 +33,8 @@
 #include "ops/info.h"
 #include "ops/mesh_ops.h"
 #include "ops/simulation_mesh.h"
+#include "ops/volume.h"
+#include "io/volume_io.h"
 #include "ops/reconstruct.h"
 
 namespace fs = std::filesystem;
@@ -419,6 +421,45 @@ int main(int argc, char** argv) {
       ->check(CLI::Range(1, 30))->capture_default_str();
   explode_cmd->add_option("--objects", expl_objects, "Only objects whose name matches this regular expression");
   add_input_options(explode_cmd, common);
+
+  // sdf, isosurface
+  std::vector<std::string> sdf_in;
+  std::string sdf_out, sdf_objects;
+  SdfOptions sdf_opts;
+  std::vector<double> sdf_box;
+  bool sdf_no_labels = false;
+  auto* sdf_cmd = app.add_subcommand(
+      "sdf", "Signed distance volume of closed meshes (negative inside), exact distances, written to HDF5 with the "
+             "index of the nearest object beside it; a report OUT's stem + .sdf.json");
+  sdf_cmd->add_option("MESH", sdf_in, "Mesh files (.obj groups, .off .ply .stl .mesh .mdl), or a series "
+                                      "(reconstructed first)")->required();
+  sdf_cmd->add_option("-o,--output", sdf_out, "Output volume (.h5)")->required();
+  sdf_cmd->add_option("--spacing", sdf_opts.spacing, "Sample distance in mesh units (the same along x, y, z)")
+      ->required();
+  sdf_cmd->add_option("--box", sdf_box, "Sampled box XMIN YMIN ZMIN XMAX YMAX ZMAX (default: the meshes' bounds "
+                                        "grown by --padding)")->expected(6);
+  sdf_cmd->add_option("--padding", sdf_opts.padding, "Margin around the meshes' bounds (default: 3 spacings)");
+  sdf_cmd->add_option("--objects", sdf_objects, "Only objects whose name matches this regular expression");
+  sdf_cmd->add_flag("--no-labels", sdf_no_labels, "Do not store the nearest object's index");
+  sdf_cmd->add_option("--threads", sdf_opts.threads, "Threads (0: one per core; the volume is the same)")
+      ->capture_default_str();
+  add_input_options(sdf_cmd, common);
+
+  std::string iso_in, iso_out, iso_dataset, iso_compare;
+  IsosurfaceOptions iso_opts;
+  bool iso_open = false;
+  auto* iso_cmd = app.add_subcommand(
+      "isosurface", "The surface where a volume's field equals --value (marching tetrahedra: manifold, oriented "
+                    "towards higher values, closed with caps where it leaves the grid unless --open), certified, with "
+                    "its area and enclosed volume; a report OUT's stem + .isosurface.json. Exit 1 when the surface "
+                    "does not certify");
+  iso_cmd->add_option("VOLUME", iso_in, "An HDF5 volume (`ultramesh-cli sdf`, or any file with a 3-D dataset)")
+      ->required();
+  iso_cmd->add_option("--value", iso_opts.value, "The isovalue")->capture_default_str();
+  iso_cmd->add_option("-o,--output", iso_out, "Output mesh (.obj .off .ply .stl)")->required();
+  iso_cmd->add_option("--dataset", iso_dataset, "The dataset to contour (default: the volume's field)");
+  iso_cmd->add_flag("--open", iso_open, "Leave the surface open where it leaves the grid");
+  iso_cmd->add_option("--compare", iso_compare, "A mesh to report the Hausdorff distance to (e.g. the SDF's source)");
 
   // repair
   std::string rep_in, rep_out;
@@ -830,6 +871,61 @@ int main(int argc, char** argv) {
         return 1;
       }
       return 0;
+    });
+  }
+  if (*sdf_cmd) {
+    return guarded([&]() -> int {
+      const auto t0 = std::chrono::steady_clock::now();
+      if (!sdf_box.empty()) {
+        Box3 b;
+        b.extend({sdf_box[0], sdf_box[1], sdf_box[2]});
+        b.extend({sdf_box[3], sdf_box[4], sdf_box[5]});
+        sdf_opts.box = b;
+      }
+      sdf_opts.labels = !sdf_no_labels;
+      const std::vector<NamedMesh> meshes = read_mesh_inputs(sdf_in, sdf_objects, common, progress);
+      SdfResult r = signed_distance_volume(meshes, sdf_opts, progress);
+      for (const std::string& w : r.warnings) std::cerr << "warning: " << w << "\n";
+      r.volume.command = command_line(argc, argv);
+      std::string source;
+      for (const auto& in : sdf_in) source += (source.empty() ? "" : " ") + fs::path(in).filename().string();
+      r.volume.source = source;
+      write_volume_hdf5(r.volume, sdf_out);
+      const double wall = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
+      const fs::path report = ops::report_path_for(sdf_out, "sdf");
+      io::write_file(report, ops::sdf_report_json(r, sdf_opts, sdf_out, wall));
+      const auto& d = r.volume.dims;
+      std::cout << meshes.size() << " objects, " << r.triangles << " triangles: " << d[0] << " x " << d[1] << " x "
+                << d[2] << " samples at " << sdf_opts.spacing << " (distance " << std::setprecision(3)
+                << r.seconds_distance << " s, inside test " << r.seconds_sign << " s, " << wall << " s in all); wrote "
+                << sdf_out << "; report in " << report.string() << "\n";
+      return 0;
+    });
+  }
+  if (*iso_cmd) {
+    return guarded([&]() -> int {
+      VolumeReadOptions ro;
+      ro.dataset = iso_dataset;
+      ro.labels = false;
+      const ScalarVolume v = read_volume_hdf5(iso_in, ro, progress);
+      iso_opts.close_at_boundary = !iso_open;
+      std::optional<SurfaceMesh> compare;
+      if (!iso_compare.empty()) compare = ops::merged_mesh(read_mesh_inputs({iso_compare}, "", common, progress));
+      const ops::IsosurfaceRun run = ops::isosurface_of(v, iso_opts, compare ? &*compare : nullptr, progress);
+      std::ostringstream summary;
+      summary << "isosurface at " << iso_opts.value << " of " << v.field << ": " << run.surface.mesh.num_triangles()
+              << " triangles, " << run.surface.components << " component(s), area " << run.surface.area
+              << ", enclosed volume " << run.surface.volume;
+      if (run.surface.capped_triangles) summary << ", " << run.surface.capped_triangles << " triangles cap the grid's faces";
+      if (run.hausdorff) summary << "; Hausdorff distance to " << iso_compare << ": " << *run.hausdorff;
+      summary << "; " << std::setprecision(3) << run.surface.seconds << " s to extract\n"
+              << (run.certificate.ok() ? "PASS" : "FAIL") << " certificate: closed, manifold, outward, no "
+                 "self-intersections";
+      for (const auto& p : run.certificate.problems) summary << "\n  " << p;
+      summary << "\n";
+      write_meshes_and_report({{fs::path(iso_out).stem().string(), run.surface.mesh}}, iso_out, "isosurface",
+                              ops::isosurface_report_json(run, v, iso_opts, command_line(argc, argv)), summary.str());
+      return run.certificate.ok() || run.surface.mesh.num_triangles() == 0 ? 0 : 1;
     });
   }
   if (*path_cmd) {

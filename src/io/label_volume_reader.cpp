@@ -23,6 +23,7 @@
 #include <thread>
 
 #include "core/errors.h"
+#include "io/detail/hdf5_support.h"
 #include "io/label_polygons.h"
 #include "io/readers.h"
 #include "io/text_scan.h"
@@ -554,32 +555,8 @@ class NrrdSource : public SliceSource {
 // ------------------------------------------------------------------------------------------
 // HDF5
 
-/// Silences HDF5's automatic error printing for the lifetime of the object.
-class Hdf5Quiet {
- public:
-  Hdf5Quiet() {
-    H5Eget_auto2(H5E_DEFAULT, &func_, &data_);
-    H5Eset_auto2(H5E_DEFAULT, nullptr, nullptr);
-  }
-  ~Hdf5Quiet() { H5Eset_auto2(H5E_DEFAULT, func_, data_); }
-
- private:
-  H5E_auto2_t func_ = nullptr;
-  void* data_ = nullptr;
-};
-
-herr_t hdf5_error_walk(unsigned n, const H5E_error2_t* err, void* data) {
-  auto* s = static_cast<std::string*>(data);
-  if (n == 0 && err && err->desc) *s = err->desc;
-  return 0;
-}
-
-std::string hdf5_last_error() {
-  std::string s;
-  H5Ewalk2(H5E_DEFAULT, H5E_WALK_DOWNWARD, hdf5_error_walk, &s);
-  H5Eclear2(H5E_DEFAULT);
-  return s.empty() ? std::string() : " (" + s + ")";
-}
+using detail::Hdf5Quiet;
+using detail::hdf5_last_error;
 
 struct Hdf5Search {
   std::string found;

@@ -11,6 +11,7 @@
 
 #include "algo/contour_reproduction.h"
 #include "core/errors.h"
+#include "ops/detail/report_json.h"
 #include "ops/reconstruct.h"
 
 namespace um::ops {
@@ -60,9 +61,7 @@ std::vector<NamedMesh> repair_meshes(const std::vector<NamedMesh>& meshes, const
   return out;
 }
 
-namespace {
-
-nlohmann::ordered_json certificate_json(const MeshCertificate& c) {
+nlohmann::ordered_json detail::certificate_json(const MeshCertificate& c) {
   nlohmann::ordered_json j;
   j["ok"] = c.ok();
   j["triangles"] = c.triangles;
@@ -83,7 +82,7 @@ nlohmann::ordered_json certificate_json(const MeshCertificate& c) {
   return j;
 }
 
-}  // namespace
+using detail::certificate_json;
 
 std::string repair_json(const std::vector<RepairedObject>& reports, const std::string& command) {
   nlohmann::ordered_json root;
