@@ -59,6 +59,8 @@ add_library(um_algo STATIC
   algo/gvd.cpp
   algo/sdf.cpp
   algo/isosurface.cpp
+  algo/contour_tree.cpp
+  algo/contour_spectrum.cpp
 )
 # Clipper (libpolyclipping-dev): integer polygon Booleans and offsets for the 2-D curation.
 find_library(POLYCLIPPING_LIBRARY polyclipping REQUIRED)

@@ -6,6 +6,7 @@
 #include <cmath>
 #include <limits>
 
+#include "algo/detail/kuhn.h"
 #include "algo/detail/union_find.h"
 #include "core/errors.h"
 #include "core/parallel.h"
@@ -13,12 +14,8 @@
 namespace um {
 namespace {
 
-// Cube corners are numbered by bits: x = 1, y = 2, z = 4. The six Kuhn tetrahedra run from
-// corner 0 to corner 7 adding one axis at a time, so every edge (u, v) of a tetrahedron has
-// u's bits inside v's, and v ^ u names its lattice direction (1..7).
-constexpr std::array<std::array<int, 4>, 6> kTets = {{
-    {0, 1, 3, 7}, {0, 1, 5, 7}, {0, 2, 3, 7}, {0, 2, 6, 7}, {0, 4, 5, 7}, {0, 4, 6, 7},
-}};
+using detail::kKuhnTets;
+constexpr const auto& kTets = kKuhnTets;
 
 struct TetCase {
   int count = 0;                                    // triangles: 0, 1 or 2

@@ -461,6 +461,29 @@ int main(int argc, char** argv) {
   iso_cmd->add_flag("--open", iso_open, "Leave the surface open where it leaves the grid");
   iso_cmd->add_option("--compare", iso_compare, "A mesh to report the Hausdorff distance to (e.g. the SDF's source)");
 
+  std::string spec_in, spec_out, spec_dataset;
+  ContourSpectrumOptions spec_opts;
+  std::vector<double> spec_range;
+  auto* spec_cmd = app.add_subcommand(
+      "spectrum", "Contour spectrum of a volume (Bajaj, Pascucci and Schikore): for evenly spaced isovalues, the level "
+                  "set's area, the volume below it and the integral of the gradient over it, exact for the "
+                  "field's piecewise linear interpolant; written as CSV");
+  spec_cmd->add_option("VOLUME", spec_in, "An HDF5 volume")->required();
+  spec_cmd->add_option("-o,--output", spec_out, "Output .csv (value,area,volume_below,gradient_integral)")->required();
+  spec_cmd->add_option("--samples", spec_opts.samples, "Number of isovalues")->check(CLI::Range(2, 1000000))
+      ->capture_default_str();
+  spec_cmd->add_option("--range", spec_range, "First and last isovalue (default: the field's minimum and maximum)")
+      ->expected(2);
+  spec_cmd->add_option("--dataset", spec_dataset, "The dataset (default: the volume's field)");
+
+  std::string ct_in, ct_out, ct_dataset;
+  auto* ct_cmd = app.add_subcommand(
+      "contour-tree", "Contour tree of a volume (Carr, Snoeyink and Axen): the minima, maxima and saddles where the "
+                      "isosurface's components are born, merge, split and die, and the arcs between them; JSON");
+  ct_cmd->add_option("VOLUME", ct_in, "An HDF5 volume")->required();
+  ct_cmd->add_option("-o,--output", ct_out, "Output .json")->required();
+  ct_cmd->add_option("--dataset", ct_dataset, "The dataset (default: the volume's field)");
+
   // repair
   std::string rep_in, rep_out;
   RepairOptions rep_opts;
@@ -926,6 +949,38 @@ int main(int argc, char** argv) {
       write_meshes_and_report({{fs::path(iso_out).stem().string(), run.surface.mesh}}, iso_out, "isosurface",
                               ops::isosurface_report_json(run, v, iso_opts, command_line(argc, argv)), summary.str());
       return run.certificate.ok() || run.surface.mesh.num_triangles() == 0 ? 0 : 1;
+    });
+  }
+  if (*spec_cmd) {
+    return guarded([&]() -> int {
+      VolumeReadOptions ro;
+      ro.dataset = spec_dataset;
+      ro.labels = false;
+      const ScalarVolume v = read_volume_hdf5(spec_in, ro, progress);
+      if (!spec_range.empty()) spec_opts.range = std::make_pair(spec_range[0], spec_range[1]);
+      const ContourSpectrum s = compute_contour_spectrum(v, spec_opts, progress);
+      io::write_file(spec_out, ops::contour_spectrum_csv(s));
+      std::cout << "contour spectrum of " << v.field << " at " << s.values.size() << " values from " << s.values.front()
+                << " to " << s.values.back() << " (" << std::setprecision(3) << s.seconds << " s); wrote " << spec_out
+                << "\n";
+      return 0;
+    });
+  }
+  if (*ct_cmd) {
+    return guarded([&]() -> int {
+      VolumeReadOptions ro;
+      ro.dataset = ct_dataset;
+      ro.labels = false;
+      const ScalarVolume v = read_volume_hdf5(ct_in, ro, progress);
+      const ContourTree t = compute_contour_tree(v, {}, progress);
+      io::write_file(ct_out, ops::contour_tree_json(t, v, command_line(argc, argv)));
+      std::size_t count[5] = {0, 0, 0, 0, 0};
+      for (const auto& n : t.nodes) ++count[static_cast<int>(n.kind)];
+      std::cout << "contour tree of " << v.field << ": " << t.nodes.size() << " nodes (" << count[0] << " minima, "
+                << count[1] << " maxima, " << count[2] << " joins, " << count[3] << " splits, " << count[4]
+                << " saddles), " << t.arcs.size() << " arcs (" << std::setprecision(3) << t.seconds << " s); wrote "
+                << ct_out << "\n";
+      return 0;
     });
   }
   if (*path_cmd) {

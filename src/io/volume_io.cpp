@@ -26,16 +26,16 @@ void check(herr_t status, const std::string& file, const std::string& what) {
   if (status < 0) throw IoError(file + ": cannot write " + what + hdf5_last_error());
 }
 
+/// A variable-length UTF-8 string: what h5py reads back as `str` (fixed-length ones come back as bytes).
 void write_string_attribute(hid_t obj, const char* name, const std::string& value, const std::string& file) {
   Hdf5Handle type(H5Tcopy(H5T_C_S1));
-  H5Tset_size(type.get(), std::max<std::size_t>(1, value.size()));
-  H5Tset_strpad(type.get(), H5T_STR_NULLPAD);
+  H5Tset_size(type.get(), H5T_VARIABLE);
   H5Tset_cset(type.get(), H5T_CSET_UTF8);
   Hdf5Handle space(H5Screate(H5S_SCALAR));
   Hdf5Handle attr(H5Acreate2(obj, name, type.get(), space.get(), H5P_DEFAULT, H5P_DEFAULT));
   if (!attr.valid()) throw IoError(file + ": cannot write attribute " + name + hdf5_last_error());
-  std::string padded = value.empty() ? std::string(1, '\0') : value;
-  check(H5Awrite(attr.get(), type.get(), padded.data()), file, std::string("attribute ") + name);
+  const char* text = value.c_str();
+  check(H5Awrite(attr.get(), type.get(), &text), file, std::string("attribute ") + name);
 }
 
 void write_doubles_attribute(hid_t obj, const char* name, const std::array<double, 3>& v, const std::string& file) {

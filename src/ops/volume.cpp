@@ -3,6 +3,7 @@
 #include <nlohmann/json.hpp>
 
 #include <chrono>
+#include <cstdio>
 
 #include "ops/detail/report_json.h"
 
@@ -69,7 +70,7 @@ std::string isosurface_report_json(const IsosurfaceRun& run, const ScalarVolume&
                                    const IsosurfaceOptions& options, const std::string& command) {
   json j;
   j["command"] = command;
-  j["volume"] = volume.source;
+  j["volume_file"] = volume.source;
   j["field"] = volume.field;
   j["grid"] = grid_json(volume);
   j["value"] = options.value;
@@ -84,6 +85,49 @@ std::string isosurface_report_json(const IsosurfaceRun& run, const ScalarVolume&
   j["certificate"] = detail::certificate_json(run.certificate);
   j["seconds"] = {{"extraction", run.surface.seconds}, {"wall", run.wall_seconds}};
   return j.dump(2) + "\n";
+}
+
+std::string contour_tree_json(const ContourTree& tree, const ScalarVolume& volume, const std::string& command) {
+  static const char* kinds[] = {"minimum", "maximum", "join", "split", "saddle"};
+  json j;
+  j["command"] = command;
+  j["volume_file"] = volume.source;
+  j["field"] = volume.field;
+  j["grid"] = grid_json(volume);
+  std::size_t count[5] = {0, 0, 0, 0, 0};
+  for (const auto& n : tree.nodes) ++count[static_cast<int>(n.kind)];
+  json c;
+  static const char* plural[] = {"minima", "maxima", "joins", "splits", "saddles"};
+  for (int k = 0; k < 5; ++k) c[plural[k]] = count[k];
+  c["nodes"] = tree.nodes.size();
+  c["arcs"] = tree.arcs.size();
+  j["counts"] = c;
+  json nodes = json::array();
+  const std::size_t nx = static_cast<std::size_t>(volume.dims[0]), ny = static_cast<std::size_t>(volume.dims[1]);
+  for (std::size_t i = 0; i < tree.nodes.size(); ++i) {
+    const auto& n = tree.nodes[i];
+    const int x = static_cast<int>(n.sample % nx), y = static_cast<int>(n.sample / nx % ny),
+              z = static_cast<int>(n.sample / (nx * ny));
+    const Vec3 p = volume.point(x, y, z);
+    nodes.push_back({{"id", i}, {"kind", kinds[static_cast<int>(n.kind)]}, {"value", n.value},
+                     {"sample", {x, y, z}}, {"position", {p.x, p.y, p.z}}});
+  }
+  j["nodes"] = std::move(nodes);
+  json arcs = json::array();
+  for (const auto& a : tree.arcs) arcs.push_back({{"upper", a.upper}, {"lower", a.lower}, {"samples", a.samples}});
+  j["arcs"] = std::move(arcs);
+  j["seconds"] = tree.seconds;
+  return j.dump(1) + "\n";
+}
+
+std::string contour_spectrum_csv(const ContourSpectrum& s) {
+  std::string out = "value,area,volume_below,gradient_integral\n";
+  char line[160];
+  for (std::size_t q = 0; q < s.values.size(); ++q) {
+    std::snprintf(line, sizeof line, "%.9g,%.9g,%.9g,%.9g\n", s.values[q], s.area[q], s.volume[q], s.gradient[q]);
+    out += line;
+  }
+  return out;
 }
 
 SurfaceMesh merged_mesh(const std::vector<NamedMesh>& meshes) {

@@ -316,6 +316,11 @@ if(SYSTEM_SH)
            COMMAND ${SYSTEM_SH} ${CMAKE_CURRENT_SOURCE_DIR}/gvd_cli.sh ${CLI}
                    ${PROJECT_SOURCE_DIR}/sample_data/phantom/phantom.ser ${CMAKE_CURRENT_BINARY_DIR}/gvd_out)
   set_tests_properties(cli.gvd_sample PROPERTIES LABELS cli TIMEOUT 300 PASS_REGULAR_EXPRESSION "gvd passed")
+  # Volumes (issue 10): sdf -> HDF5 (h5ls, h5dump, h5py) -> isosurface, spectrum, contour tree.
+  add_test(NAME cli.volume_sample
+           COMMAND ${SYSTEM_SH} ${CMAKE_CURRENT_SOURCE_DIR}/volume_cli.sh ${CLI}
+                   ${PROJECT_SOURCE_DIR}/sample_data/phantom/phantom.ser ${CMAKE_CURRENT_BINARY_DIR}/volume_out)
+  set_tests_properties(cli.volume_sample PROPERTIES LABELS cli TIMEOUT 300 PASS_REGULAR_EXPRESSION "volume cli passed")
 endif()
 
 # The simulation chain of issue 7 on the bundled phantom: forest -> improve -> ECS -> tetgen.

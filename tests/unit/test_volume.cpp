@@ -8,6 +8,8 @@
 #include <fstream>
 #include <random>
 
+#include "algo/contour_spectrum.h"
+#include "algo/contour_tree.h"
 #include "algo/isosurface.h"
 #include "algo/sdf.h"
 #include "algo/verify.h"
@@ -394,4 +396,157 @@ TEST(VolumeIo, BadFilesAreNamed) {
   EXPECT_THROW(write_volume_hdf5(v, dir / "no_such_dir" / "v.h5"), IoError);
   v.values.resize(7);
   EXPECT_THROW(write_volume_hdf5(v, dir / "v.h5"), InvalidInput);
+}
+
+// ---------------------------------------------------------------------------------------------
+// Contour tree and contour spectrum
+
+namespace {
+
+ScalarVolume random_field(unsigned seed, bool ties) {
+  std::mt19937 rng(seed);
+  std::uniform_real_distribution<float> u(-1, 1);
+  ScalarVolume v;
+  v.dims = {7, 6, 5};
+  v.spacing = {0.5, 0.4, 0.3};
+  v.values.resize(v.num_samples());
+  for (float& f : v.values) f = ties ? std::round(u(rng) * 3) / 3 : u(rng);
+  return v;
+}
+
+}  // namespace
+
+TEST(ContourTree, TwoGaussiansMergeAtTheSaddleBetweenThem) {
+  // Peaks at x = -/+1 of width 0.8; the grid has a sample at the midpoint, where the two
+  // superlevel components meet at 2 exp(-1 / 0.64).
+  const double w = 0.8;
+  const ScalarVolume v = field_volume(
+      [&](Vec3 q) {
+        return std::exp(-(dot(q - Vec3{-1, 0, 0}, q - Vec3{-1, 0, 0})) / (w * w)) +
+               std::exp(-(dot(q - Vec3{1, 0, 0}, q - Vec3{1, 0, 0})) / (w * w));
+      },
+      {-2.5, -1.5, -1.5}, {2.5, 1.5, 1.5}, 0.1);
+  Progress p;
+  const ContourTree t = compute_contour_tree(v, {}, p);
+  std::vector<const ContourTreeNode*> maxima, splits;
+  for (const auto& n : t.nodes) {
+    if (n.kind == CriticalKind::maximum) maxima.push_back(&n);
+    if (n.kind == CriticalKind::split || n.kind == CriticalKind::saddle) splits.push_back(&n);
+  }
+  ASSERT_EQ(maxima.size(), 2u);
+  EXPECT_NEAR(maxima[0]->value, 1 + std::exp(-4 / (w * w)), 1e-6);  // each peak plus the tail of the other
+  // The highest split is where the two peaks' components merge.
+  ASSERT_FALSE(splits.empty());
+  const auto top = std::max_element(splits.begin(), splits.end(),
+                                    [](const auto* a, const auto* b) { return a->value < b->value; });
+  EXPECT_NEAR((*top)->value, 2 * std::exp(-1 / (w * w)), 1e-6);
+  const Vec3 at = v.point(static_cast<int>((*top)->sample % v.dims[0]), static_cast<int>((*top)->sample / v.dims[0] % v.dims[1]),
+                          static_cast<int>((*top)->sample / (v.dims[0] * v.dims[1])));
+  EXPECT_NEAR(at.x, 0, 1e-9);
+  // Above the saddle two contours, just below it one.
+  EXPECT_EQ(t.arcs_at((*top)->value + 1e-4).size(), 2u);
+  EXPECT_EQ(t.arcs_at((*top)->value - 1e-4).size(), 1u);
+}
+
+TEST(ContourTree, ArcsAtAValueCountTheIsosurfaceComponents) {
+  // The tree's arcs crossing v are the components of {f = v} in the grid: compared with the
+  // open isosurfaces' components on random fields, with and without ties, at values that are
+  // and are not sample values.
+  for (unsigned seed = 1; seed <= 8; ++seed) {
+    const ScalarVolume v = random_field(seed, seed % 2 == 0);
+    Progress p;
+    ContourTreeOptions co;
+    co.arc_of_samples = true;
+    const ContourTree t = compute_contour_tree(v, co, p);
+    ASSERT_EQ(t.nodes.size(), t.arcs.size() + 1) << "seed " << seed;
+    std::size_t on_arcs = 0;
+    for (const auto& a : t.arcs) {
+      EXPECT_GE(t.nodes[a.upper].value, t.nodes[a.lower].value);
+      EXPECT_GT(a.upper, a.lower);  // nodes are in increasing order
+      on_arcs += a.samples;
+    }
+    EXPECT_EQ(on_arcs + t.nodes.size(), v.num_samples());
+    std::vector<std::uint32_t> per_arc(t.arcs.size(), 0);
+    for (std::uint32_t a : t.arc_of_sample)
+      if (a != ContourTree::kNode) ++per_arc[a];
+    for (std::size_t a = 0; a < t.arcs.size(); ++a) EXPECT_EQ(per_arc[a], t.arcs[a].samples);
+    IsosurfaceOptions io;
+    io.close_at_boundary = false;
+    for (double value : {-0.77, -1.0 / 3, -0.1, 0.0, 0.25, 1.0 / 3, 0.6}) {
+      io.value = static_cast<float>(value);
+      const Isosurface s = extract_isosurface(v, io, p);
+      EXPECT_EQ(t.arcs_at(static_cast<float>(value)).size(), s.components) << "seed " << seed << " value " << value;
+    }
+  }
+}
+
+TEST(ContourTree, IsTheSameOnOneAndTwoThreadsAndCancels) {
+  const ScalarVolume v = random_field(3, true);
+  Progress p;
+  ContourTreeOptions one;
+  one.threads = 1;
+  const ContourTree a = compute_contour_tree(v, one, p), b = compute_contour_tree(v, {}, p);
+  ASSERT_EQ(a.nodes.size(), b.nodes.size());
+  for (std::size_t i = 0; i < a.nodes.size(); ++i) EXPECT_EQ(a.nodes[i].sample, b.nodes[i].sample);
+  ASSERT_EQ(a.arcs.size(), b.arcs.size());
+  for (std::size_t i = 0; i < a.arcs.size(); ++i) {
+    EXPECT_EQ(a.arcs[i].upper, b.arcs[i].upper);
+    EXPECT_EQ(a.arcs[i].lower, b.arcs[i].lower);
+  }
+  Progress cancelled;
+  cancelled.cancel();
+  EXPECT_THROW(compute_contour_tree(v, {}, cancelled), Cancelled);
+}
+
+TEST(ContourSpectrum, SphereCurvesMatchTheExactAreaAndVolume) {
+  const double h = 0.05;
+  const ScalarVolume v = field_volume([](Vec3 q) { return norm(q) - 1.0; }, {-2, -2, -2}, {2, 2, 2}, h);
+  ContourSpectrumOptions o;
+  o.samples = 21;
+  o.range = std::make_pair(-0.5, 0.5);
+  Progress p;
+  const ContourSpectrum s = compute_contour_spectrum(v, o, p);
+  ASSERT_EQ(s.values.size(), 21u);
+  for (std::size_t q = 0; q < s.values.size(); ++q) {
+    const double r = 1.0 + s.values[q];
+    EXPECT_NEAR(s.area[q], 4 * kPi * r * r, 0.01 * 4 * kPi * r * r) << "v " << s.values[q];
+    EXPECT_NEAR(s.volume[q], 4.0 / 3.0 * kPi * r * r * r, 0.01 * 4.0 / 3.0 * kPi * r * r * r) << "v " << s.values[q];
+    EXPECT_NEAR(s.gradient[q], s.area[q], 0.01 * s.area[q]);  // |grad f| = 1
+    if (q > 0) EXPECT_GE(s.volume[q], s.volume[q - 1]);
+  }
+}
+
+TEST(ContourSpectrum, AgreesWithTheIsosurfacesAreaAndEnclosedVolume) {
+  const ScalarVolume v = field_volume(
+      [](Vec3 q) { return std::sin(3 * q.x) * std::cos(2 * q.y) + 0.5 * std::sin(4 * q.z) + dot(q, q); }, {-2, -2, -2},
+      {2, 2, 2}, 0.1);
+  ContourSpectrumOptions o;
+  o.samples = 9;
+  o.range = std::make_pair(0.0, 2.0);  // sublevel sets well inside the grid
+  Progress p;
+  const ContourSpectrum s = compute_contour_spectrum(v, o, p);
+  for (std::size_t q = 0; q < s.values.size(); ++q) {
+    IsosurfaceOptions io;
+    io.value = s.values[q];
+    const Isosurface iso = extract_isosurface(v, io, p);
+    EXPECT_EQ(iso.capped_triangles, 0u);
+    // The same level set of the same interpolant (the isosurface's crossings are kept 1e-4 of
+    // an edge off the samples).
+    EXPECT_NEAR(s.area[q], iso.area, 1e-3 * iso.area + 1e-9) << "v " << s.values[q];
+    EXPECT_NEAR(s.volume[q], iso.volume, 1e-3 * iso.volume + 1e-9) << "v " << s.values[q];
+  }
+  ContourSpectrumOptions one = o;
+  one.threads = 1;
+  const ContourSpectrum s1 = compute_contour_spectrum(v, one, p);
+  EXPECT_EQ(s1.area, s.area);
+  EXPECT_EQ(s1.volume, s.volume);
+  EXPECT_EQ(s1.gradient, s.gradient);
+  // Below the minimum nothing; above the maximum the whole grid.
+  ContourSpectrumOptions wide;
+  wide.samples = 2;
+  wide.range = std::make_pair(-10.0, 100.0);
+  const ContourSpectrum w = compute_contour_spectrum(v, wide, p);
+  EXPECT_EQ(w.volume[0], 0);
+  EXPECT_NEAR(w.volume[1], 64.0, 1e-9);
+  EXPECT_EQ(w.area[1], 0);
 }
