@@ -3,13 +3,14 @@ set(CMAKE_AUTORCC ON)
 find_package(Qt5 5.15 REQUIRED COMPONENTS Widgets Concurrent)
 find_package(VTK 9.1 REQUIRED COMPONENTS GUISupportQt RenderingOpenGL2 RenderingCore
              InteractionStyle InteractionWidgets CommonCore CommonDataModel FiltersSources
-             RenderingFreeType)
+             RenderingFreeType RenderingVolume RenderingVolumeOpenGL2)
 
 add_library(um_ui STATIC
   main_window.cpp
   section_view.cpp
   view3d.cpp
   task_runner.cpp
+  volume_panel.cpp
   ${PROJECT_SOURCE_DIR}/resources/resources.qrc
 )
 target_include_directories(um_ui PUBLIC ${CMAKE_CURRENT_SOURCE_DIR})

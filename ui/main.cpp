@@ -73,6 +73,20 @@ int main(int argc, char** argv) {
   parser.addOption(gvd_explode);
   QCommandLineOption gvd_path_opt("gvd-path", "After --gvd: the shortest path along the diagram between two points (as the Voronoi cells panel's Path).", "X,Y,Z:X,Y,Z");
   parser.addOption(gvd_path_opt);
+  QCommandLineOption sdf_opt("sdf", "After the surfaces (and --gvd): their signed distance volume at this sample spacing (as Volume > Signed distance of the surfaces).", "spacing");
+  parser.addOption(sdf_opt);
+  QCommandLineOption volume_opt("volume", "Open this HDF5 volume (as Volume > Open volume), after the series and its surfaces.", "file");
+  parser.addOption(volume_opt);
+  QCommandLineOption isovalue_opt("isovalue", "With a volume: the isosurface at this value (the Volume panel's isovalue).", "v");
+  parser.addOption(isovalue_opt);
+  QCommandLineOption volume_render_opt("volume-render", "With a volume: show it by volume rendering (the Volume panel's checkbox).");
+  parser.addOption(volume_render_opt);
+  QCommandLineOption no_iso_opt("no-isosurface", "With a volume: hide the isosurface (the Volume panel's checkbox), e.g. to see the volume rendering alone.");
+  parser.addOption(no_iso_opt);
+  QCommandLineOption volume_save_opt("volume-save", "With a volume: write it as HDF5 (as Volume > Save volume).", "file.h5");
+  parser.addOption(volume_save_opt);
+  QCommandLineOption iso_export_opt("isosurface-export", "With a volume: certify the isosurface and write it with its report (as Volume > Save isosurface).", "mesh");
+  parser.addOption(iso_export_opt);
   parser.addOption(export_dir);
   parser.addOption(export_format);
   parser.addOption(contact);
@@ -91,7 +105,9 @@ int main(int argc, char** argv) {
       int first = 0;
       QString shot, chosen, csv_path, quality_path, exp_dir, exp_format, cab_dir, picked, improve_text;
       QString ecs_box, ecs_path, tet_dir, quality_shot, remesh_text, remesh_shot, remesh_json, gvd_path;
-      QString gvd_route;
+      QString gvd_route, volume_in, volume_out, iso_out, isovalue;
+      double sdf_spacing = 0;
+      bool volume_render = false, no_isosurface = false;
       int gvd_depth = 0, gvd_rings = -1;
       double gvd_explode = 0;
       bool rec = false;
@@ -124,9 +140,17 @@ int main(int argc, char** argv) {
     script.gvd_rings = parser.value(gvd_rings).toInt();
     script.gvd_explode = parser.value(gvd_explode).toDouble();
     script.gvd_route = parser.value(gvd_path_opt);
+    script.sdf_spacing = parser.isSet(sdf_opt) ? parser.value(sdf_opt).toDouble() : 0.0;
+    script.volume_in = parser.value(volume_opt);
+    script.volume_out = parser.value(volume_save_opt);
+    script.iso_out = parser.value(iso_export_opt);
+    script.isovalue = parser.value(isovalue_opt);
+    script.volume_render = parser.isSet(volume_render_opt);
+    script.no_isosurface = parser.isSet(no_iso_opt);
     // With an output asked for, nobody is there to close a message box.
     window.set_scripted(!script.shot.isEmpty() || !script.exp_dir.isEmpty() || !script.tet_dir.isEmpty() ||
-                        !script.cab_dir.isEmpty() || !script.gvd_path.isEmpty());
+                        !script.cab_dir.isEmpty() || !script.gvd_path.isEmpty() || !script.volume_out.isEmpty() ||
+                        !script.iso_out.isEmpty());
     window.open_path(args.front(), [&window, script] {
       window.go_to_section(script.first);
       auto write_text = [](const QString& path, const std::string& text) {
@@ -166,11 +190,25 @@ int main(int argc, char** argv) {
         if (!script.exp_dir.isEmpty()) window.export_surfaces(script.exp_dir, script.exp_format, script.contact_distance, after_export);
         else after_export();
       };
-      auto after_gvd = [&window, after_simulation, script] {
+      auto after_volume = [&window, after_simulation, script] {
         if (script.tet_dir.isEmpty()) return after_simulation();
         um::ops::TetOptions options;
         options.radius_edge = script.radius_edge;
         window.tetrahedralize(script.tet_dir, !script.ecs_box.isEmpty(), options, after_simulation);
+      };
+      // Volume steps: compute or open, then the isovalue, rendering and files.
+      auto after_gvd = [&window, after_volume, script] {
+        auto volume_steps = [&window, after_volume, script] {
+          if (!script.isovalue.isEmpty()) window.set_isovalue(script.isovalue.toDouble());
+          if (script.volume_render) window.set_volume_rendering(true);
+          if (script.no_isosurface) window.show_isosurface(false);
+          if (!script.volume_out.isEmpty()) window.save_volume(script.volume_out);
+          if (!script.iso_out.isEmpty()) return window.save_isosurface(script.iso_out, after_volume);
+          after_volume();
+        };
+        if (script.sdf_spacing > 0) return window.compute_sdf(script.sdf_spacing, volume_steps);
+        if (!script.volume_in.isEmpty()) return window.open_volume(script.volume_in, volume_steps);
+        after_volume();
       };
       auto after_ecs = [&window, after_gvd, script] {
         if (!script.ecs_path.isEmpty()) window.export_extracellular_space(script.ecs_path);

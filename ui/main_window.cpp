@@ -33,6 +33,7 @@
 #include <QSplitter>
 #include <QStatusBar>
 #include <QToolBar>
+#include <QTimer>
 #include <QTreeWidget>
 
 #include <cmath>
@@ -47,6 +48,8 @@
 #include "ops/cable.h"
 #include "io/text_scan.h"
 #include "ops/gvd.h"
+#include "io/volume_io.h"
+#include "volume_panel.h"
 #include "ops/mesh_ops.h"
 #include "ops/curate.h"
 #include "ops/export.h"
@@ -275,6 +278,20 @@ MainWindow::MainWindow() : tasks_(new TaskRunner(this)) {
   gvd_dock->setObjectName("gvd");
   gvd_dock->setWidget(gvd_panel);
   addDockWidget(Qt::LeftDockWidgetArea, gvd_dock);
+  volume_panel_ = new VolumePanel;
+  auto* volume_dock = new QDockWidget(tr("Volume"), this);
+  volume_dock->setObjectName("volume");
+  volume_dock->setWidget(volume_panel_);
+  addDockWidget(Qt::RightDockWidgetArea, volume_dock);
+  iso_timer_ = new QTimer(this);
+  iso_timer_->setSingleShot(true);
+  iso_timer_->setInterval(40);
+  connect(iso_timer_, &QTimer::timeout, this, [this] { refresh_isosurface(); });
+  connect(volume_panel_, &VolumePanel::isovalue_changed, this, [this] { iso_timer_->start(); });
+  connect(volume_panel_, &VolumePanel::isosurface_toggled, this, [this] { refresh_isosurface(); });
+  connect(volume_panel_, &VolumePanel::rendering_toggled, this, [this](bool on) { set_volume_rendering(on); });
+  connect(volume_panel_, &VolumePanel::transfer_function_changed, this,
+          [this] { view3d_->set_transfer_function(volume_panel_->transfer_function()); });
   connect(gvd_rings_, qOverload<int>(&QSpinBox::valueChanged), this, [this] { refresh_gvd_view(); });
   connect(gvd_explode_, &QSlider::valueChanged, this, [this] { refresh_gvd_view(); });
 
@@ -454,6 +471,35 @@ void MainWindow::build_menus() {
   });
   surfaces->addSeparator();
   surfaces->addAction(tr("Reduce to &cable models (NEURON)"), this, [this] { reduce_to_cables(); });
+  QMenu* volume = menuBar()->addMenu(tr("Vol&ume"));
+  volume->addAction(tr("&Signed distance of the surfaces..."), this, [this] {
+    const auto set = surfaces_or_say(doc_.state(), tr("Signed distance volume"));
+    if (!set) return;
+    Box3 b;
+    for (const auto& m : *set->meshes)
+      for (const Vec3& p : m.mesh.positions()) b.extend(p);
+    const double longest = std::max({b.hi.x - b.lo.x, b.hi.y - b.lo.y, b.hi.z - b.lo.z});
+    bool ok = false;
+    const double spacing = QInputDialog::getDouble(
+        this, tr("Signed distance volume"),
+        tr("Sample spacing (series units; %1 gives about 128 samples along the longest side):").arg(longest / 128, 0, 'g', 4),
+        longest / 128, longest / 4096, longest, 6, &ok);
+    if (ok) compute_sdf(spacing);
+  });
+  volume->addAction(tr("&Open volume (HDF5)..."), this, [this] {
+    const QString path = QFileDialog::getOpenFileName(this, tr("Open volume"), QString(), tr("HDF5 volumes (*.h5 *.hdf5 *.hdf)"));
+    if (!path.isEmpty()) open_volume(path);
+  });
+  volume->addAction(tr("Sa&ve volume as HDF5..."), this, [this] {
+    if (!volume_) return stop_with_notice(tr("Save volume"), tr("No volume yet."));
+    const QString path = QFileDialog::getSaveFileName(this, tr("Save volume"), QString(), tr("HDF5 volume (*.h5)"));
+    if (!path.isEmpty()) save_volume(path);
+  });
+  volume->addAction(tr("Save &isosurface..."), this, [this] {
+    if (!isosurface_) return stop_with_notice(tr("Save isosurface"), tr("No isosurface yet."));
+    const QString path = QFileDialog::getSaveFileName(this, tr("Save isosurface"), QString(), tr("Meshes (*.obj *.off *.ply *.stl)"));
+    if (!path.isEmpty()) save_isosurface(path);
+  });
   QMenu* view = menuBar()->addMenu(tr("&View"));
   view->addAction(tr("&Fit section"), this, [this] { section_view_->fit_all(); }, QKeySequence(Qt::Key_F));
   view->addAction(tr("&Reset 3-D camera"), this, [this] { view3d_->reset_camera(); }, QKeySequence(Qt::Key_R));
@@ -1722,6 +1768,171 @@ void MainWindow::pick_surface(const QString& name, double z, long triangle) {
   status_->setText(tr("Picked the surface of %1 near section %2")
                        .arg(name)
                        .arg(best >= 0 ? s.sections[static_cast<std::size_t>(best)].index : 0));
+}
+
+}  // namespace um::ui
+
+namespace um::ui {
+
+void MainWindow::compute_sdf(double spacing, std::function<void()> then) {
+  const auto set = surfaces_or_say(doc_.state(), tr("Signed distance volume"));
+  if (!set) return;
+  const auto meshes = set->meshes;
+  auto volume = std::make_shared<ScalarVolume>();
+  auto spectrum = std::make_shared<ContourSpectrum>();
+  auto warnings = std::make_shared<std::vector<std::string>>();
+  const std::string units = doc_.series().units.empty() ? "microns" : doc_.series().units;
+  const std::string source = doc_.series().name;
+  tasks_->run(tr("Signed distance volume of %1 objects").arg(meshes->size()),
+              [meshes, volume, spectrum, warnings, spacing, units, source](Progress& progress) {
+                SdfOptions options;
+                options.spacing = spacing;
+                progress.set_total_weight(1.2);
+                SdfResult r = signed_distance_volume(*meshes, options, progress);
+                r.volume.units = units;
+                r.volume.source = source;
+                r.volume.command = "the Ultramesh app: Volume > Signed distance, spacing " + std::to_string(spacing);
+                *warnings = r.warnings;
+                *volume = std::move(r.volume);
+                progress.begin_stage("contour spectrum", 0.2);
+                *spectrum = compute_contour_spectrum(*volume, {}, progress);
+              },
+              [this, volume, spectrum, warnings, then](const QString& error) {
+                if (ended_without_result(error, tr("Signed distance volume cancelled"), tr("Signed distance volume failed")))
+                  return;
+                for (const auto& w : *warnings) note_problem(tr("Signed distance volume"), QString::fromStdString(w));
+                adopt_volume(volume, spectrum, tr("signed distance of %1 objects").arg(volume->label_names.empty() ? 1 : volume->label_names.size()));
+                if (then) then();
+              });
+}
+
+void MainWindow::open_volume(const QString& path, std::function<void()> then) {
+  auto volume = std::make_shared<ScalarVolume>();
+  auto spectrum = std::make_shared<ContourSpectrum>();
+  const std::string file = path.toStdString();
+  tasks_->run(tr("Opening %1").arg(QFileInfo(path).fileName()),
+              [volume, spectrum, file](Progress& progress) {
+                progress.set_total_weight(1.2);
+                *volume = read_volume_hdf5(file, {}, progress);
+                progress.begin_stage("contour spectrum", 0.2);
+                *spectrum = compute_contour_spectrum(*volume, {}, progress);
+              },
+              [this, volume, spectrum, path, then](const QString& error) {
+                if (ended_without_result(error, tr("Opening the volume cancelled"), tr("Cannot open the volume"))) return;
+                adopt_volume(volume, spectrum, QFileInfo(path).fileName());
+                if (then) then();
+              });
+}
+
+void MainWindow::save_volume(const QString& path, std::function<void()> then) {
+  if (!volume_) return stop_with_notice(tr("Save volume"), tr("No volume yet."));
+  try {
+    write_volume_hdf5(*volume_, path.toStdString());
+  } catch (const Error& e) {
+    return stop_with(tr("Save volume"), QString::fromStdString(e.what()));
+  }
+  const QString text = tr("Volume written to %1").arg(path);
+  std::fprintf(stderr, "%s\n", qPrintable(text));
+  status_->setText(text);
+  if (then) then();
+}
+
+void MainWindow::adopt_volume(std::shared_ptr<const ScalarVolume> volume, std::shared_ptr<const ContourSpectrum> spectrum,
+                              const QString& what) {
+  volume_ = std::move(volume);
+  spectrum_ = std::move(spectrum);
+  double lo = 0, hi = 0;
+  bool any = false;
+  for (float f : volume_->values)
+    if (std::isfinite(f)) {
+      lo = any ? std::min<double>(lo, f) : f;
+      hi = any ? std::max<double>(hi, f) : f;
+      any = true;
+    }
+  const auto& d = volume_->dims;
+  const QString summary = tr("%1: %2 x %3 x %4 samples every %5 %6; %7 from %8 to %9")
+                              .arg(what)
+                              .arg(d[0])
+                              .arg(d[1])
+                              .arg(d[2])
+                              .arg(volume_->spacing.x, 0, 'g', 4)
+                              .arg(QString::fromStdString(volume_->units))
+                              .arg(QString::fromStdString(volume_->field))
+                              .arg(lo, 0, 'g', 4)
+                              .arg(hi, 0, 'g', 4);
+  std::fprintf(stderr, "Volume: %s\n", qPrintable(summary));
+  volume_panel_->set_volume(summary, lo, hi, spectrum_, volume_->field == "distance");
+  view3d_->set_volume(volume_, volume_panel_->transfer_function(), volume_panel_->rendering_shown());
+  refresh_isosurface();
+}
+
+void MainWindow::set_isovalue(double v) {
+  volume_panel_->set_isovalue(v);
+  refresh_isosurface();
+}
+
+void MainWindow::set_volume_rendering(bool on) {
+  if (volume_panel_->rendering_shown() != on) volume_panel_->set_rendering_shown(on);  // emits back here once
+  if (volume_) view3d_->set_volume(volume_, volume_panel_->transfer_function(), on);
+}
+
+void MainWindow::show_isosurface(bool on) {
+  volume_panel_->set_isosurface_shown(on);
+  refresh_isosurface();
+}
+
+void MainWindow::refresh_isosurface() {
+  iso_timer_->stop();
+  if (!volume_ || !volume_panel_->isosurface_shown()) {
+    isosurface_ = nullptr;
+    view3d_->set_isosurface(nullptr, {});
+    volume_panel_->set_isosurface_summary({});
+    return;
+  }
+  IsosurfaceOptions options;
+  options.value = volume_panel_->isovalue();
+  Progress progress;
+  auto surface = std::make_shared<Isosurface>(extract_isosurface(*volume_, options, progress));
+  isosurface_ = surface;
+  const QString text = tr("Isosurface at %1: %2 triangles, %3 component(s), area %4, enclosed volume %5 (%6 s)")
+                           .arg(options.value, 0, 'g', 5)
+                           .arg(surface->mesh.num_triangles())
+                           .arg(surface->components)
+                           .arg(surface->area, 0, 'g', 6)
+                           .arg(surface->volume, 0, 'g', 6)
+                           .arg(surface->seconds, 0, 'f', 3);
+  std::fprintf(stderr, "%s\n", qPrintable(text));
+  volume_panel_->set_isosurface_summary(text);
+  view3d_->set_isosurface(std::shared_ptr<const SurfaceMesh>(surface, &surface->mesh), Color{0.86f, 0.76f, 0.56f});
+}
+
+void MainWindow::save_isosurface(const QString& path, std::function<void()> then) {
+  if (!volume_) return stop_with_notice(tr("Save isosurface"), tr("No volume yet."));
+  const auto volume = volume_;
+  IsosurfaceOptions options;
+  options.value = volume_panel_->isovalue();
+  auto run = std::make_shared<ops::IsosurfaceRun>();
+  const std::string file = path.toStdString();
+  tasks_->run(tr("Certifying and saving the isosurface"),
+              [volume, options, run, file](Progress& progress) {
+                *run = ops::isosurface_of(*volume, options, nullptr, progress);
+                const std::filesystem::path out(file);
+                ops::write_mesh_file({{out.stem().string(), run->surface.mesh}}, out);
+                io::write_file(ops::report_path_for(out, "isosurface"),
+                               ops::isosurface_report_json(*run, *volume, options, "the Ultramesh app"));
+              },
+              [this, run, path, then](const QString& error) {
+                if (ended_without_result(error, tr("Saving the isosurface cancelled"), tr("Cannot save the isosurface")))
+                  return;
+                const QString text = tr("Isosurface written to %1: %2 certificate (closed, manifold, outward, no "
+                                        "self-intersections)")
+                                         .arg(path, run->certificate.ok() ? tr("PASS") : tr("FAIL"));
+                std::fprintf(stderr, "%s\n", qPrintable(text));
+                status_->setText(text);
+                if (!run->certificate.ok() && !run->certificate.problems.empty())
+                  note_problem(tr("Save isosurface"), QString::fromStdString(run->certificate.problems.front()));
+                if (then) then();
+              });
 }
 
 }  // namespace um::ui

@@ -17,6 +17,7 @@
 #include "ops/mesh_ops.h"
 #include "ops/reconstruct.h"
 #include "ops/simulation_mesh.h"
+#include "ops/volume.h"
 
 class QDialog;
 class QLineEdit;
@@ -26,11 +27,13 @@ class QSpinBox;
 class QTreeWidget;
 class QMenu;
 class QLabel;
+class QTimer;
 
 namespace um::ui {
 
 class SectionView;
 class View3D;
+class VolumePanel;
 class TaskRunner;
 
 class MainWindow : public QMainWindow {
@@ -110,6 +113,23 @@ class MainWindow : public QMainWindow {
   /// File > Export cable models: NAME.hoc, NAME.swc, NAME_regions.csv, NAME_sections.ply and
   /// report.json into `dir`, as `ultramesh-cli cable` writes them.
   void export_cables(const QString& dir, std::function<void()> then = {});
+  /// Volume > Signed distance of the surfaces: signed_distance_volume of every surface at
+  /// `spacing` (series units) with the nearest object's labels, and its contour spectrum, in the
+  /// background; then shown in the Volume panel and the 3-D view.
+  void compute_sdf(double spacing, std::function<void()> then = {});
+  /// Volume > Open: an HDF5 volume (our layout or any 3-D dataset), in the background.
+  void open_volume(const QString& path, std::function<void()> then = {});
+  /// Volume > Save: the volume as HDF5 (io/volume_io.h).
+  void save_volume(const QString& path, std::function<void()> then = {});
+  /// The Volume panel's isovalue: the isosurface is extracted again (marching tetrahedra) and its
+  /// triangles, components, area and enclosed volume shown.
+  void set_isovalue(double v);
+  void set_volume_rendering(bool on);
+  void show_isosurface(bool on);
+  /// Volume > Save isosurface: the current isosurface certified (ops::isosurface_of), written as
+  /// a mesh file with its report (`<stem>.isosurface.json`) beside it, as `ultramesh-cli
+  /// isosurface` writes them.
+  void save_isosurface(const QString& path, std::function<void()> then = {});
   /// Run from the command line (--screenshot, --export ...): a failure goes to stderr and ends
   /// the app with exit code 1 instead of a message box that nobody will close.
   void set_scripted(bool scripted) { scripted_ = scripted; }
@@ -199,6 +219,16 @@ class MainWindow : public QMainWindow {
   /// The name of the first selected object in the list (empty: none).
   std::string selected_name() const;
   bool scripted_ = false;
+  /// The volume shown (null: none), its contour spectrum, the isosurface at the panel's value.
+  std::shared_ptr<const ScalarVolume> volume_;
+  std::shared_ptr<const ContourSpectrum> spectrum_;
+  std::shared_ptr<const Isosurface> isosurface_;
+  VolumePanel* volume_panel_ = nullptr;
+  QTimer* iso_timer_ = nullptr;  ///< coalesces slider moves into one extraction
+  /// A new volume (computed or opened): the panel, the view, the isosurface.
+  void adopt_volume(std::shared_ptr<const ScalarVolume> volume, std::shared_ptr<const ContourSpectrum> spectrum,
+                    const QString& what);
+  void refresh_isosurface();
   /// The cable section last clicked in the 3-D view: object and section (-1: none).
   std::pair<ObjectId, std::int32_t> picked_section_{0, -1};
 };

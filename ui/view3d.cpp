@@ -1,6 +1,7 @@
 #include "view3d.h"
 
 #include <QColor>
+#include <algorithm>
 #include <cmath>
 #include <QMouseEvent>
 #include <vtkActor.h>
@@ -16,7 +17,15 @@
 #include <vtkPolyDataMapper.h>
 #include <vtkProperty.h>
 #include <vtkRenderer.h>
+#include <vtkColorTransferFunction.h>
+#include <vtkFloatArray.h>
+#include <vtkImageData.h>
+#include <vtkPiecewiseFunction.h>
+#include <vtkPointData.h>
+#include <vtkSmartVolumeMapper.h>
 #include <vtkUnsignedCharArray.h>
+#include <vtkVolume.h>
+#include <vtkVolumeProperty.h>
 
 namespace um::ui {
 
@@ -36,11 +45,16 @@ View3D::View3D(QWidget* parent) : QVTKOpenGLNativeWidget(parent) {
   ecs_outline_actor_ = vtkSmartPointer<vtkActor>::New();
   gvd_actor_ = vtkSmartPointer<vtkActor>::New();
   path_actor_ = vtkSmartPointer<vtkActor>::New();
+  iso_actor_ = vtkSmartPointer<vtkActor>::New();
   for (auto& a : {stack_actor_, current_actor_, plane_actor_, surface_actor_, ecs_actor_, ecs_outline_actor_, gvd_actor_,
-                  path_actor_})
+                  path_actor_, iso_actor_})
     renderer_->AddActor(a);
+  volume_actor_ = vtkSmartPointer<vtkVolume>::New();
+  volume_actor_->VisibilityOff();
+  volume_actor_->SetPickable(false);
+  renderer_->AddVolume(volume_actor_);
   surface_actor_->VisibilityOff();
-  for (auto& a : {ecs_actor_, ecs_outline_actor_, gvd_actor_, path_actor_}) {
+  for (auto& a : {ecs_actor_, ecs_outline_actor_, gvd_actor_, path_actor_, iso_actor_}) {
     a->VisibilityOff();
     a->SetPickable(false);
   }
@@ -193,6 +207,85 @@ void View3D::set_gvd(std::shared_ptr<const std::vector<Vec3>> points, const std:
   gvd_actor_->SetMapper(mapper);
   gvd_actor_->GetProperty()->SetOpacity(0.35);
   gvd_actor_->VisibilityOn();
+  renderWindow()->Render();
+}
+
+void View3D::set_volume(std::shared_ptr<const ScalarVolume> volume, const TransferFunction& tf, bool shown) {
+  if (!volume || volume->num_samples() == 0) {
+    volume_actor_->VisibilityOff();
+    volume_actor_->SetMapper(nullptr);
+    volume_image_ = nullptr;
+    volume_ = nullptr;
+    renderWindow()->Render();
+    return;
+  }
+  if (volume != volume_) {
+    volume_ = std::move(volume);
+    volume_image_ = vtkSmartPointer<vtkImageData>::New();
+    volume_image_->SetDimensions(volume_->dims[0], volume_->dims[1], volume_->dims[2]);
+    volume_image_->SetOrigin(volume_->origin.x, volume_->origin.y, volume_->origin.z);
+    volume_image_->SetSpacing(volume_->spacing.x, volume_->spacing.y, volume_->spacing.z);
+    auto values = vtkSmartPointer<vtkFloatArray>::New();
+    // Shared with the ScalarVolume this view holds (save = 1: VTK never frees it).
+    values->SetArray(const_cast<float*>(volume_->values.data()), static_cast<vtkIdType>(volume_->num_samples()), 1);
+    values->SetName("values");
+    volume_image_->GetPointData()->SetScalars(values);
+    auto mapper = vtkSmartPointer<vtkSmartVolumeMapper>::New();
+    mapper->SetInputData(volume_image_);
+    volume_actor_->SetMapper(mapper);
+    auto property = vtkSmartPointer<vtkVolumeProperty>::New();
+    property->SetInterpolationTypeToLinear();
+    property->ShadeOff();
+    property->SetScalarOpacityUnitDistance(std::min({volume_->spacing.x, volume_->spacing.y, volume_->spacing.z}) * 4);
+    volume_actor_->SetProperty(property);
+  }
+  volume_actor_->SetVisibility(shown);
+  set_transfer_function(tf);
+}
+
+void View3D::set_transfer_function(const TransferFunction& tf) {
+  if (!volume_) return;
+  auto colours = vtkSmartPointer<vtkColorTransferFunction>::New();
+  for (int i = 0; i <= 32; ++i) {
+    const double v = tf.lo + (tf.hi - tf.lo) * i / 32.0;
+    const Color c = tf.color(v);
+    colours->AddRGBPoint(v, c.r, c.g, c.b);
+  }
+  auto opacity = vtkSmartPointer<vtkPiecewiseFunction>::New();
+  for (const auto& p : tf.opacity) opacity->AddPoint(p.value, p.opacity);
+  volume_actor_->GetProperty()->SetColor(colours);
+  volume_actor_->GetProperty()->SetScalarOpacity(opacity);
+  renderWindow()->Render();
+}
+
+void View3D::set_isosurface(std::shared_ptr<const SurfaceMesh> mesh, Color color) {
+  if (!mesh || mesh->num_triangles() == 0) {
+    iso_actor_->VisibilityOff();
+    renderWindow()->Render();
+    return;
+  }
+  auto pts = vtkSmartPointer<vtkPoints>::New();
+  pts->SetNumberOfPoints(static_cast<vtkIdType>(mesh->num_vertices()));
+  for (std::size_t i = 0; i < mesh->num_vertices(); ++i) {
+    const Vec3& p = mesh->positions()[i];
+    pts->SetPoint(static_cast<vtkIdType>(i), p.x, p.y, p.z);
+  }
+  auto polys = vtkSmartPointer<vtkCellArray>::New();
+  polys->AllocateExact(static_cast<vtkIdType>(mesh->num_triangles()), static_cast<vtkIdType>(3 * mesh->num_triangles()));
+  for (const auto& t : mesh->triangles()) {
+    const vtkIdType ids[3] = {t[0], t[1], t[2]};
+    polys->InsertNextCell(3, ids);
+  }
+  auto poly = vtkSmartPointer<vtkPolyData>::New();
+  poly->SetPoints(pts);
+  poly->SetPolys(polys);
+  auto mapper = vtkSmartPointer<vtkPolyDataMapper>::New();
+  mapper->SetInputData(poly);
+  mapper->ScalarVisibilityOff();
+  iso_actor_->SetMapper(mapper);
+  iso_actor_->GetProperty()->SetColor(color.r, color.g, color.b);
+  iso_actor_->GetProperty()->SetOpacity(1.0);
+  iso_actor_->VisibilityOn();
   renderWindow()->Render();
 }
 

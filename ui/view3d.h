@@ -17,10 +17,14 @@
 #include "model/cable_model.h"
 #include "model/series.h"
 #include "model/surface_mesh.h"
+#include "model/volume.h"
+#include "volume_panel.h"
 
 class vtkRenderer;
 class vtkActor;
 class vtkPolyData;
+class vtkVolume;
+class vtkImageData;
 
 namespace um::ui {
 
@@ -57,6 +61,15 @@ class View3D : public QVTKOpenGLNativeWidget {
   void set_gvd(std::shared_ptr<const std::vector<Vec3>> points, const std::vector<GvdTriangle>& triangles);
   /// A path (a polyline, drawn thick and bright over everything); empty hides it.
   void set_path(const std::vector<Vec3>& path);
+  /// A scalar volume drawn by volume rendering (VTK's smart mapper: the GPU ray caster where
+  /// OpenGL allows, else the CPU one) with the transfer function's colours and opacities, over
+  /// and through the surfaces. The view shares the volume's values (no copy) and keeps `volume`
+  /// alive. Null hides it; `shown` false keeps it loaded but hidden.
+  void set_volume(std::shared_ptr<const ScalarVolume> volume, const TransferFunction& tf, bool shown);
+  /// New colours and opacities for the volume shown.
+  void set_transfer_function(const TransferFunction& tf);
+  /// An isosurface of the volume, opaque in `color`; null hides it.
+  void set_isosurface(std::shared_ptr<const SurfaceMesh> mesh, Color color);
   void reset_camera();
 
  signals:
@@ -76,7 +89,11 @@ class View3D : public QVTKOpenGLNativeWidget {
   std::set<std::string> hidden_;
   int current_ = -1;
   vtkSmartPointer<vtkRenderer> renderer_;
-  vtkSmartPointer<vtkActor> stack_actor_, current_actor_, plane_actor_, surface_actor_, ecs_actor_, ecs_outline_actor_, gvd_actor_, path_actor_;
+  vtkSmartPointer<vtkActor> stack_actor_, current_actor_, plane_actor_, surface_actor_, ecs_actor_, ecs_outline_actor_, gvd_actor_, path_actor_,
+      iso_actor_;
+  vtkSmartPointer<vtkVolume> volume_actor_;
+  vtkSmartPointer<vtkImageData> volume_image_;
+  std::shared_ptr<const ScalarVolume> volume_;
   std::vector<std::pair<int, std::string>> cell_owner_;  // per line cell: section, object
   std::vector<std::uint32_t> surface_owner_;  // per surface triangle: index into surface_names_
   std::vector<std::size_t> surface_first_cell_;  // per surface: its first triangle's cell

@@ -64,6 +64,35 @@ const CaseTable& case_table() {
   return table;
 }
 
+/// The six tetrahedra's triangles gathered per cube: for each of the 256 sets of corners below
+/// the isovalue, the triangles as three cube edges (lower corner, higher corner), in tetrahedron
+/// order. One lookup per cube instead of six.
+struct CubeTable {
+  std::array<std::vector<std::array<std::array<std::uint8_t, 2>, 3>>, 256> triangles;
+  CubeTable() {
+    const CaseTable& t = case_table();
+    for (int cube = 0; cube < 256; ++cube)
+      for (int k = 0; k < 6; ++k) {
+        int mask = 0;
+        for (int v = 0; v < 4; ++v)
+          if ((cube >> kTets[k][v]) & 1) mask |= 1 << v;
+        const TetCase& tc = t.cases[k][mask];
+        for (int n = 0; n < tc.count; ++n) {
+          std::array<std::array<std::uint8_t, 2>, 3> tri;
+          for (int v = 0; v < 3; ++v)
+            tri[v] = {static_cast<std::uint8_t>(kTets[k][tc.tri[n][v][0]]),
+                      static_cast<std::uint8_t>(kTets[k][tc.tri[n][v][1]])};
+          triangles[cube].push_back(tri);
+        }
+      }
+  }
+};
+
+const CubeTable& cube_table() {
+  static const CubeTable table;
+  return table;
+}
+
 constexpr double kMinEdgeFraction = 1e-4;
 constexpr float kAbove = std::numeric_limits<float>::infinity();
 
@@ -87,7 +116,7 @@ Isosurface extract_isosurface(const ScalarVolume& volume, const IsosurfaceOption
   const float iso = static_cast<float>(options.value);
   const int pad = options.close_at_boundary ? 1 : 0;
   const int ex = nx + 2 * pad, ey = ny + 2 * pad, ez = nz + 2 * pad;
-  const CaseTable& table = case_table();
+  const CubeTable& cubes = cube_table();
 
   // Row ranges over the padded grid (virtual rows are all above).
   progress.begin_stage("isosurface: row ranges", 0.1);
@@ -107,12 +136,46 @@ Isosurface extract_isosurface(const ScalarVolume& volume, const IsosurfaceOption
   auto straddles = [&](std::size_t a, std::size_t b) {
     return std::min(row_min[a], row_min[b]) < iso && std::max(row_max[a], row_max[b]) >= iso;
   };
+  // The four rows around a cube row, (J, K), (J+1, K), (J, K+1), (J+1, K+1), padded with
+  // virtual samples; moving to J+1 reuses two of them.
   auto load_row = [&](int J, int K, std::vector<float>& buf) {
-    buf.assign(static_cast<std::size_t>(ex), kAbove);
+    buf.resize(static_cast<std::size_t>(ex));
     const int j = J - pad, k = K - pad;
-    if (j < 0 || j >= ny || k < 0 || k >= nz) return;
+    if (j < 0 || j >= ny || k < 0 || k >= nz) {
+      std::fill(buf.begin(), buf.end(), kAbove);
+      return;
+    }
     const float* row = volume.values.data() + volume.index(0, j, k);
     std::copy(row, row + nx, buf.begin() + pad);
+    if (pad) buf.front() = buf.back() = kAbove;
+  };
+  struct RowWindow {
+    std::array<std::vector<float>, 4> rows;
+    std::array<std::vector<std::uint8_t>, 4> below;  // 1 where the sample is below the isovalue; one spare at the end
+    int J = -2;
+  };
+  auto classify = [&](const std::vector<float>& row, std::vector<std::uint8_t>& b) {
+    b.resize(row.size() + 1);
+    for (std::size_t i = 0; i < row.size(); ++i) b[i] = row[i] < iso;
+    b.back() = 0;
+  };
+  auto move_window = [&](RowWindow& w, int J, int K) {
+    if (J == w.J + 1) {
+      std::swap(w.rows[0], w.rows[1]);
+      std::swap(w.rows[2], w.rows[3]);
+      std::swap(w.below[0], w.below[1]);
+      std::swap(w.below[2], w.below[3]);
+      for (int q : {1, 3}) {
+        load_row(J + 1, K + (q >> 1), w.rows[q]);
+        classify(w.rows[q], w.below[q]);
+      }
+    } else {
+      for (int q = 0; q < 4; ++q) {
+        load_row(J + (q & 1), K + (q >> 1), w.rows[q]);
+        classify(w.rows[q], w.below[q]);
+      }
+    }
+    w.J = J;
   };
   auto position = [&](int I, int J, int K) {
     return Vec3{volume.origin.x + (I - pad) * volume.spacing.x, volume.origin.y + (J - pad) * volume.spacing.y,
@@ -126,7 +189,8 @@ Isosurface extract_isosurface(const ScalarVolume& volume, const IsosurfaceOption
     progress.throw_if_cancelled();
     const int K = static_cast<int>(kk);
     LayerVertices& L = layers[kk];
-    std::array<std::vector<float>, 4> rows;  // (J, K), (J+1, K), (J, K+1), (J+1, K+1)
+    RowWindow window;
+    const auto& rows = window.rows;
     for (int J = 0; J < ey; ++J) {
       bool any = false;
       for (int m = 1; m < 8 && !any; ++m) {
@@ -135,25 +199,32 @@ Isosurface extract_isosurface(const ScalarVolume& volume, const IsosurfaceOption
         any = straddles(erow(J, K), erow(J + dj, K + dk));
       }
       if (!any) continue;
-      for (int q = 0; q < 4; ++q) {
-        const int J2 = J + (q & 1), K2 = K + (q >> 1);
-        if (J2 < ey && K2 < ez) load_row(J2, K2, rows[q]);
-        else rows[q].assign(static_cast<std::size_t>(ex), kAbove);
-      }
+      move_window(window, J, K);
+      // Directions that leave the grid along y or z on this row.
+      unsigned allowed = 0xFE;
+      for (int m = 1; m < 8; ++m)
+        if (J + ((m >> 1) & 1) >= ey || K + ((m >> 2) & 1) >= ez) allowed &= ~(1u << m);
+      const std::uint8_t* b[4] = {window.below[0].data(), window.below[1].data(), window.below[2].data(),
+                                  window.below[3].data()};
       for (int I = 0; I < ex; ++I) {
+        const unsigned s0 = b[0][I];
+        // Bit m set where the edge in direction m joins samples on both sides (branch free).
+        unsigned crossing = ((s0 ^ b[0][I + 1]) << 1) | ((s0 ^ b[1][I]) << 2) | ((s0 ^ b[1][I + 1]) << 3) |
+                            ((s0 ^ b[2][I]) << 4) | ((s0 ^ b[2][I + 1]) << 5) | ((s0 ^ b[3][I]) << 6) |
+                            ((s0 ^ b[3][I + 1]) << 7);
+        crossing &= I + 1 < ex ? allowed : allowed & 0x54;  // 0x54: directions 2, 4, 6 (no x step)
+        if (!crossing) continue;
         const float f0 = rows[0][I];
-        const bool below0 = f0 < iso;
-        for (int m = 1; m < 8; ++m) {
+        for (; crossing; crossing &= crossing - 1) {
+          const int m = __builtin_ctz(crossing);
           const int di = m & 1, dj = (m >> 1) & 1, dk = (m >> 2) & 1;
-          if (I + di >= ex || J + dj >= ey || K + dk >= ez) continue;
           const float f1 = rows[dj + 2 * dk][I + di];
-          if ((f1 < iso) == below0) continue;
           double t = (static_cast<double>(iso) - f0) / (static_cast<double>(f1) - f0);
           if (!std::isfinite(t)) t = std::isinf(f1) ? 0 : 1;  // towards a virtual sample: at the real one
           t = std::clamp(t, kMinEdgeFraction, 1 - kMinEdgeFraction);
-          const Vec3 a = position(I, J, K), b = position(I + di, J + dj, K + dk);
+          const Vec3 a = position(I, J, K), c = position(I + di, J + dj, K + dk);
           L.keys.push_back((static_cast<std::uint64_t>(I) + static_cast<std::uint64_t>(ex) * J) * 8 + m);
-          L.points.push_back(a + t * (b - a));
+          L.points.push_back(a + t * (c - a));
           L.capped.push_back(std::isinf(f0) || std::isinf(f1));
         }
       }
@@ -176,72 +247,101 @@ Isosurface extract_isosurface(const ScalarVolume& volume, const IsosurfaceOption
     std::vector<char>().swap(L.capped);
   }
 
-  // Triangles, per layer of cubes.
+  // Triangles, per layer of cubes. Each thread scatters the two vertex layers it reads into
+  // dense tables (edge key -> vertex), and clears them after.
   progress.begin_stage("isosurface: triangles", 0.5);
   std::vector<std::vector<SurfaceMesh::Triangle>> layer_tris(static_cast<std::size_t>(std::max(0, ez - 1)));
-  parallel_for(layer_tris.size(), options.threads, [&](std::size_t kk) {
-    progress.throw_if_cancelled();
-    const int K = static_cast<int>(kk);
-    std::array<std::vector<float>, 4> rows;
-    auto& tris = layer_tris[kk];
-    for (int J = 0; J + 1 < ey; ++J) {
-      const std::size_t r[4] = {erow(J, K), erow(J + 1, K), erow(J, K + 1), erow(J + 1, K + 1)};
-      const float lo = std::min({row_min[r[0]], row_min[r[1]], row_min[r[2]], row_min[r[3]]});
-      const float hi = std::max({row_max[r[0]], row_max[r[1]], row_max[r[2]], row_max[r[3]]});
-      if (!(lo < iso && hi >= iso)) continue;
-      for (int q = 0; q < 4; ++q) load_row(J + (q & 1), K + (q >> 1), rows[q]);
-      for (int I = 0; I + 1 < ex; ++I) {
-        float f[8];
-        int cube_mask = 0;
-        for (int c = 0; c < 8; ++c) {
-          f[c] = rows[((c >> 1) & 1) + 2 * ((c >> 2) & 1)][I + (c & 1)];
-          if (f[c] < iso) cube_mask |= 1 << c;
-        }
-        if (cube_mask == 0 || cube_mask == 255) continue;
-        auto vertex_of = [&](int ca, int cb) {
-          const int m = ca ^ cb;
-          const int Iu = I + (ca & 1), Ju = J + ((ca >> 1) & 1), Ku = K + ((ca >> 2) & 1);
-          const LayerVertices& L = layers[static_cast<std::size_t>(Ku)];
-          const std::uint64_t key = (static_cast<std::uint64_t>(Iu) + static_cast<std::uint64_t>(ex) * Ju) * 8 + m;
-          const auto it = std::lower_bound(L.keys.begin(), L.keys.end(), key);
-          return L.first + static_cast<std::uint32_t>(it - L.keys.begin());
-        };
-        for (int t = 0; t < 6; ++t) {
-          int mask = 0;
-          for (int v = 0; v < 4; ++v)
-            if ((cube_mask >> kTets[t][v]) & 1) mask |= 1 << v;
-          const TetCase& tc = table.cases[t][mask];
-          for (int n = 0; n < tc.count; ++n) {
-            SurfaceMesh::Triangle tri;
-            for (int v = 0; v < 3; ++v) tri[v] = vertex_of(kTets[t][tc.tri[n][v][0]], kTets[t][tc.tri[n][v][1]]);
-            tris.push_back(tri);
+  struct LayerSums {
+    double area = 0, volume = 0;  // volume: six times the signed volume about the grid's origin
+    std::size_t capped = 0;
+  };
+  std::vector<LayerSums> sums(layer_tris.size());
+  const Vec3 vol_origin = volume.origin;
+  const std::size_t table_size = static_cast<std::size_t>(ex) * ey * 8;
+  // Layers go out in contiguous blocks (4 per thread, for balance), so a block's consecutive
+  // layers share their tables; a block's tables live while it runs.
+  const std::size_t threads = parallel_threads(layer_tris.size(), options.threads);
+  const std::size_t blocks = std::min(layer_tris.size(), 4 * threads);
+  parallel_for(blocks, threads, [&](std::size_t block) {
+    std::array<std::vector<std::uint32_t>, 2> table2;
+    for (auto& t : table2) t.assign(table_size, UINT32_MAX);
+    RowWindow window;
+    const std::size_t per = (layer_tris.size() + blocks - 1) / blocks;
+    const std::size_t k_begin = block * per, k_end = std::min(layer_tris.size(), k_begin + per);
+    auto scatter = [&](std::size_t K, std::vector<std::uint32_t>& t, bool set) {
+      const LayerVertices& L = layers[K];
+      for (std::size_t q = 0; q < L.keys.size(); ++q) t[L.keys[q]] = set ? L.first + static_cast<std::uint32_t>(q) : UINT32_MAX;
+    };
+    for (std::size_t kk = k_begin; kk < k_end; ++kk) {
+      progress.throw_if_cancelled();
+      const int K = static_cast<int>(kk);
+      // table2[kk % 2] holds layer kk, table2[(kk + 1) % 2] layer kk + 1.
+      auto& low = table2[kk % 2];
+      auto& high = table2[(kk + 1) % 2];
+      if (kk == k_begin) scatter(kk, low, true);
+      scatter(kk + 1, high, true);
+      auto& tris = layer_tris[kk];
+      for (int J = 0; J + 1 < ey; ++J) {
+        const std::size_t r[4] = {erow(J, K), erow(J + 1, K), erow(J, K + 1), erow(J + 1, K + 1)};
+        const float lo = std::min({row_min[r[0]], row_min[r[1]], row_min[r[2]], row_min[r[3]]});
+        const float hi = std::max({row_max[r[0]], row_max[r[1]], row_max[r[2]], row_max[r[3]]});
+        if (!(lo < iso && hi >= iso)) continue;
+        move_window(window, J, K);
+        const std::uint8_t* b[4] = {window.below[0].data(), window.below[1].data(), window.below[2].data(),
+                                    window.below[3].data()};
+        for (int I = 0; I + 1 < ex; ++I) {
+          const int cube_mask = b[0][I] | b[0][I + 1] << 1 | b[1][I] << 2 | b[1][I + 1] << 3 | b[2][I] << 4 |
+                                b[2][I + 1] << 5 | b[3][I] << 6 | b[3][I + 1] << 7;
+          if (cube_mask == 0 || cube_mask == 255) continue;
+          auto vertex_of = [&](int ca, int cb) {
+            const std::uint64_t key =
+                (static_cast<std::uint64_t>(I + (ca & 1)) + static_cast<std::uint64_t>(ex) * (J + ((ca >> 1) & 1))) * 8 +
+                (ca ^ cb);
+            return ((ca >> 2) & 1 ? high : low)[key];
+          };
+          for (const auto& edges : cubes.triangles[cube_mask]) {
+            {
+              SurfaceMesh::Triangle tri;
+              for (int v = 0; v < 3; ++v) tri[v] = vertex_of(edges[v][0], edges[v][1]);
+              tris.push_back(tri);
+              const Vec3 a = positions[tri[0]] - vol_origin, b = positions[tri[1]] - vol_origin,
+                         c = positions[tri[2]] - vol_origin;
+              sums[kk].area += 0.5 * norm(cross(b - a, c - a));
+              sums[kk].volume += dot(a, cross(b, c));
+              sums[kk].capped += capped[tri[0]] || capped[tri[1]] || capped[tri[2]];
+            }
           }
         }
       }
     }
   }, progress);
   layers.clear();
-  for (const auto& tl : layer_tris)
-    for (const auto& t : tl) {
-      out.mesh.add_triangle(t[0], t[1], t[2]);
-      if (capped[t[0]] || capped[t[1]] || capped[t[2]]) ++out.capped_triangles;
-    }
+  std::size_t total_tris = 0;
+  for (const auto& tl : layer_tris) total_tris += tl.size();
+  out.mesh.reserve(0, total_tris);
+  for (std::size_t kk = 0; kk < layer_tris.size(); ++kk) {  // in layer order: the sums do not depend on the threads
+    auto& tl = layer_tris[kk];
+    out.mesh.add_triangles(tl.data(), tl.data() + tl.size());
+    std::vector<SurfaceMesh::Triangle>().swap(tl);
+    out.area += sums[kk].area;
+    out.volume += sums[kk].volume / 6;
+    out.capped_triangles += sums[kk].capped;
+  }
 
-  // Components, area, volume.
-  detail::UnionFind uf(out.mesh.num_vertices());
-  for (const auto& t : out.mesh.triangles()) {
-    uf.unite(t[0], t[1]);
-    uf.unite(t[0], t[2]);
+  if (options.components) {
+    detail::UnionFind uf(out.mesh.num_vertices());
+    for (const auto& t : out.mesh.triangles()) {
+      uf.unite(t[0], t[1]);
+      uf.unite(t[0], t[2]);
+    }
+    std::vector<std::uint32_t> id(out.mesh.num_vertices(), UINT32_MAX);
+    out.component_of_triangle.reserve(out.mesh.num_triangles());
+    for (const auto& t : out.mesh.triangles()) {
+      std::uint32_t& c = id[uf.find(t[0])];
+      if (c == UINT32_MAX) c = static_cast<std::uint32_t>(out.components++);
+      out.component_of_triangle.push_back(c);
+    }
   }
-  std::vector<std::uint32_t> id(out.mesh.num_vertices(), UINT32_MAX);
-  out.component_of_triangle.reserve(out.mesh.num_triangles());
-  for (const auto& t : out.mesh.triangles()) {
-    std::uint32_t& c = id[uf.find(t[0])];
-    if (c == UINT32_MAX) c = static_cast<std::uint32_t>(out.components++);
-    out.component_of_triangle.push_back(c);
-  }
-  out.area = out.mesh.area();
-  out.volume = out.mesh.signed_volume();
   out.seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
   return out;
 }

@@ -27,14 +27,15 @@ namespace um {
 struct IsosurfaceOptions {
   double value = 0;               ///< the isovalue
   bool close_at_boundary = true;  ///< cap the surface where it leaves the grid
+  bool components = true;         ///< label connected components (a serial pass; off for interactive use)
   std::size_t threads = 0;        ///< 0: one per core
 };
 
 struct Isosurface {
-  SurfaceMesh mesh;                 ///< vertex property "component" (uint32) not set; see components
+  SurfaceMesh mesh;
   std::size_t capped_triangles = 0; ///< triangles on the grid's faces (close_at_boundary)
-  std::size_t components = 0;       ///< connected components of the surface
-  std::vector<std::uint32_t> component_of_triangle;
+  std::size_t components = 0;       ///< connected components of the surface (with options.components)
+  std::vector<std::uint32_t> component_of_triangle;  ///< numbered in order of first triangle (with options.components)
   double area = 0;                  ///< units^2
   double volume = 0;                ///< enclosed volume below the isovalue (units^3), closed surfaces
   double seconds = 0;

@@ -114,6 +114,21 @@ class SurfaceMesh {
     fprops_.resize(triangles_.size());
     return static_cast<std::uint32_t>(triangles_.size() - 1);
   }
+  /// Appends triangles in bulk (the same precondition and check as add_triangle, one property
+  /// resize for all): for generators that make millions.
+  void add_triangles(const Triangle* first, const Triangle* last) {
+    const std::size_t nv = positions_.size();
+    for (const Triangle* t = first; t != last; ++t)
+      if ((*t)[0] >= nv || (*t)[1] >= nv || (*t)[2] >= nv || (*t)[0] == (*t)[1] || (*t)[1] == (*t)[2] ||
+          (*t)[0] == (*t)[2])
+        throw std::invalid_argument("add_triangles: invalid vertex indices");
+    triangles_.insert(triangles_.end(), first, last);
+    fprops_.resize(triangles_.size());
+  }
+  void reserve(std::size_t vertices, std::size_t triangles) {
+    positions_.reserve(vertices);
+    triangles_.reserve(triangles);
+  }
   std::size_t num_vertices() const { return positions_.size(); }
   std::size_t num_triangles() const { return triangles_.size(); }
   const std::vector<Vec3>& positions() const { return positions_; }

@@ -37,3 +37,10 @@ add_executable(bench_gvd bench_gvd.cpp)
 target_link_libraries(bench_gvd PRIVATE um_ops um_io um_algo)
 target_compile_definitions(bench_gvd PRIVATE ULTRAMESH_SHARED_DATA="${ULTRAMESH_SHARED_DATA}"
                                              ULTRAMESH_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
+
+# Needs VTK (vtkImplicitPolyDataDistance, vtkFlyingEdges3D, vtkContourFilter as baselines).
+if(ULTRAMESH_BUILD_UI)
+  find_package(VTK 9.1 REQUIRED COMPONENTS FiltersCore CommonDataModel CommonCore)
+  add_executable(bench_volume bench_volume.cpp)
+  target_link_libraries(bench_volume PRIVATE um_ops um_io um_algo ${VTK_LIBRARIES})
+endif()
