@@ -486,8 +486,8 @@ void MainWindow::build_menus() {
         longest / 128, longest / 4096, longest, 6, &ok);
     if (ok) compute_sdf(spacing);
   });
-  volume->addAction(tr("&Open volume (HDF5)..."), this, [this] {
-    const QString path = QFileDialog::getOpenFileName(this, tr("Open volume"), QString(), tr("HDF5 volumes (*.h5 *.hdf5 *.hdf)"));
+  volume->addAction(tr("&Open volume (HDF5, NRRD, TIFF stack)..."), this, [this] {
+    const QString path = QFileDialog::getOpenFileName(this, tr("Open volume"), QString(), tr("Volumes (*.h5 *.hdf5 *.hdf *.nrrd *.nhdr *.tif *.tiff)"));
     if (!path.isEmpty()) open_volume(path);
   });
   volume->addAction(tr("Sa&ve volume as HDF5..."), this, [this] {
@@ -1809,16 +1809,18 @@ void MainWindow::compute_sdf(double spacing, std::function<void()> then) {
 void MainWindow::open_volume(const QString& path, std::function<void()> then) {
   auto volume = std::make_shared<ScalarVolume>();
   auto spectrum = std::make_shared<ContourSpectrum>();
+  auto warnings = std::make_shared<std::vector<std::string>>();
   const std::string file = path.toStdString();
   tasks_->run(tr("Opening %1").arg(QFileInfo(path).fileName()),
-              [volume, spectrum, file](Progress& progress) {
+              [volume, spectrum, warnings, file](Progress& progress) {
                 progress.set_total_weight(1.2);
-                *volume = read_volume_hdf5(file, {}, progress);
+                *volume = read_volume_any(file, "", {1, 1, 1}, true, *warnings, progress);
                 progress.begin_stage("contour spectrum", 0.2);
                 *spectrum = compute_contour_spectrum(*volume, {}, progress);
               },
-              [this, volume, spectrum, path, then](const QString& error) {
+              [this, volume, spectrum, warnings, path, then](const QString& error) {
                 if (ended_without_result(error, tr("Opening the volume cancelled"), tr("Cannot open the volume"))) return;
+                for (const auto& w : *warnings) note_problem(tr("Open volume"), QString::fromStdString(w));
                 adopt_volume(volume, spectrum, QFileInfo(path).fileName());
                 if (then) then();
               });

@@ -174,6 +174,23 @@ std::vector<NamedMesh> read_mesh_inputs(const std::vector<std::string>& inputs, 
   return all;
 }
 
+/// A volume (HDF5, NRRD or multi-page TIFF; read_volume_any), its readers' warnings on stderr.
+ScalarVolume read_volume_input(const std::string& path, const std::string& dataset, const Common& common,
+                               Progress& progress) {
+  std::vector<std::string> warnings;
+  std::array<double, 3> voxel{1, 1, 1};
+  if (common.voxel_size.size() == 3) voxel = {common.voxel_size[0], common.voxel_size[1], common.voxel_size[2]};
+  ScalarVolume v = read_volume_any(path, dataset, voxel, false, warnings, progress);
+  for (const auto& w : warnings) std::cerr << "warning: " << w << "\n";
+  return v;
+}
+
+void add_voxel_size_option(CLI::App* cmd, Common& c) {
+  cmd->add_option("--voxel-size", c.voxel_size,
+                  "Voxel size x y z in microns, for NRRD or TIFF volumes whose file states none")
+      ->expected(3);
+}
+
 /// Writes a mesh operation's result to `output` and its JSON report beside it
 /// (ops::report_path_for), then prints the summary and where both went.
 void write_meshes_and_report(const std::vector<NamedMesh>& meshes, const fs::path& output, const std::string& what,
@@ -453,8 +470,10 @@ int main(int argc, char** argv) {
                     "towards higher values, closed with caps where it leaves the grid unless --open), certified, with "
                     "its area and enclosed volume; a report OUT's stem + .isosurface.json. Exit 1 when the surface "
                     "does not certify");
-  iso_cmd->add_option("VOLUME", iso_in, "An HDF5 volume (`ultramesh-cli sdf`, or any file with a 3-D dataset)")
+  iso_cmd->add_option("VOLUME", iso_in, "A volume: HDF5 (`ultramesh-cli sdf`, or any file with a 3-D dataset), "
+                                       "NRRD or a multi-page TIFF (an EM image stack)")
       ->required();
+  add_voxel_size_option(iso_cmd, common);
   iso_cmd->add_option("--value", iso_opts.value, "The isovalue")->capture_default_str();
   iso_cmd->add_option("-o,--output", iso_out, "Output mesh (.obj .off .ply .stl)")->required();
   iso_cmd->add_option("--dataset", iso_dataset, "The dataset to contour (default: the volume's field)");
@@ -468,7 +487,8 @@ int main(int argc, char** argv) {
       "spectrum", "Contour spectrum of a volume (Bajaj, Pascucci and Schikore): for evenly spaced isovalues, the level "
                   "set's area, the volume below it and the integral of the gradient over it, exact for the "
                   "field's piecewise linear interpolant; written as CSV");
-  spec_cmd->add_option("VOLUME", spec_in, "An HDF5 volume")->required();
+  spec_cmd->add_option("VOLUME", spec_in, "A volume: HDF5, NRRD or a multi-page TIFF")->required();
+  add_voxel_size_option(spec_cmd, common);
   spec_cmd->add_option("-o,--output", spec_out, "Output .csv (value,area,volume_below,gradient_integral)")->required();
   spec_cmd->add_option("--samples", spec_opts.samples, "Number of isovalues")->check(CLI::Range(2, 1000000))
       ->capture_default_str();
@@ -480,7 +500,8 @@ int main(int argc, char** argv) {
   auto* ct_cmd = app.add_subcommand(
       "contour-tree", "Contour tree of a volume (Carr, Snoeyink and Axen): the minima, maxima and saddles where the "
                       "isosurface's components are born, merge, split and die, and the arcs between them; JSON");
-  ct_cmd->add_option("VOLUME", ct_in, "An HDF5 volume")->required();
+  ct_cmd->add_option("VOLUME", ct_in, "A volume: HDF5, NRRD or a multi-page TIFF")->required();
+  add_voxel_size_option(ct_cmd, common);
   ct_cmd->add_option("-o,--output", ct_out, "Output .json")->required();
   ct_cmd->add_option("--dataset", ct_dataset, "The dataset (default: the volume's field)");
 
@@ -927,10 +948,7 @@ int main(int argc, char** argv) {
   }
   if (*iso_cmd) {
     return guarded([&]() -> int {
-      VolumeReadOptions ro;
-      ro.dataset = iso_dataset;
-      ro.labels = false;
-      const ScalarVolume v = read_volume_hdf5(iso_in, ro, progress);
+      const ScalarVolume v = read_volume_input(iso_in, iso_dataset, common, progress);
       iso_opts.close_at_boundary = !iso_open;
       std::optional<SurfaceMesh> compare;
       if (!iso_compare.empty()) compare = ops::merged_mesh(read_mesh_inputs({iso_compare}, "", common, progress));
@@ -953,10 +971,7 @@ int main(int argc, char** argv) {
   }
   if (*spec_cmd) {
     return guarded([&]() -> int {
-      VolumeReadOptions ro;
-      ro.dataset = spec_dataset;
-      ro.labels = false;
-      const ScalarVolume v = read_volume_hdf5(spec_in, ro, progress);
+      const ScalarVolume v = read_volume_input(spec_in, spec_dataset, common, progress);
       if (!spec_range.empty()) spec_opts.range = std::make_pair(spec_range[0], spec_range[1]);
       const ContourSpectrum s = compute_contour_spectrum(v, spec_opts, progress);
       io::write_file(spec_out, ops::contour_spectrum_csv(s));
@@ -968,10 +983,7 @@ int main(int argc, char** argv) {
   }
   if (*ct_cmd) {
     return guarded([&]() -> int {
-      VolumeReadOptions ro;
-      ro.dataset = ct_dataset;
-      ro.labels = false;
-      const ScalarVolume v = read_volume_hdf5(ct_in, ro, progress);
+      const ScalarVolume v = read_volume_input(ct_in, ct_dataset, common, progress);
       const ContourTree t = compute_contour_tree(v, {}, progress);
       io::write_file(ct_out, ops::contour_tree_json(t, v, command_line(argc, argv)));
       std::size_t count[5] = {0, 0, 0, 0, 0};
@@ -1247,8 +1259,9 @@ int main(int argc, char** argv) {
       summary += "wrote: info.json, series/" + s.name + ".ser (RECONSTRUCT copy), surfaces.obj, report.json, report.csv, "
                  "cables/ (NAME.hoc, NAME.swc, NAME_regions.csv, NAME_sections.ply, report.json)\n";
       summary += "next steps for simulation: ultramesh-cli improve, remesh (CVT, kappa-CVT), ecs and tetmesh; for "
-                 "each object's Voronoi cell: gvd, path, explode (see --help); not yet in this release: aligned "
-                 "cells, forests of label volumes (reconstruct --separate runs out of memory on pinky40), volumes\n";
+                 "each object's Voronoi cell: gvd, path, explode; for volumes: sdf (signed distance, HDF5), "
+                 "isosurface, contour-tree, spectrum (see --help); not yet in this release: aligned cells, forests "
+                 "of label volumes (reconstruct --separate runs out of memory on pinky40), EM image stacks as volumes\n";
       io::write_file(fs::path(pipe_out) / "summary.txt", summary);
       std::cout << summary;
     }

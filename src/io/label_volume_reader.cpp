@@ -970,27 +970,59 @@ void trace_into_section(const std::vector<std::uint64_t>& pixels, int nx, int ny
   }
 }
 
-}  // namespace
-
-Series read_label_volume(const std::filesystem::path& path, const LabelVolumeOptions& options,
-                         Progress& progress) {
+std::unique_ptr<SliceSource> open_slice_source(const fs::path& path, const LabelVolumeOptions& options) {
   const std::string file = path.string();
   std::error_code ec;
   if (!fs::exists(path, ec)) throw IoError(file + ": no such file");
   if (fs::is_directory(path, ec))
     throw InvalidInput(file, 0, "is a folder, not a label volume",
                        "open a .nrrd/.nhdr, .h5 or .tif file");
-
-  Hdf5Quiet quiet;
-  std::unique_ptr<SliceSource> src;
   switch (detect(path)) {
-    case Kind::Nrrd: src = std::make_unique<NrrdSource>(path, options); break;
-    case Kind::Hdf5: src = std::make_unique<Hdf5Source>(path, options); break;
-    case Kind::Tiff: src = std::make_unique<TiffSource>(path, options); break;
+    case Kind::Nrrd: return std::make_unique<NrrdSource>(path, options);
+    case Kind::Hdf5: return std::make_unique<Hdf5Source>(path, options);
+    case Kind::Tiff: return std::make_unique<TiffSource>(path, options);
     default:
       throw InvalidInput(file, 0, "not a known label volume format",
                          "open a NRRD (.nrrd/.nhdr), HDF5 (.h5) or multi-page TIFF (.tif) file");
   }
+}
+
+}  // namespace
+
+ScalarVolume read_sample_volume(const std::filesystem::path& path, const LabelVolumeOptions& options,
+                                std::vector<std::string>& warnings, Progress& progress) {
+  Hdf5Quiet quiet;
+  const std::unique_ptr<SliceSource> src = open_slice_source(path, options);
+  const VolumeInfo& info = src->info;
+  ScalarVolume v;
+  v.dims = {info.nx, info.ny, info.nz};
+  v.spacing = {info.sx, info.sy, info.sz};
+  v.origin = {0.5 * info.sx, 0.5 * info.sy, 0.5 * info.sz};  // voxel centres, as the label reader's voxels
+  v.units = info.units;
+  v.field = "intensity";
+  v.source = path.string();
+  warnings.insert(warnings.end(), info.warnings.begin(), info.warnings.end());
+  if (v.num_samples() > (std::size_t{1} << 31))
+    throw InvalidInput(v.source, 0, "the volume has more than 2^31 samples", "crop it");
+  v.values.resize(v.num_samples());
+  progress.begin_stage("Reading " + path.filename().string());
+  const std::size_t npix = static_cast<std::size_t>(info.nx) * info.ny;
+  std::vector<std::uint64_t> slice(npix);
+  for (int k = 0; k < info.nz; ++k) {
+    progress.throw_if_cancelled();
+    src->read_slice(k, slice.data());
+    float* out = v.values.data() + static_cast<std::size_t>(k) * npix;
+    for (std::size_t i = 0; i < npix; ++i) out[i] = static_cast<float>(slice[i]);
+    progress.advance(static_cast<double>(k + 1) / info.nz);
+  }
+  return v;
+}
+
+Series read_label_volume(const std::filesystem::path& path, const LabelVolumeOptions& options,
+                         Progress& progress) {
+  const std::string file = path.string();
+  Hdf5Quiet quiet;
+  const std::unique_ptr<SliceSource> src = open_slice_source(path, options);
   const VolumeInfo& info = src->info;
 
   Series series;

@@ -13,6 +13,7 @@
 
 #include "core/progress.h"
 #include "model/series.h"
+#include "model/volume.h"
 
 namespace um {
 
@@ -45,6 +46,14 @@ struct LabelVolumeOptions {
 /// section with index k at z = (k + 0.5)·sz, thickness sz.
 Series read_label_volume(const std::filesystem::path& path, const LabelVolumeOptions& options,
                          Progress& progress);
+
+/// The samples of an integer volume (NRRD, HDF5 integer dataset, multi-page TIFF: an EM image
+/// stack or a label volume) as a ScalarVolume of field "intensity": sample (i, j, k) at the
+/// voxel's centre ((i + 0.5) sx, (j + 0.5) sy, (k + 0.5) sz), the voxel size and units as
+/// read_label_volume finds them. Read slice by slice into place. The readers' warnings (a
+/// missing unit, ...) are appended to `warnings`.
+ScalarVolume read_sample_volume(const std::filesystem::path& path, const LabelVolumeOptions& options,
+                                std::vector<std::string>& warnings, Progress& progress);
 
 /// Chooses the reader from the path: a `.ser` file or a folder holding one, `.jser`, `.xml` or
 /// `.xml.gz` (TrakEM2), `.nrrd`/`.nhdr`/`.h5`/`.hdf5`/`.tif`/`.tiff` (label volume).

@@ -1,6 +1,7 @@
 #include "io/volume_io.h"
 
 #include <algorithm>
+#include <cctype>
 #include <array>
 #include <cstring>
 #include <optional>
@@ -9,6 +10,7 @@
 
 #include "core/errors.h"
 #include "io/detail/hdf5_support.h"
+#include "io/readers.h"
 
 namespace um {
 namespace {
@@ -350,6 +352,26 @@ ScalarVolume read_volume_hdf5(const fs::path& path, const VolumeReadOptions& opt
   }
   H5Eclear2(H5E_DEFAULT);
   return v;
+}
+
+ScalarVolume read_volume_any(const fs::path& path, const std::string& dataset,
+                             const std::array<double, 3>& default_voxel_size, bool with_labels,
+                             std::vector<std::string>& warnings, Progress& progress) {
+  std::string ext = path.extension().string();
+  for (char& c : ext) c = static_cast<char>(std::tolower(static_cast<unsigned char>(c)));
+  if (ext == ".h5" || ext == ".hdf5" || ext == ".hdf") {
+    VolumeReadOptions o;
+    o.dataset = dataset;
+    o.labels = with_labels;
+    return read_volume_hdf5(path, o, progress);
+  }
+  if (ext == ".nrrd" || ext == ".nhdr" || ext == ".tif" || ext == ".tiff") {
+    LabelVolumeOptions o;
+    o.default_voxel_size = default_voxel_size;
+    return read_sample_volume(path, o, warnings, progress);
+  }
+  throw InvalidInput(path.string(), 0, "not a volume this program reads",
+                     "give an HDF5 (.h5), NRRD (.nrrd/.nhdr) or multi-page TIFF (.tif) volume");
 }
 
 }  // namespace um

@@ -21,7 +21,9 @@
 // held twice; other files' datasets (any integer or float type, rank 3) are converted to float.
 #include <cstddef>
 #include <filesystem>
+#include <array>
 #include <string>
+#include <vector>
 
 #include "core/progress.h"
 #include "model/volume.h"
@@ -48,5 +50,13 @@ struct VolumeReadOptions {
 /// naming the file and what is wrong; Cancelled.
 ScalarVolume read_volume_hdf5(const std::filesystem::path& path, const VolumeReadOptions& options,
                               Progress& progress);
+
+/// A volume from any file the engine reads as one: `.h5`/`.hdf5`/`.hdf` by read_volume_hdf5
+/// (float or integer datasets; `label_options.hdf5_dataset` names one), `.nrrd`/`.nhdr`/`.tif`/
+/// `.tiff` (EM image stacks, label volumes) by read_sample_volume with `label_options`'s
+/// default voxel size. `with_labels`: also an HDF5 file's /labels. Warnings are appended. Throws InvalidInput naming the file.
+ScalarVolume read_volume_any(const std::filesystem::path& path, const std::string& dataset,
+                             const std::array<double, 3>& default_voxel_size, bool with_labels,
+                             std::vector<std::string>& warnings, Progress& progress);
 
 }  // namespace um

@@ -647,6 +647,29 @@ TEST(LabelVolumeTiff, MultiPageImageJCalibration) {
   check_series(read(dir / "t.tif"), big, 0.005, 0.005, 0.05);
 }
 
+TEST(LabelVolumeTiff, AnImageStackReadsAsAVolumeOfSamples) {
+  // An EM image stack is a multi-page TIFF of grey levels: read as samples (issue 10), with the
+  // voxel size of its ImageJ calibration and each sample at its voxel's centre.
+  const auto dir = um::test::temp_dir("stack");
+  const Volume vol = make_volume(11, 7, 4, 60000, 23);
+  write_file(dir / "em.tif", make_tiff(vol, "ImageJ=1.53t\nimages=4\nslices=4\nunit=nm\nspacing=40\n", 1, 32));
+  um::Progress p;
+  std::vector<std::string> warnings;
+  const um::ScalarVolume v = um::read_sample_volume(dir / "em.tif", {}, warnings, p);
+  ASSERT_EQ(v.dims, (std::array<int, 3>{11, 7, 4}));
+  EXPECT_EQ(v.field, "intensity");
+  EXPECT_EQ(v.units, "microns");
+  EXPECT_NEAR(v.spacing.x, 0.032, 1e-9);
+  EXPECT_NEAR(v.spacing.z, 0.04, 1e-12);
+  EXPECT_NEAR(v.origin.x, 0.016, 1e-9);
+  EXPECT_NEAR(v.origin.z, 0.02, 1e-12);
+  for (int k = 0; k < 4; ++k)
+    for (int j = 0; j < 7; ++j)
+      for (int i = 0; i < 11; ++i) ASSERT_EQ(v.at(i, j, k), static_cast<float>(vol.at(i, j, k)));
+  write_file(dir / "bad.tif", "not a tiff");
+  EXPECT_THROW(um::read_sample_volume(dir / "bad.tif", {}, warnings, p), um::InvalidInput);
+}
+
 // ---------------------------------------------------------------------------------------------
 // Real data
 
