@@ -11,6 +11,7 @@ add_library(um_ui STATIC
   view3d.cpp
   task_runner.cpp
   volume_panel.cpp
+  contour_tree_view.cpp
   ${PROJECT_SOURCE_DIR}/resources/resources.qrc
 )
 target_include_directories(um_ui PUBLIC ${CMAKE_CURRENT_SOURCE_DIR})

@@ -83,6 +83,8 @@ int main(int argc, char** argv) {
   parser.addOption(volume_render_opt);
   QCommandLineOption no_iso_opt("no-isosurface", "With a volume: hide the isosurface (the Volume panel's checkbox), e.g. to see the volume rendering alone.");
   parser.addOption(no_iso_opt);
+  QCommandLineOption branch_opt("branch", "With a volume: select this branch of the simplified contour tree (as a click on it in the Volume panel).", "arc");
+  parser.addOption(branch_opt);
   QCommandLineOption volume_save_opt("volume-save", "With a volume: write it as HDF5 (as Volume > Save volume).", "file.h5");
   parser.addOption(volume_save_opt);
   QCommandLineOption iso_export_opt("isosurface-export", "With a volume: certify the isosurface and write it with its report (as Volume > Save isosurface).", "mesh");
@@ -108,6 +110,7 @@ int main(int argc, char** argv) {
       QString gvd_route, volume_in, volume_out, iso_out, isovalue;
       double sdf_spacing = 0;
       bool volume_render = false, no_isosurface = false;
+      int branch = -1;
       int gvd_depth = 0, gvd_rings = -1;
       double gvd_explode = 0;
       bool rec = false;
@@ -147,6 +150,7 @@ int main(int argc, char** argv) {
     script.isovalue = parser.value(isovalue_opt);
     script.volume_render = parser.isSet(volume_render_opt);
     script.no_isosurface = parser.isSet(no_iso_opt);
+    script.branch = parser.isSet(branch_opt) ? parser.value(branch_opt).toInt() : -1;
     // With an output asked for, nobody is there to close a message box.
     window.set_scripted(!script.shot.isEmpty() || !script.exp_dir.isEmpty() || !script.tet_dir.isEmpty() ||
                         !script.cab_dir.isEmpty() || !script.gvd_path.isEmpty() || !script.volume_out.isEmpty() ||
@@ -202,6 +206,11 @@ int main(int argc, char** argv) {
           if (!script.isovalue.isEmpty()) window.set_isovalue(script.isovalue.toDouble());
           if (script.volume_render) window.set_volume_rendering(true);
           if (script.no_isosurface) window.show_isosurface(false);
+          if (script.branch >= 0 && !window.select_branch(static_cast<std::uint32_t>(script.branch))) {
+            std::fprintf(stderr, "--branch %d: the contour tree has no such branch\n", script.branch);
+            QApplication::exit(1);
+            return;
+          }
           if (!script.volume_out.isEmpty()) window.save_volume(script.volume_out);
           if (!script.iso_out.isEmpty()) return window.save_isosurface(script.iso_out, after_volume);
           after_volume();

@@ -290,6 +290,8 @@ MainWindow::MainWindow() : tasks_(new TaskRunner(this)) {
   connect(volume_panel_, &VolumePanel::isovalue_changed, this, [this] { iso_timer_->start(); });
   connect(volume_panel_, &VolumePanel::isosurface_toggled, this, [this] { refresh_isosurface(); });
   connect(volume_panel_, &VolumePanel::rendering_toggled, this, [this](bool on) { set_volume_rendering(on); });
+  connect(volume_panel_, &VolumePanel::persistence_changed, this, [this](double f) { set_tree_persistence(f); });
+  connect(volume_panel_->tree_view(), &ContourTreeView::arc_clicked, this, [this](std::uint32_t a) { select_branch(a); });
   connect(volume_panel_, &VolumePanel::transfer_function_changed, this,
           [this] { view3d_->set_transfer_function(volume_panel_->transfer_function()); });
   connect(gvd_rings_, qOverload<int>(&QSpinBox::valueChanged), this, [this] { refresh_gvd_view(); });
@@ -1780,14 +1782,15 @@ void MainWindow::compute_sdf(double spacing, std::function<void()> then) {
   const auto meshes = set->meshes;
   auto volume = std::make_shared<ScalarVolume>();
   auto spectrum = std::make_shared<ContourSpectrum>();
+  auto tree = std::make_shared<ContourTree>();
   auto warnings = std::make_shared<std::vector<std::string>>();
   const std::string units = doc_.series().units.empty() ? "microns" : doc_.series().units;
   const std::string source = doc_.series().name;
   tasks_->run(tr("Signed distance volume of %1 objects").arg(meshes->size()),
-              [meshes, volume, spectrum, warnings, spacing, units, source](Progress& progress) {
+              [meshes, volume, spectrum, tree, warnings, spacing, units, source](Progress& progress) {
                 SdfOptions options;
                 options.spacing = spacing;
-                progress.set_total_weight(1.2);
+                progress.set_total_weight(1.5);
                 SdfResult r = signed_distance_volume(*meshes, options, progress);
                 r.volume.units = units;
                 r.volume.source = source;
@@ -1796,12 +1799,18 @@ void MainWindow::compute_sdf(double spacing, std::function<void()> then) {
                 *volume = std::move(r.volume);
                 progress.begin_stage("contour spectrum", 0.2);
                 *spectrum = compute_contour_spectrum(*volume, {}, progress);
+                ContourTreeOptions co;
+                co.arc_of_samples = true;
+                Progress inner;
+                inner.follow_cancellation_of(&progress);
+                progress.begin_stage("contour tree", 0.3);
+                *tree = compute_contour_tree(*volume, co, inner);
               },
-              [this, volume, spectrum, warnings, then](const QString& error) {
+              [this, volume, spectrum, tree, warnings, then](const QString& error) {
                 if (ended_without_result(error, tr("Signed distance volume cancelled"), tr("Signed distance volume failed")))
                   return;
                 for (const auto& w : *warnings) note_problem(tr("Signed distance volume"), QString::fromStdString(w));
-                adopt_volume(volume, spectrum, tr("signed distance of %1 objects").arg(volume->label_names.empty() ? 1 : volume->label_names.size()));
+                adopt_volume(volume, spectrum, tree, tr("signed distance of %1 objects").arg(volume->label_names.empty() ? 1 : volume->label_names.size()));
                 if (then) then();
               });
 }
@@ -1809,19 +1818,26 @@ void MainWindow::compute_sdf(double spacing, std::function<void()> then) {
 void MainWindow::open_volume(const QString& path, std::function<void()> then) {
   auto volume = std::make_shared<ScalarVolume>();
   auto spectrum = std::make_shared<ContourSpectrum>();
+  auto tree = std::make_shared<ContourTree>();
   auto warnings = std::make_shared<std::vector<std::string>>();
   const std::string file = path.toStdString();
   tasks_->run(tr("Opening %1").arg(QFileInfo(path).fileName()),
-              [volume, spectrum, warnings, file](Progress& progress) {
-                progress.set_total_weight(1.2);
+              [volume, spectrum, tree, warnings, file](Progress& progress) {
+                progress.set_total_weight(1.5);
                 *volume = read_volume_any(file, "", {1, 1, 1}, true, *warnings, progress);
                 progress.begin_stage("contour spectrum", 0.2);
                 *spectrum = compute_contour_spectrum(*volume, {}, progress);
+                ContourTreeOptions co;
+                co.arc_of_samples = true;
+                Progress inner;
+                inner.follow_cancellation_of(&progress);
+                progress.begin_stage("contour tree", 0.3);
+                *tree = compute_contour_tree(*volume, co, inner);
               },
-              [this, volume, spectrum, warnings, path, then](const QString& error) {
+              [this, volume, spectrum, tree, warnings, path, then](const QString& error) {
                 if (ended_without_result(error, tr("Opening the volume cancelled"), tr("Cannot open the volume"))) return;
                 for (const auto& w : *warnings) note_problem(tr("Open volume"), QString::fromStdString(w));
-                adopt_volume(volume, spectrum, QFileInfo(path).fileName());
+                adopt_volume(volume, spectrum, tree, QFileInfo(path).fileName());
                 if (then) then();
               });
 }
@@ -1840,9 +1856,11 @@ void MainWindow::save_volume(const QString& path, std::function<void()> then) {
 }
 
 void MainWindow::adopt_volume(std::shared_ptr<const ScalarVolume> volume, std::shared_ptr<const ContourSpectrum> spectrum,
-                              const QString& what) {
+                              std::shared_ptr<const ContourTree> tree, const QString& what) {
   volume_ = std::move(volume);
   spectrum_ = std::move(spectrum);
+  tree_ = std::move(tree);
+  selected_branch_ = kNoArc;
   double lo = 0, hi = 0;
   bool any = false;
   for (float f : volume_->values)
@@ -1863,7 +1881,10 @@ void MainWindow::adopt_volume(std::shared_ptr<const ScalarVolume> volume, std::s
                               .arg(lo, 0, 'g', 4)
                               .arg(hi, 0, 'g', 4);
   std::fprintf(stderr, "Volume: %s\n", qPrintable(summary));
+  volume_lo_ = lo;
+  volume_hi_ = hi;
   volume_panel_->set_volume(summary, lo, hi, spectrum_, volume_->field == "distance");
+  set_tree_persistence(volume_panel_->persistence_fraction());
   view3d_->set_volume(volume_, volume_panel_->transfer_function(), volume_panel_->rendering_shown());
   refresh_isosurface();
 }
@@ -1876,6 +1897,30 @@ void MainWindow::set_isovalue(double v) {
 void MainWindow::set_volume_rendering(bool on) {
   if (volume_panel_->rendering_shown() != on) volume_panel_->set_rendering_shown(on);  // emits back here once
   if (volume_) view3d_->set_volume(volume_, volume_panel_->transfer_function(), on);
+}
+
+void MainWindow::set_tree_persistence(double fraction) {
+  if (!tree_) return;
+  simple_tree_ = std::make_shared<SimplifiedContourTree>(
+      simplify_contour_tree(*tree_, fraction * (volume_hi_ - volume_lo_)));
+  selected_branch_ = kNoArc;
+  volume_panel_->tree_view()->set_tree(simple_tree_, volume_lo_, volume_hi_);
+  std::fprintf(stderr, "Contour tree: %zu nodes, %zu arcs (%zu before pruning branches shorter than %g)\n",
+               simple_tree_->nodes.size(), simple_tree_->arcs.size(), tree_->arcs.size(),
+               fraction * (volume_hi_ - volume_lo_));
+  refresh_isosurface();
+}
+
+bool MainWindow::select_branch(std::uint32_t arc) {
+  if (!simple_tree_ || arc >= simple_tree_->arcs.size()) return false;
+  selected_branch_ = arc;
+  volume_panel_->tree_view()->set_selected(arc);
+  const auto& a = simple_tree_->arcs[arc];
+  const double top = simple_tree_->nodes[a.upper].value, bottom = simple_tree_->nodes[a.lower].value;
+  const double v = volume_panel_->isovalue();
+  if (!(bottom < v && v <= top)) volume_panel_->set_isovalue(0.5 * (top + bottom));
+  refresh_isosurface();
+  return true;
 }
 
 void MainWindow::show_isosurface(bool on) {
@@ -1893,19 +1938,44 @@ void MainWindow::refresh_isosurface() {
   }
   IsosurfaceOptions options;
   options.value = volume_panel_->isovalue();
+  options.vertex_samples = simple_tree_ != nullptr && selected_branch_ != kNoArc;
   Progress progress;
   auto surface = std::make_shared<Isosurface>(extract_isosurface(*volume_, options, progress));
   isosurface_ = surface;
+  std::vector<std::uint8_t> highlight;
+  QString branch_text;
+  if (options.vertex_samples) {
+    const std::vector<std::uint32_t> arcs = arcs_of_components(*tree_, *volume_, *surface, options.value);
+    std::vector<std::uint8_t> on_branch(arcs.size(), 0);
+    std::size_t components = 0;
+    for (std::size_t c = 0; c < arcs.size(); ++c)
+      if (arcs[c] != kNoArc && simple_tree_->arc_of_original[arcs[c]] == selected_branch_) on_branch[c] = 1, ++components;
+    highlight.resize(surface->mesh.num_triangles());
+    double area = 0, enclosed = 0;
+    const auto& P = surface->mesh.positions();
+    for (std::size_t t = 0; t < highlight.size(); ++t) {
+      highlight[t] = on_branch[surface->component_of_triangle[t]];
+      if (!highlight[t]) continue;
+      const auto& tri = surface->mesh.triangles()[t];
+      area += 0.5 * norm(cross(P[tri[1]] - P[tri[0]], P[tri[2]] - P[tri[0]]));
+      enclosed += dot(P[tri[0]] - volume_->origin, cross(P[tri[1]] - volume_->origin, P[tri[2]] - volume_->origin)) / 6;
+    }
+    branch_text = tr("; branch %1: %2 component(s), area %3, enclosed volume %4")
+                      .arg(selected_branch_)
+                      .arg(components)
+                      .arg(area, 0, 'g', 6)
+                      .arg(enclosed, 0, 'g', 6);
+  }
   const QString text = tr("Isosurface at %1: %2 triangles, %3 component(s), area %4, enclosed volume %5 (%6 s)")
                            .arg(options.value, 0, 'g', 5)
                            .arg(surface->mesh.num_triangles())
                            .arg(surface->components)
                            .arg(surface->area, 0, 'g', 6)
                            .arg(surface->volume, 0, 'g', 6)
-                           .arg(surface->seconds, 0, 'f', 3);
+                           .arg(surface->seconds, 0, 'f', 3) + branch_text;
   std::fprintf(stderr, "%s\n", qPrintable(text));
   volume_panel_->set_isosurface_summary(text);
-  view3d_->set_isosurface(std::shared_ptr<const SurfaceMesh>(surface, &surface->mesh), Color{0.86f, 0.76f, 0.56f});
+  view3d_->set_isosurface(std::shared_ptr<const SurfaceMesh>(surface, &surface->mesh), Color{0.86f, 0.76f, 0.56f}, highlight);
 }
 
 void MainWindow::save_isosurface(const QString& path, std::function<void()> then) {

@@ -126,6 +126,13 @@ class MainWindow : public QMainWindow {
   void set_isovalue(double v);
   void set_volume_rendering(bool on);
   void show_isosurface(bool on);
+  /// The Volume panel's contour tree: select a branch (an arc of the simplified tree). Its
+  /// isosurface components are highlighted, and the isovalue moves onto the branch when it is not
+  /// on it; the branch's components, area and enclosed volume in the panel. False when there is no
+  /// such branch.
+  bool select_branch(std::uint32_t arc);
+  /// Simplify the contour tree: branches shorter than this fraction of the value range pruned.
+  void set_tree_persistence(double fraction);
   /// Volume > Save isosurface: the current isosurface certified (ops::isosurface_of), written as
   /// a mesh file with its report (`<stem>.isosurface.json`) beside it, as `ultramesh-cli
   /// isosurface` writes them.
@@ -223,11 +230,15 @@ class MainWindow : public QMainWindow {
   std::shared_ptr<const ScalarVolume> volume_;
   std::shared_ptr<const ContourSpectrum> spectrum_;
   std::shared_ptr<const Isosurface> isosurface_;
+  std::shared_ptr<const ContourTree> tree_;             ///< with each sample's arc
+  std::shared_ptr<const SimplifiedContourTree> simple_tree_;
+  std::uint32_t selected_branch_ = kNoArc;
+  double volume_lo_ = 0, volume_hi_ = 1;
   VolumePanel* volume_panel_ = nullptr;
   QTimer* iso_timer_ = nullptr;  ///< coalesces slider moves into one extraction
   /// A new volume (computed or opened): the panel, the view, the isosurface.
   void adopt_volume(std::shared_ptr<const ScalarVolume> volume, std::shared_ptr<const ContourSpectrum> spectrum,
-                    const QString& what);
+                    std::shared_ptr<const ContourTree> tree, const QString& what);
   void refresh_isosurface();
   /// The cable section last clicked in the 3-D view: object and section (-1: none).
   std::pair<ObjectId, std::int32_t> picked_section_{0, -1};

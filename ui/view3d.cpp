@@ -258,7 +258,7 @@ void View3D::set_transfer_function(const TransferFunction& tf) {
   renderWindow()->Render();
 }
 
-void View3D::set_isosurface(std::shared_ptr<const SurfaceMesh> mesh, Color color) {
+void View3D::set_isosurface(std::shared_ptr<const SurfaceMesh> mesh, Color color, const std::vector<std::uint8_t>& highlight) {
   if (!mesh || mesh->num_triangles() == 0) {
     iso_actor_->VisibilityOff();
     renderWindow()->Render();
@@ -281,7 +281,21 @@ void View3D::set_isosurface(std::shared_ptr<const SurfaceMesh> mesh, Color color
   poly->SetPolys(polys);
   auto mapper = vtkSmartPointer<vtkPolyDataMapper>::New();
   mapper->SetInputData(poly);
-  mapper->ScalarVisibilityOff();
+  if (highlight.size() == mesh->num_triangles()) {
+    auto colours = vtkSmartPointer<vtkUnsignedCharArray>::New();
+    colours->SetNumberOfComponents(3);
+    colours->SetNumberOfTuples(static_cast<vtkIdType>(highlight.size()));
+    const unsigned char base[3] = {static_cast<unsigned char>(255 * color.r), static_cast<unsigned char>(255 * color.g),
+                                   static_cast<unsigned char>(255 * color.b)};
+    const unsigned char lit[3] = {230, 20, 190};
+    for (std::size_t t = 0; t < highlight.size(); ++t)
+      colours->SetTypedTuple(static_cast<vtkIdType>(t), highlight[t] ? lit : base);
+    poly->GetCellData()->SetScalars(colours);
+    mapper->SetScalarModeToUseCellData();
+    mapper->ScalarVisibilityOn();
+  } else {
+    mapper->ScalarVisibilityOff();
+  }
   iso_actor_->SetMapper(mapper);
   iso_actor_->GetProperty()->SetColor(color.r, color.g, color.b);
   iso_actor_->GetProperty()->SetOpacity(1.0);

@@ -68,8 +68,9 @@ class View3D : public QVTKOpenGLNativeWidget {
   void set_volume(std::shared_ptr<const ScalarVolume> volume, const TransferFunction& tf, bool shown);
   /// New colours and opacities for the volume shown.
   void set_transfer_function(const TransferFunction& tf);
-  /// An isosurface of the volume, opaque in `color`; null hides it.
-  void set_isosurface(std::shared_ptr<const SurfaceMesh> mesh, Color color);
+  /// An isosurface of the volume, opaque in `color`, the triangles flagged in `highlight` (one
+  /// byte per triangle, or empty) in a bright magenta; null hides it.
+  void set_isosurface(std::shared_ptr<const SurfaceMesh> mesh, Color color, const std::vector<std::uint8_t>& highlight = {});
   void reset_camera();
 
  signals:

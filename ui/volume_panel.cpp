@@ -190,7 +190,22 @@ VolumePanel::VolumePanel(QWidget* parent) : QWidget(parent) {
   layout->addLayout(row2);
   editor_ = new TransferFunctionEditor;
   layout->addWidget(editor_, 1);
+  auto* row3 = new QHBoxLayout;
+  row3->addWidget(new QLabel(tr("Contour tree, branches shorter than")));
+  persistence_ = new QDoubleSpinBox;
+  persistence_->setRange(0, 50);
+  persistence_->setDecimals(1);
+  persistence_->setSingleStep(0.5);
+  persistence_->setValue(2.0);
+  persistence_->setSuffix(tr(" % of the range pruned"));
+  persistence_->setKeyboardTracking(false);
+  row3->addWidget(persistence_, 1);
+  layout->addLayout(row3);
+  tree_view_ = new ContourTreeView;
+  layout->addWidget(tree_view_, 1);
   setEnabled(false);
+  connect(persistence_, qOverload<double>(&QDoubleSpinBox::valueChanged), this,
+          [this](double percent) { emit persistence_changed(percent / 100); });
 
   connect(slider_, &QSlider::valueChanged, this, [this](int s) {
     const double v = lo_ + (hi_ - lo_) * s / 1000.0;
@@ -198,6 +213,7 @@ VolumePanel::VolumePanel(QWidget* parent) : QWidget(parent) {
     value_->setValue(v);
     value_->blockSignals(false);
     editor_->set_isovalue(v);
+    tree_view_->set_isovalue(v);
     emit isovalue_changed(v);
   });
   connect(value_, qOverload<double>(&QDoubleSpinBox::valueChanged), this, [this](double v) { set_isovalue(v); emit isovalue_changed(v); });
@@ -245,7 +261,10 @@ void VolumePanel::set_isovalue(double v) {
   slider_->setValue(static_cast<int>(std::lround((v - lo_) / (hi_ - lo_) * 1000)));
   slider_->blockSignals(false);
   editor_->set_isovalue(v);
+  tree_view_->set_isovalue(v);
 }
+
+double VolumePanel::persistence_fraction() const { return persistence_->value() / 100; }
 
 bool VolumePanel::isosurface_shown() const { return show_iso_->isChecked(); }
 void VolumePanel::set_isosurface_shown(bool on) {

@@ -10,6 +10,7 @@
 #include <vector>
 
 #include "algo/contour_spectrum.h"
+#include "contour_tree_view.h"
 #include "core/geometry.h"
 
 class QCheckBox;
@@ -82,8 +83,12 @@ class VolumePanel : public QWidget {
   void set_rendering_shown(bool on);
   void set_isosurface_summary(const QString& text);
   const TransferFunction& transfer_function() const { return editor_->function(); }
+  ContourTreeView* tree_view() const { return tree_view_; }
+  /// The simplification threshold, as a fraction of the value range.
+  double persistence_fraction() const;
 
  signals:
+  void persistence_changed(double fraction);
   void isovalue_changed(double v);
   void isosurface_toggled(bool on);
   void rendering_toggled(bool on);
@@ -99,6 +104,8 @@ class VolumePanel : public QWidget {
   QCheckBox* show_volume_;
   QComboBox* colormap_;
   TransferFunctionEditor* editor_;
+  ContourTreeView* tree_view_;
+  QDoubleSpinBox* persistence_;
 };
 
 }  // namespace um::ui

@@ -4,8 +4,13 @@
 #include <chrono>
 #include <cmath>
 #include <cstring>
+#include <queue>
 #include <thread>
+#include <tuple>
+#include <unordered_map>
 
+#include "algo/detail/union_find.h"
+#include "algo/isosurface.h"
 #include "core/errors.h"
 
 namespace um {
@@ -254,6 +259,181 @@ ContourTree compute_contour_tree(const ScalarVolume& volume, const ContourTreeOp
   }
   tree.seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
   return tree;
+}
+
+SimplifiedContourTree simplify_contour_tree(const ContourTree& tree, double persistence) {
+  const std::size_t n = tree.nodes.size();
+  // Working arcs: the tree's, then the joins made while dissolving nodes.
+  struct Arc {
+    std::uint32_t upper, lower, samples;
+    bool alive = true;
+  };
+  std::vector<Arc> arcs;
+  arcs.reserve(2 * tree.arcs.size() + 1);
+  for (const auto& a : tree.arcs) arcs.push_back({a.upper, a.lower, a.samples});
+  std::vector<std::vector<std::uint32_t>> at(n);  // live arcs at each node
+  for (std::uint32_t a = 0; a < arcs.size(); ++a) {
+    at[arcs[a].upper].push_back(a);
+    at[arcs[a].lower].push_back(a);
+  }
+  std::vector<std::uint8_t> alive_node(n, 1);
+  std::vector<std::uint32_t> merged_into(tree.arcs.size() * 2 + 1);  // union of joined arcs (towards the new one)
+  for (std::uint32_t a = 0; a < merged_into.size(); ++a) merged_into[a] = a;
+  std::vector<std::uint8_t> pruned(arcs.capacity(), 0);
+  auto remove_from = [&](std::uint32_t node, std::uint32_t arc) {
+    auto& v = at[node];
+    v.erase(std::remove(v.begin(), v.end(), arc), v.end());
+  };
+  auto span = [&](std::uint32_t a) {
+    return static_cast<double>(tree.nodes[arcs[a].upper].value) - tree.nodes[arcs[a].lower].value;
+  };
+  auto is_leaf_arc = [&](std::uint32_t a) { return at[arcs[a].upper].size() == 1 || at[arcs[a].lower].size() == 1; };
+  using Entry = std::tuple<double, std::uint32_t>;
+  std::priority_queue<Entry, std::vector<Entry>, std::greater<Entry>> queue;
+  for (std::uint32_t a = 0; a < arcs.size(); ++a)
+    if (is_leaf_arc(a)) queue.emplace(span(a), a);
+  std::size_t live_arcs = arcs.size();
+  while (!queue.empty() && live_arcs > 1) {
+    const auto [p, a] = queue.top();
+    queue.pop();
+    if (!arcs[a].alive || !is_leaf_arc(a)) continue;
+    if (p >= persistence) break;
+    const bool upper_leaf = at[arcs[a].upper].size() == 1;
+    const std::uint32_t leaf = upper_leaf ? arcs[a].upper : arcs[a].lower;
+    const std::uint32_t saddle = upper_leaf ? arcs[a].lower : arcs[a].upper;
+    if (at[saddle].size() < 3) continue;  // its branch is the tree's spine here
+    arcs[a].alive = false;
+    pruned[a] = 1;
+    --live_arcs;
+    alive_node[leaf] = 0;
+    at[leaf].clear();
+    remove_from(saddle, a);
+    // A saddle left with one arc above and one below is dissolved: its arcs are joined.
+    std::uint32_t above = kNone, below = kNone;
+    int n_above = 0, n_below = 0;
+    for (std::uint32_t b : at[saddle]) {
+      if (arcs[b].lower == saddle) ++n_above, above = b;
+      else ++n_below, below = b;
+    }
+    if (n_above == 1 && n_below == 1) {
+      const auto joined = static_cast<std::uint32_t>(arcs.size());
+      arcs.push_back({arcs[above].upper, arcs[below].lower, arcs[above].samples + arcs[below].samples + 1});
+      if (merged_into.size() <= joined) merged_into.resize(joined + 1);
+      merged_into[joined] = joined;
+      merged_into[above] = joined;
+      merged_into[below] = joined;
+      arcs[above].alive = arcs[below].alive = false;
+      --live_arcs;
+      remove_from(arcs[above].upper, above);
+      remove_from(arcs[below].lower, below);
+      at[arcs[joined].upper].push_back(joined);
+      at[arcs[joined].lower].push_back(joined);
+      alive_node[saddle] = 0;
+      at[saddle].clear();
+      if (is_leaf_arc(joined)) queue.emplace(span(joined), joined);
+    } else {
+      for (std::uint32_t b : at[saddle])
+        if (is_leaf_arc(b)) queue.emplace(span(b), b);
+    }
+  }
+  SimplifiedContourTree out;
+  out.persistence = persistence;
+  std::vector<std::uint32_t> node_id(n, kNone);
+  for (std::uint32_t i = 0; i < n; ++i)
+    if (alive_node[i]) {
+      node_id[i] = static_cast<std::uint32_t>(out.nodes.size());
+      out.nodes.push_back(tree.nodes[i]);
+    }
+  std::vector<std::uint32_t> arc_id(arcs.size(), kNone);
+  for (std::uint32_t a = 0; a < arcs.size(); ++a)
+    if (arcs[a].alive) {
+      arc_id[a] = static_cast<std::uint32_t>(out.arcs.size());
+      out.arcs.push_back({node_id[arcs[a].upper], node_id[arcs[a].lower], arcs[a].samples});
+    }
+  // Kinds may change where a saddle lost branches: recompute from the degrees.
+  std::vector<int> up(out.nodes.size(), 0), down(out.nodes.size(), 0);
+  for (const auto& a : out.arcs) ++down[a.upper], ++up[a.lower];
+  for (std::size_t i = 0; i < out.nodes.size(); ++i)
+    out.nodes[i].kind = up[i] == 0 && down[i] > 0 ? CriticalKind::maximum
+                        : down[i] == 0           ? CriticalKind::minimum
+                        : up[i] == 1             ? CriticalKind::join
+                        : down[i] == 1           ? CriticalKind::split
+                                                 : CriticalKind::saddle;
+  out.arc_of_original.resize(tree.arcs.size());
+  for (std::uint32_t a = 0; a < tree.arcs.size(); ++a) {
+    std::uint32_t r = a;
+    while (merged_into[r] != r) r = merged_into[r];
+    out.arc_of_original[a] = pruned[a] || !arcs[r].alive ? SimplifiedContourTree::kPruned : arc_id[r];
+  }
+  return out;
+}
+
+std::vector<std::uint32_t> arcs_of_components(const ContourTree& tree, const ScalarVolume& volume,
+                                              const Isosurface& surface, double value) {
+  std::vector<std::uint32_t> out(surface.components, kNoArc);
+  if (tree.arc_of_sample.size() != volume.num_samples() || surface.vertex_edge.size() != surface.mesh.num_vertices() ||
+      surface.component_of_triangle.size() != surface.mesh.num_triangles())
+    return out;
+  auto spans = [&](std::uint32_t arc) {
+    return arc != ContourTree::kNode && tree.nodes[tree.arcs[arc].lower].value < value &&
+           tree.nodes[tree.arcs[arc].upper].value >= value;
+  };
+  // For the edges whose ends' arcs do not span the value: nodes by sample, arcs below each node.
+  std::unordered_map<std::uint32_t, std::uint32_t> node_of;
+  std::vector<std::vector<std::uint32_t>> below_node;
+  auto prepare = [&] {
+    if (!below_node.empty()) return;
+    for (std::uint32_t i = 0; i < tree.nodes.size(); ++i) node_of.emplace(tree.nodes[i].sample, i);
+    below_node.resize(tree.nodes.size());
+    for (std::uint32_t a = 0; a < tree.arcs.size(); ++a) below_node[tree.arcs[a].upper].push_back(a);
+  };
+  // The edge's image in the tree is the monotone path from the lower sample's point up to the
+  // upper one's: the contour at `value` is on the arc of that path that spans it.
+  auto resolve = [&](std::uint32_t lo_sample, std::uint32_t hi_sample) -> std::uint32_t {
+    const std::uint32_t a_lo = tree.arc_of_sample[lo_sample], a_hi = tree.arc_of_sample[hi_sample];
+    if (spans(a_lo)) return a_lo;
+    if (spans(a_hi)) return a_hi;
+    prepare();
+    const std::uint32_t from = a_lo == ContourTree::kNode ? node_of.at(lo_sample) : tree.arcs[a_lo].upper;
+    const std::uint32_t to = a_hi == ContourTree::kNode ? node_of.at(hi_sample) : tree.arcs[a_hi].lower;
+    // Down from `to` to `from` (a tree: the one path), never below `from`'s value.
+    std::vector<std::pair<std::uint32_t, std::uint32_t>> stack{{to, kNoArc}};  // node, arc taken to it
+    std::unordered_map<std::uint32_t, std::uint32_t> reached_by;  // node -> arc
+    while (!stack.empty()) {
+      const auto [node, via] = stack.back();
+      stack.pop_back();
+      if (via != kNoArc) reached_by[node] = via;
+      if (node == from) {
+        for (std::uint32_t x = from; x != to;) {
+          const std::uint32_t arc = reached_by.at(x);
+          if (spans(arc)) return arc;
+          x = tree.arcs[arc].upper;
+        }
+        return kNoArc;
+      }
+      for (std::uint32_t arc : below_node[node]) {
+        const std::uint32_t next = tree.arcs[arc].lower;
+        if (next >= from) stack.emplace_back(next, arc);  // nodes are numbered in value order
+      }
+    }
+    return kNoArc;
+  };
+  std::size_t left = out.size();
+  const auto& tris = surface.mesh.triangles();
+  for (std::size_t t = 0; t < tris.size() && left > 0; ++t) {
+    std::uint32_t& arc = out[surface.component_of_triangle[t]];
+    if (arc != kNoArc) continue;
+    for (std::uint32_t v : tris[t]) {
+      const std::uint64_t e = surface.vertex_edge[v];
+      if (e == UINT64_MAX) continue;
+      arc = resolve(static_cast<std::uint32_t>(e >> 32), static_cast<std::uint32_t>(e & 0xFFFFFFFFu));
+      if (arc != kNoArc) {
+        --left;
+        break;
+      }
+    }
+  }
+  return out;
 }
 
 }  // namespace um

@@ -59,6 +59,27 @@ struct ContourTreeOptions {
   std::size_t threads = 0;
 };
 
+/// The tree with its short branches pruned (Carr, Snoeyink and Polis 2004: leaf pruning by
+/// persistence): repeatedly, the leaf arc whose value span is smallest is removed while that span
+/// is below `persistence` (field units) and its saddle keeps two or more other arcs; a node left
+/// with one arc above and one below is dissolved and its arcs joined. The global extrema stay.
+struct SimplifiedContourTree {
+  std::vector<ContourTreeNode> nodes;             ///< the nodes kept, in the tree's order
+  std::vector<ContourTreeArc> arcs;               ///< upper, lower: indices into `nodes`; samples summed
+  std::vector<std::uint32_t> arc_of_original;     ///< per arc of the tree, its arc here (kPruned: pruned)
+  static constexpr std::uint32_t kPruned = UINT32_MAX;
+  double persistence = 0;
+};
+SimplifiedContourTree simplify_contour_tree(const ContourTree& tree, double persistence);
+
+/// The arc of `tree` (built with arc_of_samples) that each component of `surface` (extracted
+/// from `volume` at `value` with IsosurfaceOptions::components and vertex_samples) lies on:
+/// found from a crossing edge whose end's arc spans `value`; kNone where none does.
+struct Isosurface;
+std::vector<std::uint32_t> arcs_of_components(const ContourTree& tree, const ScalarVolume& volume,
+                                              const Isosurface& surface, double value);
+static constexpr std::uint32_t kNoArc = UINT32_MAX;
+
 /// The contour tree of `volume.values`. Throws InvalidInput for an empty volume or one of more
 /// than 2^32 - 2 samples; Cancelled.
 ContourTree compute_contour_tree(const ScalarVolume& volume, const ContourTreeOptions& options, Progress& progress);

@@ -100,6 +100,7 @@ struct LayerVertices {
   std::vector<std::uint64_t> keys;  // (I + Ex J) * 8 + direction, increasing
   std::vector<Vec3> points;
   std::vector<char> capped;
+  std::vector<std::uint64_t> edge;  // with vertex_samples
   std::uint32_t first = 0;          // global index of the first
 };
 
@@ -226,6 +227,16 @@ Isosurface extract_isosurface(const ScalarVolume& volume, const IsosurfaceOption
           L.keys.push_back((static_cast<std::uint64_t>(I) + static_cast<std::uint64_t>(ex) * J) * 8 + m);
           L.points.push_back(a + t * (c - a));
           L.capped.push_back(std::isinf(f0) || std::isinf(f1));
+          if (options.vertex_samples) {
+            const int i0 = I - pad, j0 = J - pad, k0 = K - pad, i1 = i0 + di, j1 = j0 + dj, k1 = k0 + dk;
+            const bool real = i0 >= 0 && j0 >= 0 && k0 >= 0 && i1 < nx && j1 < ny && k1 < nz;
+            if (!real) {
+              L.edge.push_back(UINT64_MAX);
+            } else {
+              const std::uint64_t n0 = volume.index(i0, j0, k0), n1 = volume.index(i1, j1, k1);
+              L.edge.push_back(f0 < iso ? (n0 << 32) | n1 : (n1 << 32) | n0);
+            }
+          }
         }
       }
     }
@@ -240,9 +251,12 @@ Isosurface extract_isosurface(const ScalarVolume& volume, const IsosurfaceOption
   capped.reserve(total);
   auto& positions = out.mesh.positions();
   positions.reserve(total);
+  if (options.vertex_samples) out.vertex_edge.reserve(total);
   for (auto& L : layers) {
     positions.insert(positions.end(), L.points.begin(), L.points.end());
     capped.insert(capped.end(), L.capped.begin(), L.capped.end());
+    out.vertex_edge.insert(out.vertex_edge.end(), L.edge.begin(), L.edge.end());
+    std::vector<std::uint64_t>().swap(L.edge);
     std::vector<Vec3>().swap(L.points);
     std::vector<char>().swap(L.capped);
   }

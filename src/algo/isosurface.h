@@ -28,6 +28,7 @@ struct IsosurfaceOptions {
   double value = 0;               ///< the isovalue
   bool close_at_boundary = true;  ///< cap the surface where it leaves the grid
   bool components = true;         ///< label connected components (a serial pass; off for interactive use)
+  bool vertex_samples = false;    ///< keep, per vertex, the two samples of its edge (Isosurface::vertex_edge)
   std::size_t threads = 0;        ///< 0: one per core
 };
 
@@ -36,6 +37,9 @@ struct Isosurface {
   std::size_t capped_triangles = 0; ///< triangles on the grid's faces (close_at_boundary)
   std::size_t components = 0;       ///< connected components of the surface (with options.components)
   std::vector<std::uint32_t> component_of_triangle;  ///< numbered in order of first triangle (with options.components)
+  /// With options.vertex_samples: per vertex, (below << 32) | above, the volume indices of its
+  /// edge's samples below and at-or-above the value; UINT64_MAX on an edge to the grid's outside.
+  std::vector<std::uint64_t> vertex_edge;
   double area = 0;                  ///< units^2
   double volume = 0;                ///< enclosed volume below the isovalue (units^3), closed surfaces
   double seconds = 0;

@@ -3,7 +3,8 @@
 # (--reconstruct --sdf 0.03) gives the samples `ultramesh-cli sdf` gives from the app's own
 # exported surfaces, Volume > Save isosurface (--isovalue 0 --isosurface-export) the file and
 # certificate `ultramesh-cli isosurface` writes; the saved volume reopens (--volume) and its
-# volume rendering puts the objects' insides on screen, which without it are not there.
+# volume rendering puts the objects' insides on screen, which without it are not there; a
+# branch of the contour tree selects one isosurface component.
 set -u
 XVFB=$1 APP=$2 CLI=$3 SERIES=$4 OUT=$5
 rm -rf "$OUT" && mkdir -p "$OUT/app" "$OUT/cli"
@@ -45,4 +46,9 @@ if not (on - off > 3000):
     sys.exit("volume rendering: %d blue-white pixels with it, %d without" % (on, off))
 print("volume rendering: %d blue-white pixels with it, %d without" % (on, off))
 PY
+# The contour tree: a click on branch 3 (--branch 3) highlights the one component of its contour.
+"$XVFB" -a -s "-screen 0 1600x1000x24" "$APP" "$SERIES" --volume "$OUT/app/v.h5" --isovalue 0 --branch 3 \
+  --screenshot "$OUT/branch.png" >"$OUT/branch.log" 2>&1 || { echo "branch selection failed"; cat "$OUT/branch.log"; exit 1; }
+grep -q "^Contour tree: [0-9]* nodes" "$OUT/branch.log" || { echo "no contour tree"; cat "$OUT/branch.log"; exit 1; }
+grep -q "branch 3: 1 component(s), area" "$OUT/branch.log" || { echo "branch 3 did not select one component"; cat "$OUT/branch.log"; exit 1; }
 echo "volume in the app matches the CLI"

@@ -26,23 +26,30 @@ inline SurfaceMesh box_mesh(Vec3 lo, Vec3 hi) {
   return m;
 }
 
-/// The surface f = 0 (inside where f < 0) sampled every h over lo..hi, by the engine's marching
-/// tetrahedra (algo/isosurface.h): closed where the grid contains it, manifold, outward.
-inline SurfaceMesh implicit_mesh(const std::function<double(Vec3)>& f, Vec3 lo, Vec3 hi, double h) {
+/// A volume holding f at every h from lo, up to hi (or past it to the next sample: `cover`).
+inline ScalarVolume field_volume(const std::function<double(Vec3)>& f, Vec3 lo, Vec3 hi, double h, bool cover = false) {
+  auto count = [&](double extent) {
+    return static_cast<int>(cover ? std::ceil(extent / h) : std::floor(extent / h)) + 1;
+  };
   ScalarVolume v;
   v.origin = lo;
   v.spacing = {h, h, h};
-  v.dims = {static_cast<int>(std::ceil((hi.x - lo.x) / h)) + 1, static_cast<int>(std::ceil((hi.y - lo.y) / h)) + 1,
-            static_cast<int>(std::ceil((hi.z - lo.z) / h)) + 1};
+  v.dims = {count(hi.x - lo.x), count(hi.y - lo.y), count(hi.z - lo.z)};
   v.values.resize(v.num_samples());
   for (int k = 0; k < v.dims[2]; ++k)
     for (int j = 0; j < v.dims[1]; ++j)
       for (int i = 0; i < v.dims[0]; ++i) v.values[v.index(i, j, k)] = static_cast<float>(f(v.point(i, j, k)));
+  return v;
+}
+
+/// The surface f = 0 (inside where f < 0) sampled every h over lo..hi, by the engine's marching
+/// tetrahedra (algo/isosurface.h): closed where the grid contains it, manifold, outward.
+inline SurfaceMesh implicit_mesh(const std::function<double(Vec3)>& f, Vec3 lo, Vec3 hi, double h) {
   IsosurfaceOptions o;
   o.close_at_boundary = false;
   o.threads = 1;
   Progress progress;
-  return extract_isosurface(v, o, progress).mesh;
+  return extract_isosurface(field_volume(f, lo, hi, h, true), o, progress).mesh;
 }
 
 /// Distance from p to the segment ab.

@@ -20,6 +20,7 @@
 
 using namespace um;
 using um::test::box_mesh;
+using um::test::field_volume;
 using um::test::implicit_mesh;
 
 namespace {
@@ -31,20 +32,6 @@ double box_sdf(Vec3 p, Vec3 lo, Vec3 hi) {
   const Vec3 q{std::abs(p.x - c.x) - h.x, std::abs(p.y - c.y) - h.y, std::abs(p.z - c.z) - h.z};
   const Vec3 outside{std::max(q.x, 0.0), std::max(q.y, 0.0), std::max(q.z, 0.0)};
   return norm(outside) + std::min(std::max({q.x, q.y, q.z}), 0.0);
-}
-
-/// A volume holding f at each sample of the box lo..hi at spacing h.
-ScalarVolume field_volume(const std::function<double(Vec3)>& f, Vec3 lo, Vec3 hi, double h) {
-  ScalarVolume v;
-  v.origin = lo;
-  v.spacing = {h, h, h};
-  v.dims = {static_cast<int>(std::floor((hi.x - lo.x) / h)) + 1, static_cast<int>(std::floor((hi.y - lo.y) / h)) + 1,
-            static_cast<int>(std::floor((hi.z - lo.z) / h)) + 1};
-  v.values.resize(v.num_samples());
-  for (int k = 0; k < v.dims[2]; ++k)
-    for (int j = 0; j < v.dims[1]; ++j)
-      for (int i = 0; i < v.dims[0]; ++i) v.values[v.index(i, j, k)] = static_cast<float>(f(v.point(i, j, k)));
-  return v;
 }
 
 MeshCertificate certify(const SurfaceMesh& m) {
@@ -496,6 +483,58 @@ TEST(ContourTree, IsTheSameOnOneAndTwoThreadsAndCancels) {
   Progress cancelled;
   cancelled.cancel();
   EXPECT_THROW(compute_contour_tree(v, {}, cancelled), Cancelled);
+}
+
+TEST(ContourTree, EachIsosurfaceComponentFindsItsOwnArc) {
+  for (unsigned seed = 11; seed <= 16; ++seed) {
+    const ScalarVolume v = random_field(seed, seed % 2 == 0);
+    Progress p;
+    ContourTreeOptions co;
+    co.arc_of_samples = true;
+    const ContourTree t = compute_contour_tree(v, co, p);
+    for (double value : {-0.5, -1.0 / 3, 0.0, 0.2, 1.0 / 3}) {
+      IsosurfaceOptions io;
+      io.close_at_boundary = false;
+      io.vertex_samples = true;
+      io.value = static_cast<float>(value);
+      const Isosurface s = extract_isosurface(v, io, p);
+      const auto arcs = arcs_of_components(t, v, s, static_cast<float>(value));
+      std::vector<std::uint32_t> expected = t.arcs_at(static_cast<float>(value)), got = arcs;
+      std::sort(expected.begin(), expected.end());
+      std::sort(got.begin(), got.end());
+      // One arc per component, every arc crossing the value once.
+      EXPECT_EQ(got, expected) << "seed " << seed << " value " << value;
+    }
+  }
+}
+
+TEST(ContourTree, SimplificationKeepsTheTwoPeaksOfANoisyField) {
+  std::mt19937 rng(5);
+  std::uniform_real_distribution<double> noise(-0.01, 0.01);
+  const double w = 0.8;
+  ScalarVolume v = field_volume(
+      [&](Vec3 q) {
+        return std::exp(-(dot(q - Vec3{-1, 0, 0}, q - Vec3{-1, 0, 0})) / (w * w)) +
+               std::exp(-(dot(q - Vec3{1, 0, 0}, q - Vec3{1, 0, 0})) / (w * w)) + noise(rng);
+      },
+      {-2.5, -1.5, -1.5}, {2.5, 1.5, 1.5}, 0.1);
+  Progress p;
+  const ContourTree t = compute_contour_tree(v, {}, p);
+  ASSERT_GT(t.nodes.size(), 100u);  // the noise's extrema
+  const SimplifiedContourTree s = simplify_contour_tree(t, 0.1);
+  std::size_t maxima = 0, minima = 0;
+  for (const auto& n : s.nodes) {
+    maxima += n.kind == CriticalKind::maximum;
+    minima += n.kind == CriticalKind::minimum;
+  }
+  EXPECT_EQ(maxima, 2u);
+  EXPECT_EQ(minima, 1u);
+  EXPECT_EQ(s.nodes.size(), s.arcs.size() + 1);
+  std::size_t kept = 0;
+  for (std::uint32_t a : s.arc_of_original) kept += a != SimplifiedContourTree::kPruned;
+  EXPECT_GE(kept, s.arcs.size());
+  // Nothing pruned below a persistence of 0.
+  EXPECT_EQ(simplify_contour_tree(t, 0).arcs.size(), t.arcs.size());
 }
 
 TEST(ContourSpectrum, SphereCurvesMatchTheExactAreaAndVolume) {
