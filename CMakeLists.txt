@@ -32,6 +32,7 @@ find_package(nlohmann_json 3 REQUIRED)
 find_package(CLI11 REQUIRED)
 find_package(ZLIB REQUIRED)
 find_package(TIFF REQUIRED)
+find_package(PNG REQUIRED)
 find_package(HDF5 REQUIRED COMPONENTS C)
 
 add_subdirectory(src)

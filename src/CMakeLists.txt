@@ -28,9 +28,10 @@ add_library(um_io STATIC
   io/mdl_io.cpp
   io/cable_io.cpp
   io/volume_io.cpp
+  io/image_stack.cpp
 )
 target_link_libraries(um_io PUBLIC um_core
-  PRIVATE pugixml::pugixml nlohmann_json::nlohmann_json ZLIB::ZLIB TIFF::TIFF
+  PRIVATE pugixml::pugixml nlohmann_json::nlohmann_json ZLIB::ZLIB TIFF::TIFF PNG::PNG
           ${HDF5_C_LIBRARIES})
 target_include_directories(um_io PRIVATE ${HDF5_C_INCLUDE_DIRS})
 

@@ -26,7 +26,7 @@ add_executable(um_tests
   unit/test_gvd.cpp
   unit/test_volume.cpp
 )
-target_link_libraries(um_tests PRIVATE um_ops um_io um_algo GTest::gtest)
+target_link_libraries(um_tests PRIVATE um_ops um_io um_algo GTest::gtest PNG::PNG)
 target_include_directories(um_tests PRIVATE ${CMAKE_CURRENT_SOURCE_DIR}/unit)
 target_compile_definitions(um_tests PRIVATE
   ULTRAMESH_SHARED_DATA="${ULTRAMESH_SHARED_DATA}"

@@ -492,6 +492,22 @@ void MainWindow::build_menus() {
     const QString path = QFileDialog::getOpenFileName(this, tr("Open volume"), QString(), tr("Volumes (*.h5 *.hdf5 *.hdf *.nrrd *.nhdr *.tif *.tiff)"));
     if (!path.isEmpty()) open_volume(path);
   });
+  volume->addAction(tr("Open image stac&k (a folder of PNG or TIFF slices)..."), this, [this] {
+    const QString dir = QFileDialog::getExistingDirectory(this, tr("Open image stack"));
+    if (dir.isEmpty()) return;
+    bool ok = false;
+    const QString text = QInputDialog::getText(this, tr("Open image stack"),
+                                               tr("Voxel size X Y Z in microns (the images do not state it):"),
+                                               QLineEdit::Normal, "0.004 0.004 0.04", &ok);
+    if (!ok) return;
+    const QStringList parts = text.split(' ', Qt::SkipEmptyParts);
+    std::array<double, 3> voxel{1, 1, 1};
+    bool good = parts.size() == 3;
+    for (int i = 0; good && i < 3; ++i) voxel[static_cast<std::size_t>(i)] = parts[i].toDouble(&good);
+    if (!good || voxel[0] <= 0 || voxel[1] <= 0 || voxel[2] <= 0)
+      return stop_with(tr("Open image stack"), tr("Give three positive numbers, e.g. 0.004 0.004 0.04."));
+    open_volume(dir, {}, voxel);
+  });
   volume->addAction(tr("Sa&ve volume as HDF5..."), this, [this] {
     if (!volume_) return stop_with_notice(tr("Save volume"), tr("No volume yet."));
     const QString path = QFileDialog::getSaveFileName(this, tr("Save volume"), QString(), tr("HDF5 volume (*.h5)"));
@@ -1815,16 +1831,17 @@ void MainWindow::compute_sdf(double spacing, std::function<void()> then) {
               });
 }
 
-void MainWindow::open_volume(const QString& path, std::function<void()> then) {
+void MainWindow::open_volume(const QString& path, std::function<void()> then, std::optional<std::array<double, 3>> voxel) {
   auto volume = std::make_shared<ScalarVolume>();
   auto spectrum = std::make_shared<ContourSpectrum>();
   auto tree = std::make_shared<ContourTree>();
   auto warnings = std::make_shared<std::vector<std::string>>();
   const std::string file = path.toStdString();
   tasks_->run(tr("Opening %1").arg(QFileInfo(path).fileName()),
-              [volume, spectrum, tree, warnings, file](Progress& progress) {
+              [volume, spectrum, tree, warnings, file, voxel](Progress& progress) {
                 progress.set_total_weight(1.5);
-                *volume = read_volume_any(file, "", {1, 1, 1}, true, *warnings, progress);
+                *volume = read_volume_any(file, "", voxel.value_or(std::array<double, 3>{1, 1, 1}), true, *warnings,
+                                          progress, voxel.has_value());
                 progress.begin_stage("contour spectrum", 0.2);
                 *spectrum = compute_contour_spectrum(*volume, {}, progress);
                 ContourTreeOptions co;

@@ -2,6 +2,7 @@
 // The application window: object list, section viewer and 3-D viewer side by side, a section
 // slider, the series summary, File > Open with recent files and drag and drop, undo/redo.
 #include <QMainWindow>
+#include <array>
 #include <functional>
 #include <memory>
 #include <optional>
@@ -117,8 +118,10 @@ class MainWindow : public QMainWindow {
   /// `spacing` (series units) with the nearest object's labels, and its contour spectrum, in the
   /// background; then shown in the Volume panel and the 3-D view.
   void compute_sdf(double spacing, std::function<void()> then = {});
-  /// Volume > Open: an HDF5 volume (our layout or any 3-D dataset), in the background.
-  void open_volume(const QString& path, std::function<void()> then = {});
+  /// Volume > Open: an HDF5 volume (our layout or any 3-D dataset), NRRD, a multi-page TIFF or
+  /// a folder of images (with `voxel`, microns), in the background (io/volume_io.h).
+  void open_volume(const QString& path, std::function<void()> then = {},
+                   std::optional<std::array<double, 3>> voxel = std::nullopt);
   /// Volume > Save: the volume as HDF5 (io/volume_io.h).
   void save_volume(const QString& path, std::function<void()> then = {});
   /// The Volume panel's isovalue: the isosurface is extracted again (marching tetrahedra) and its

@@ -180,14 +180,14 @@ ScalarVolume read_volume_input(const std::string& path, const std::string& datas
   std::vector<std::string> warnings;
   std::array<double, 3> voxel{1, 1, 1};
   if (common.voxel_size.size() == 3) voxel = {common.voxel_size[0], common.voxel_size[1], common.voxel_size[2]};
-  ScalarVolume v = read_volume_any(path, dataset, voxel, false, warnings, progress);
+  ScalarVolume v = read_volume_any(path, dataset, voxel, false, warnings, progress, common.voxel_size.size() == 3);
   for (const auto& w : warnings) std::cerr << "warning: " << w << "\n";
   return v;
 }
 
 void add_voxel_size_option(CLI::App* cmd, Common& c) {
   cmd->add_option("--voxel-size", c.voxel_size,
-                  "Voxel size x y z in microns, for NRRD or TIFF volumes whose file states none")
+                  "Voxel size x y z in microns, for volumes whose files state none (a folder of images)")
       ->expected(3);
 }
 
@@ -471,7 +471,7 @@ int main(int argc, char** argv) {
                     "its area and enclosed volume; a report OUT's stem + .isosurface.json. Exit 1 when the surface "
                     "does not certify");
   iso_cmd->add_option("VOLUME", iso_in, "A volume: HDF5 (`ultramesh-cli sdf`, or any file with a 3-D dataset), "
-                                       "NRRD or a multi-page TIFF (an EM image stack)")
+                                       "NRRD, a multi-page TIFF or a folder of PNG/TIFF images (an EM image stack)")
       ->required();
   add_voxel_size_option(iso_cmd, common);
   iso_cmd->add_option("--value", iso_opts.value, "The isovalue")->capture_default_str();
@@ -487,7 +487,7 @@ int main(int argc, char** argv) {
       "spectrum", "Contour spectrum of a volume (Bajaj, Pascucci and Schikore): for evenly spaced isovalues, the level "
                   "set's area, the volume below it and the integral of the gradient over it, exact for the "
                   "field's piecewise linear interpolant; written as CSV");
-  spec_cmd->add_option("VOLUME", spec_in, "A volume: HDF5, NRRD or a multi-page TIFF")->required();
+  spec_cmd->add_option("VOLUME", spec_in, "A volume: HDF5, NRRD, a multi-page TIFF or a folder of images")->required();
   add_voxel_size_option(spec_cmd, common);
   spec_cmd->add_option("-o,--output", spec_out, "Output .csv (value,area,volume_below,gradient_integral)")->required();
   spec_cmd->add_option("--samples", spec_opts.samples, "Number of isovalues")->check(CLI::Range(2, 1000000))
@@ -500,7 +500,7 @@ int main(int argc, char** argv) {
   auto* ct_cmd = app.add_subcommand(
       "contour-tree", "Contour tree of a volume (Carr, Snoeyink and Axen): the minima, maxima and saddles where the "
                       "isosurface's components are born, merge, split and die, and the arcs between them; JSON");
-  ct_cmd->add_option("VOLUME", ct_in, "A volume: HDF5, NRRD or a multi-page TIFF")->required();
+  ct_cmd->add_option("VOLUME", ct_in, "A volume: HDF5, NRRD, a multi-page TIFF or a folder of images")->required();
   add_voxel_size_option(ct_cmd, common);
   ct_cmd->add_option("-o,--output", ct_out, "Output .json")->required();
   ct_cmd->add_option("--dataset", ct_dataset, "The dataset (default: the volume's field)");

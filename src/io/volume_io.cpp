@@ -356,7 +356,9 @@ ScalarVolume read_volume_hdf5(const fs::path& path, const VolumeReadOptions& opt
 
 ScalarVolume read_volume_any(const fs::path& path, const std::string& dataset,
                              const std::array<double, 3>& default_voxel_size, bool with_labels,
-                             std::vector<std::string>& warnings, Progress& progress) {
+                             std::vector<std::string>& warnings, Progress& progress, bool voxel_size_given) {
+  std::error_code ec;
+  if (fs::is_directory(path, ec)) return read_image_stack(path, default_voxel_size, voxel_size_given, warnings, progress);
   std::string ext = path.extension().string();
   for (char& c : ext) c = static_cast<char>(std::tolower(static_cast<unsigned char>(c)));
   if (ext == ".h5" || ext == ".hdf5" || ext == ".hdf") {
@@ -370,8 +372,10 @@ ScalarVolume read_volume_any(const fs::path& path, const std::string& dataset,
     o.default_voxel_size = default_voxel_size;
     return read_sample_volume(path, o, warnings, progress);
   }
+  if (ext == ".png")
+    throw InvalidInput(path.string(), 0, "is one image, not a volume", "give the folder that holds the stack's images");
   throw InvalidInput(path.string(), 0, "not a volume this program reads",
-                     "give an HDF5 (.h5), NRRD (.nrrd/.nhdr) or multi-page TIFF (.tif) volume");
+                     "give an HDF5 (.h5), NRRD (.nrrd/.nhdr) or multi-page TIFF (.tif) volume, or a folder of images");
 }
 
 }  // namespace um

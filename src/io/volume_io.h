@@ -51,12 +51,21 @@ struct VolumeReadOptions {
 ScalarVolume read_volume_hdf5(const std::filesystem::path& path, const VolumeReadOptions& options,
                               Progress& progress);
 
+/// An EM image stack given as a folder of images, one slice each in name order (numbers in
+/// names compared as numbers): PNG (8- or 16-bit grey; colour turned grey) and TIFF (the first
+/// page of each; integer grey levels). The voxel size is `voxel_size` (microns; a folder of
+/// images does not state it, so a warning says so unless `voxel_size_given`). Field
+/// "intensity", samples at voxel centres. Throws InvalidInput naming the file that differs in
+/// size or does not decode; Cancelled.
+ScalarVolume read_image_stack(const std::filesystem::path& folder, const std::array<double, 3>& voxel_size,
+                              bool voxel_size_given, std::vector<std::string>& warnings, Progress& progress);
+
 /// A volume from any file the engine reads as one: `.h5`/`.hdf5`/`.hdf` by read_volume_hdf5
 /// (float or integer datasets; `label_options.hdf5_dataset` names one), `.nrrd`/`.nhdr`/`.tif`/
-/// `.tiff` (EM image stacks, label volumes) by read_sample_volume with `label_options`'s
-/// default voxel size. `with_labels`: also an HDF5 file's /labels. Warnings are appended. Throws InvalidInput naming the file.
+/// `.tiff` (EM image stacks, label volumes) by read_sample_volume, a folder by read_image_stack,
+/// with `default_voxel_size` where the file states none. `with_labels`: also an HDF5 file's /labels. Warnings are appended. Throws InvalidInput naming the file.
 ScalarVolume read_volume_any(const std::filesystem::path& path, const std::string& dataset,
                              const std::array<double, 3>& default_voxel_size, bool with_labels,
-                             std::vector<std::string>& warnings, Progress& progress);
+                             std::vector<std::string>& warnings, Progress& progress, bool voxel_size_given = false);
 
 }  // namespace um

@@ -7,7 +7,7 @@
 // SMP backend, sequential in Debian's build).
 //
 // usage: bench_volume [--size N] [--vtk-every K] [--no-512]
-//   --size N       grid samples along the longest axis (default 256)
+//   --size N       grid samples along each axis: a cube around the forest (default 256)
 //   --vtk-every K  VTK's distance on every K-th z slice only, projected to the grid (default 16)
 //
 // The forest: the phantom generator (algo/phantom.h) with 14 axons over 90 sections,
@@ -210,9 +210,15 @@ int main(int argc, char** argv) {
 
   // SDF on a grid of `size` samples along the longest axis.
   const double longest = std::max({bounds.hi.x - bounds.lo.x, bounds.hi.y - bounds.lo.y, bounds.hi.z - bounds.lo.z});
+  // A cube of size^3 samples around the forest (the 256^3), 2 % margin.
   SdfOptions so;
-  so.spacing = longest * 1.04 / (size - 1);
-  so.padding = 0.02 * longest;
+  const double side = longest * 1.04;
+  so.spacing = side / (size - 1);
+  const Vec3 centre = 0.5 * (bounds.lo + bounds.hi), half{0.5 * side, 0.5 * side, 0.5 * side};
+  Box3 cube;
+  cube.extend(centre - half);
+  cube.extend(centre + half + Vec3{1e-9 * side, 1e-9 * side, 1e-9 * side});
+  so.box = cube;
   t = now();
   const SdfResult sdf = signed_distance_volume(meshes, so, progress);
   const double ours_s = now() - t;

@@ -3,8 +3,10 @@
 // analytic, degenerate and random fields, converging in area and volume; the HDF5 layout read
 // back, foreign files and bad input.
 #include <gtest/gtest.h>
+#include <png.h>
 
 #include <cmath>
+#include <cstring>
 #include <fstream>
 #include <random>
 
@@ -588,4 +590,68 @@ TEST(ContourSpectrum, AgreesWithTheIsosurfacesAreaAndEnclosedVolume) {
   EXPECT_EQ(w.volume[0], 0);
   EXPECT_NEAR(w.volume[1], 64.0, 1e-9);
   EXPECT_EQ(w.area[1], 0);
+}
+
+TEST(VolumeIo, AFolderOfPngImagesIsAStackInNameOrder) {
+  const auto dir = test::temp_dir("png_stack");
+  auto write_png = [&](const std::string& name, int w, int h, bool sixteen, int base) {
+    png_image image;
+    std::memset(&image, 0, sizeof image);
+    image.version = PNG_IMAGE_VERSION;
+    image.width = static_cast<png_uint_32>(w);
+    image.height = static_cast<png_uint_32>(h);
+    image.format = sixteen ? PNG_FORMAT_LINEAR_Y : PNG_FORMAT_GRAY;
+    std::vector<std::uint16_t> p16(static_cast<std::size_t>(w) * h);
+    std::vector<std::uint8_t> p8(p16.size());
+    for (std::size_t i = 0; i < p16.size(); ++i) {
+      p16[i] = static_cast<std::uint16_t>(base * 1000 + i);
+      p8[i] = static_cast<std::uint8_t>(base * 10 + i);
+    }
+    ASSERT_TRUE(png_image_write_to_file(&image, (dir / name).string().c_str(), 0,
+                                        sixteen ? static_cast<const void*>(p16.data()) : p8.data(), 0, nullptr))
+        << image.message;
+  };
+  // Numbered without padding: slice_10 comes after slice_9.
+  for (int k : {1, 2, 9, 10}) write_png("slice_" + std::to_string(k) + ".png", 5, 4, false, k);
+  Progress p;
+  std::vector<std::string> warnings;
+  const ScalarVolume v = read_image_stack(dir, {0.004, 0.004, 0.03}, true, warnings, p);
+  ASSERT_EQ(v.dims, (std::array<int, 3>{5, 4, 4}));
+  EXPECT_TRUE(warnings.empty());
+  EXPECT_EQ(v.field, "intensity");
+  EXPECT_EQ(v.at(3, 2, 0), 1 * 10 + 13);   // slice_1
+  EXPECT_EQ(v.at(3, 2, 2), 9 * 10 + 13);   // slice_9
+  EXPECT_EQ(v.at(0, 0, 3), 10 * 10 + 0);   // slice_10 last
+  EXPECT_NEAR(v.spacing.z, 0.03, 1e-15);
+  EXPECT_NEAR(v.origin.z, 0.015, 1e-15);
+  // Without a voxel size: read, and said.
+  read_image_stack(dir, {1, 1, 1}, false, warnings, p);
+  ASSERT_EQ(warnings.size(), 1u);
+  EXPECT_NE(warnings[0].find("--voxel-size"), std::string::npos);
+  // 16-bit grey levels are kept.
+  const auto dir16 = test::temp_dir("png16");
+  for (int k : {0, 1}) {
+    png_image image;
+    std::memset(&image, 0, sizeof image);
+    image.version = PNG_IMAGE_VERSION;
+    image.width = 3;
+    image.height = 2;
+    image.format = PNG_FORMAT_LINEAR_Y;
+    const std::uint16_t px[6] = {0, 1, 4095, 40000, 65535, static_cast<std::uint16_t>(k)};
+    ASSERT_TRUE(png_image_write_to_file(&image, (dir16 / ("z" + std::to_string(k) + ".png")).string().c_str(), 0, px, 0,
+                                        nullptr));
+  }
+  const ScalarVolume v16 = read_image_stack(dir16, {1, 1, 1}, true, warnings, p);
+  EXPECT_EQ(v16.at(2, 0, 0), 4095.0f);
+  EXPECT_EQ(v16.at(0, 1, 0), 40000.0f);
+  EXPECT_EQ(v16.at(2, 1, 1), 1.0f);
+  // A slice of another size is named.
+  write_png("slice_11.png", 6, 4, false, 11);
+  try {
+    read_image_stack(dir, {1, 1, 1}, true, warnings, p);
+    FAIL() << "a stack of two sizes was read";
+  } catch (const InvalidInput& e) {
+    EXPECT_NE(std::string(e.what()).find("slice_11.png"), std::string::npos) << e.what();
+  }
+  EXPECT_THROW(read_volume_any(dir / "slice_1.png", "", {1, 1, 1}, false, warnings, p), InvalidInput);
 }
