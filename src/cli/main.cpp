@@ -1261,7 +1261,7 @@ int main(int argc, char** argv) {
       summary += "next steps for simulation: ultramesh-cli improve, remesh (CVT, kappa-CVT), ecs and tetmesh; for "
                  "each object's Voronoi cell: gvd, path, explode; for volumes: sdf (signed distance, HDF5), "
                  "isosurface, contour-tree, spectrum (see --help); not yet in this release: aligned cells, forests "
-                 "of label volumes (reconstruct --separate runs out of memory on pinky40), EM image stacks as volumes\n";
+                 "of label volumes (reconstruct --separate runs out of memory on pinky40)\n";
       io::write_file(fs::path(pipe_out) / "summary.txt", summary);
       std::cout << summary;
     }
