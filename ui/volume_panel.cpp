@@ -39,15 +39,16 @@ Color TransferFunction::color(double value) const {
 TransferFunctionEditor::TransferFunctionEditor(QWidget* parent) : QWidget(parent) {
   setMinimumHeight(120);
   setMouseTracking(false);
-  setToolTip(tr("Opacity ramp over the value range: drag the points. The curves are the contour spectrum: "
+  setToolTip(tr("Opacity ramp over the value range: drag the points; drag the triangles under the colour strip to "
+                "stretch the colour map. The curves are the contour spectrum: "
                 "area (green), volume below (blue) and gradient integral (orange) against the value. "
                 "Double-click to move the isovalue."));
 }
 
 void TransferFunctionEditor::set_range(double lo, double hi, std::shared_ptr<const ContourSpectrum> spectrum,
                                        bool signed_distance) {
-  tf_.lo = lo;
-  tf_.hi = hi > lo ? hi : lo + 1;
+  tf_.lo = range_lo_ = lo;
+  tf_.hi = range_hi_ = hi > lo ? hi : lo + 1;
   spectrum_ = std::move(spectrum);
   const double w = tf_.hi - tf_.lo;
   if (signed_distance && lo < 0 && hi > 0) {
@@ -74,14 +75,14 @@ void TransferFunctionEditor::set_colormap(int map) {
   emit changed();
 }
 
-QRectF TransferFunctionEditor::plot() const { return QRectF(6, 6, width() - 12, height() - 22); }
+QRectF TransferFunctionEditor::plot() const { return QRectF(6, 6, width() - 12, height() - 30); }
 double TransferFunctionEditor::value_at(double x) const {
   const QRectF p = plot();
-  return tf_.lo + (x - p.left()) / p.width() * (tf_.hi - tf_.lo);
+  return range_lo_ + (x - p.left()) / p.width() * (range_hi_ - range_lo_);
 }
 double TransferFunctionEditor::x_of(double v) const {
   const QRectF p = plot();
-  return p.left() + (v - tf_.lo) / (tf_.hi - tf_.lo) * p.width();
+  return p.left() + (v - range_lo_) / (range_hi_ - range_lo_) * p.width();
 }
 
 void TransferFunctionEditor::paintEvent(QPaintEvent*) {
@@ -94,6 +95,15 @@ void TransferFunctionEditor::paintEvent(QPaintEvent*) {
     g.setPen(QColor::fromRgbF(c.r, c.g, c.b));
     g.drawLine(QPointF(x + 0.5, p.bottom() + 4), QPointF(x + 0.5, p.bottom() + 14));
   }
+  // The colour map's ends: handles under the strip.
+  g.setPen(Qt::black);
+  g.setBrush(Qt::white);
+  for (double v : {tf_.lo, tf_.hi}) {
+    const double x = x_of(v);
+    const QPointF tri[3] = {{x, p.bottom() + 15}, {x - 5, p.bottom() + 23}, {x + 5, p.bottom() + 23}};
+    g.drawPolygon(tri, 3);
+  }
+  g.setBrush(Qt::NoBrush);  // the curves and the ramp are lines, not filled shapes
   g.fillRect(p, QColor(250, 250, 250));
   g.setPen(QColor(180, 180, 180));
   g.drawRect(p);
@@ -122,6 +132,7 @@ void TransferFunctionEditor::paintEvent(QPaintEvent*) {
     else ramp.lineTo(q);
   }
   g.setPen(QPen(Qt::black, 1.5));
+  g.setBrush(Qt::NoBrush);
   g.drawPath(ramp);
   g.setBrush(Qt::white);
   for (const auto& pt : tf_.opacity)
@@ -134,6 +145,12 @@ void TransferFunctionEditor::paintEvent(QPaintEvent*) {
 void TransferFunctionEditor::mousePressEvent(QMouseEvent* e) {
   const QRectF p = plot();
   dragging_ = -1;
+  dragging_colour_ = -1;
+  if (e->pos().y() > p.bottom() + 2) {  // the colour strip: its nearer end follows the mouse
+    const double dl = std::abs(e->pos().x() - x_of(tf_.lo)), dh = std::abs(e->pos().x() - x_of(tf_.hi));
+    if (std::min(dl, dh) < 10) dragging_colour_ = dl <= dh ? 0 : 1;
+    return;
+  }
   for (std::size_t i = 0; i < tf_.opacity.size(); ++i) {
     const QPointF q(x_of(tf_.opacity[i].value), p.bottom() - tf_.opacity[i].opacity * p.height());
     if (std::hypot(q.x() - e->pos().x(), q.y() - e->pos().y()) < 8) dragging_ = static_cast<int>(i);
@@ -142,6 +159,15 @@ void TransferFunctionEditor::mousePressEvent(QMouseEvent* e) {
 }
 
 void TransferFunctionEditor::mouseMoveEvent(QMouseEvent* e) {
+  if (dragging_colour_ >= 0) {
+    const double v = std::clamp(value_at(e->pos().x()), range_lo_, range_hi_);
+    const double gap = 1e-3 * (range_hi_ - range_lo_);
+    if (dragging_colour_ == 0) tf_.lo = std::min(v, tf_.hi - gap);
+    else tf_.hi = std::max(v, tf_.lo + gap);
+    update();
+    emit changed();
+    return;
+  }
   if (dragging_ < 0) return;
   const QRectF p = plot();
   auto& pt = tf_.opacity[static_cast<std::size_t>(dragging_)];
@@ -157,7 +183,10 @@ void TransferFunctionEditor::mouseMoveEvent(QMouseEvent* e) {
   emit changed();
 }
 
-void TransferFunctionEditor::mouseReleaseEvent(QMouseEvent*) { dragging_ = -1; }
+void TransferFunctionEditor::mouseReleaseEvent(QMouseEvent*) {
+  dragging_ = -1;
+  dragging_colour_ = -1;
+}
 
 void TransferFunctionEditor::mouseDoubleClickEvent(QMouseEvent* e) { emit isovalue_picked(value_at(e->pos().x())); }
 

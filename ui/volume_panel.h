@@ -63,8 +63,10 @@ class TransferFunctionEditor : public QWidget {
   double x_of(double v) const;
   TransferFunction tf_;
   std::shared_ptr<const ContourSpectrum> spectrum_;
+  double range_lo_ = 0, range_hi_ = 1;  ///< the plot's value axis (the field's range)
   double isovalue_ = 0;
-  int dragging_ = -1;
+  int dragging_ = -1;         ///< an opacity point
+  int dragging_colour_ = -1;  ///< 0, 1: the colour map's low or high end
 };
 
 class VolumePanel : public QWidget {
