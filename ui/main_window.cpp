@@ -1792,6 +1792,10 @@ void MainWindow::pick_surface(const QString& name, double z, long triangle) {
 
 namespace um::ui {
 
+namespace {
+constexpr std::size_t kTreeSamples = std::size_t{64} << 20;
+}  // namespace
+
 void MainWindow::compute_sdf(double spacing, std::function<void()> then) {
   const auto set = surfaces_or_say(doc_.state(), tr("Signed distance volume"));
   if (!set) return;
@@ -1820,7 +1824,8 @@ void MainWindow::compute_sdf(double spacing, std::function<void()> then) {
                 Progress inner;
                 inner.follow_cancellation_of(&progress);
                 progress.begin_stage("contour tree", 0.3);
-                *tree = compute_contour_tree(*volume, co, inner);
+                // About 44 bytes a sample while it runs: not for volumes past 64 M samples here.
+                if (volume->num_samples() <= kTreeSamples) *tree = compute_contour_tree(*volume, co, inner);
               },
               [this, volume, spectrum, tree, warnings, then](const QString& error) {
                 if (ended_without_result(error, tr("Signed distance volume cancelled"), tr("Signed distance volume failed")))
@@ -1849,7 +1854,8 @@ void MainWindow::open_volume(const QString& path, std::function<void()> then, st
                 Progress inner;
                 inner.follow_cancellation_of(&progress);
                 progress.begin_stage("contour tree", 0.3);
-                *tree = compute_contour_tree(*volume, co, inner);
+                // About 44 bytes a sample while it runs: not for volumes past 64 M samples here.
+                if (volume->num_samples() <= kTreeSamples) *tree = compute_contour_tree(*volume, co, inner);
               },
               [this, volume, spectrum, tree, warnings, path, then](const QString& error) {
                 if (ended_without_result(error, tr("Opening the volume cancelled"), tr("Cannot open the volume"))) return;
@@ -1917,7 +1923,14 @@ void MainWindow::set_volume_rendering(bool on) {
 }
 
 void MainWindow::set_tree_persistence(double fraction) {
-  if (!tree_) return;
+  if (!tree_ || tree_->nodes.empty()) {
+    simple_tree_ = nullptr;
+    volume_panel_->tree_view()->set_tree(nullptr, volume_lo_, volume_hi_);
+    if (volume_ && volume_->num_samples() > kTreeSamples)
+      status_->setText(tr("The contour tree is not computed in the app past %1 M samples (ultramesh-cli contour-tree "
+                          "computes it)").arg(kTreeSamples >> 20));
+    return;
+  }
   simple_tree_ = std::make_shared<SimplifiedContourTree>(
       simplify_contour_tree(*tree_, fraction * (volume_hi_ - volume_lo_)));
   selected_branch_ = kNoArc;

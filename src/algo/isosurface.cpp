@@ -272,17 +272,23 @@ Isosurface extract_isosurface(const ScalarVolume& volume, const IsosurfaceOption
   std::vector<LayerSums> sums(layer_tris.size());
   const Vec3 vol_origin = volume.origin;
   const std::size_t table_size = static_cast<std::size_t>(ex) * ey * 8;
+  // Dense tables up to options.max_table_bytes each; wider slices search the layer's sorted keys.
+  const bool dense = table_size * sizeof(std::uint32_t) <= options.max_table_bytes;
   // Layers go out in contiguous blocks (4 per thread, for balance), so a block's consecutive
   // layers share their tables; a block's tables live while it runs.
   const std::size_t threads = parallel_threads(layer_tris.size(), options.threads);
   const std::size_t blocks = std::min(layer_tris.size(), 4 * threads);
   parallel_for(blocks, threads, [&](std::size_t block) {
     std::array<std::vector<std::uint32_t>, 2> table2;
-    for (auto& t : table2) t.assign(table_size, UINT32_MAX);
+    if (dense)
+      for (auto& t : table2) t.assign(table_size, UINT32_MAX);
     RowWindow window;
     const std::size_t per = (layer_tris.size() + blocks - 1) / blocks;
     const std::size_t k_begin = block * per, k_end = std::min(layer_tris.size(), k_begin + per);
+    // Stale entries of the layer a table held before are never read: only crossing edges are
+    // looked up, and the layer now in the table has written each of its own.
     auto scatter = [&](std::size_t K, std::vector<std::uint32_t>& t, bool set) {
+      if (!dense) return;
       const LayerVertices& L = layers[K];
       for (std::size_t q = 0; q < L.keys.size(); ++q) t[L.keys[q]] = set ? L.first + static_cast<std::uint32_t>(q) : UINT32_MAX;
     };
@@ -311,7 +317,9 @@ Isosurface extract_isosurface(const ScalarVolume& volume, const IsosurfaceOption
             const std::uint64_t key =
                 (static_cast<std::uint64_t>(I + (ca & 1)) + static_cast<std::uint64_t>(ex) * (J + ((ca >> 1) & 1))) * 8 +
                 (ca ^ cb);
-            return ((ca >> 2) & 1 ? high : low)[key];
+            if (dense) return ((ca >> 2) & 1 ? high : low)[key];
+            const LayerVertices& L = layers[kk + ((ca >> 2) & 1)];
+            return L.first + static_cast<std::uint32_t>(std::lower_bound(L.keys.begin(), L.keys.end(), key) - L.keys.begin());
           };
           for (const auto& edges : cubes.triangles[cube_mask]) {
             {

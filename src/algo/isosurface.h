@@ -29,6 +29,10 @@ struct IsosurfaceOptions {
   bool close_at_boundary = true;  ///< cap the surface where it leaves the grid
   bool components = true;         ///< label connected components (a serial pass; off for interactive use)
   bool vertex_samples = false;    ///< keep, per vertex, the two samples of its edge (Isosurface::vertex_edge)
+  /// Vertices are found through two dense tables per thread of 32 bytes per sample of a slice
+  /// while they fit this (64 MB: slices up to 1448 x 1448), else by binary search (slower, no
+  /// memory); the surface is the same either way.
+  std::size_t max_table_bytes = std::size_t{64} << 20;
   std::size_t threads = 0;        ///< 0: one per core
 };
 

@@ -304,6 +304,19 @@ TEST(Isosurface, TheSurfaceDoesNotDependOnTheThreadCount) {
   EXPECT_GT(a.components, 1u);
 }
 
+TEST(Isosurface, WideSlicesWithoutDenseTablesGiveTheSameSurface) {
+  const ScalarVolume v = field_volume(
+      [](Vec3 q) { return std::sin(3 * q.x) * std::cos(2 * q.y) + 0.5 * std::sin(4 * q.z); }, {-2, -2, -1}, {2, 2, 1},
+      0.1);
+  Progress p;
+  IsosurfaceOptions dense, search;
+  search.max_table_bytes = 0;
+  const Isosurface a = extract_isosurface(v, dense, p), b = extract_isosurface(v, search, p);
+  EXPECT_EQ(a.mesh.triangles(), b.mesh.triangles());
+  EXPECT_EQ(a.mesh.positions(), b.mesh.positions());
+  EXPECT_GT(a.mesh.num_triangles(), 1000u);
+}
+
 TEST(Isosurface, TooSmallVolumesAreRefused) {
   ScalarVolume v;
   v.dims = {1, 5, 5};
