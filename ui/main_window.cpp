@@ -1794,6 +1794,21 @@ namespace um::ui {
 
 namespace {
 constexpr std::size_t kTreeSamples = std::size_t{64} << 20;
+
+/// What the Volume panel shows beside a new volume: its contour spectrum and (up to
+/// kTreeSamples: about 44 bytes a sample while it runs) its contour tree with each sample's arc.
+/// Stages of weight 0.2 and 0.3 of the caller's progress.
+void analyse_volume(const ScalarVolume& volume, ContourSpectrum& spectrum, ContourTree& tree, Progress& progress) {
+  progress.begin_stage("contour spectrum", 0.2);
+  spectrum = compute_contour_spectrum(volume, {}, progress);
+  progress.begin_stage("contour tree", 0.3);
+  if (volume.num_samples() > kTreeSamples) return;
+  ContourTreeOptions options;
+  options.arc_of_samples = true;
+  Progress inner;
+  inner.follow_cancellation_of(&progress);
+  tree = compute_contour_tree(volume, options, inner);
+}
 }  // namespace
 
 void MainWindow::compute_sdf(double spacing, std::function<void()> then) {
@@ -1817,15 +1832,7 @@ void MainWindow::compute_sdf(double spacing, std::function<void()> then) {
                 r.volume.command = "the Ultramesh app: Volume > Signed distance, spacing " + std::to_string(spacing);
                 *warnings = r.warnings;
                 *volume = std::move(r.volume);
-                progress.begin_stage("contour spectrum", 0.2);
-                *spectrum = compute_contour_spectrum(*volume, {}, progress);
-                ContourTreeOptions co;
-                co.arc_of_samples = true;
-                Progress inner;
-                inner.follow_cancellation_of(&progress);
-                progress.begin_stage("contour tree", 0.3);
-                // About 44 bytes a sample while it runs: not for volumes past 64 M samples here.
-                if (volume->num_samples() <= kTreeSamples) *tree = compute_contour_tree(*volume, co, inner);
+                analyse_volume(*volume, *spectrum, *tree, progress);
               },
               [this, volume, spectrum, tree, warnings, then](const QString& error) {
                 if (ended_without_result(error, tr("Signed distance volume cancelled"), tr("Signed distance volume failed")))
@@ -1847,15 +1854,7 @@ void MainWindow::open_volume(const QString& path, std::function<void()> then, st
                 progress.set_total_weight(1.5);
                 *volume = read_volume_any(file, "", voxel.value_or(std::array<double, 3>{1, 1, 1}), true, *warnings,
                                           progress, voxel.has_value());
-                progress.begin_stage("contour spectrum", 0.2);
-                *spectrum = compute_contour_spectrum(*volume, {}, progress);
-                ContourTreeOptions co;
-                co.arc_of_samples = true;
-                Progress inner;
-                inner.follow_cancellation_of(&progress);
-                progress.begin_stage("contour tree", 0.3);
-                // About 44 bytes a sample while it runs: not for volumes past 64 M samples here.
-                if (volume->num_samples() <= kTreeSamples) *tree = compute_contour_tree(*volume, co, inner);
+                analyse_volume(*volume, *spectrum, *tree, progress);
               },
               [this, volume, spectrum, tree, warnings, path, then](const QString& error) {
                 if (ended_without_result(error, tr("Opening the volume cancelled"), tr("Cannot open the volume"))) return;
