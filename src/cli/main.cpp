@@ -1037,6 +1037,19 @@ int main(int argc, char** argv) {
       const int deepest = rings.empty() ? 0 : *std::max_element(rings.begin(), rings.end());
       std::cout << meshes.size() << " objects exploded around '" << expl_anchor << "' in " << deepest
                 << " ring(s) of the GVD's dual graph; wrote " << expl_out << "\n";
+      // Objects moving apart in different directions can run into others: say so.
+      std::vector<const SurfaceMesh*> moved_meshes;
+      for (const auto& m : moved) moved_meshes.push_back(&m.mesh);
+      const ForestCertificate fc = certify_forest(moved_meshes, 0.0, progress);
+      if (fc.intersecting_object_pairs > 0) {
+        const ForestPair& first = fc.failing.front();
+        std::cerr << "warning: after the explosion " << fc.intersecting_object_pairs
+                  << " pair(s) of objects intersect (first: '" << moved[first.a].name << "' and '" << moved[first.b].name
+                  << "', " << first.intersecting_pairs
+                  << " triangle pairs): a view, not a model; raise --lambda to move the rings further apart\n";
+      } else {
+        std::cout << "the exploded objects do not intersect one another\n";
+      }
       if (!g.statistics().separated())
         std::cerr << "warning: the GVD did not separate every object (raise --max-depth): directions near those may be off\n";
       return 0;

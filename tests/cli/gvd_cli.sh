@@ -33,6 +33,13 @@ grep -q "at least two objects" "$OUT/bad2.log" || { cat "$OUT/bad2.log"; echo "n
   { cat "$OUT/path.log"; echo "path failed"; exit 1; }
 "$CLI" -q explode "$F" --anchor d01 --lambda 0.5 --max-depth 10 -o "$OUT/exploded.obj" > "$OUT/explode.log" 2>&1 ||
   { cat "$OUT/explode.log"; echo "explode failed"; exit 1; }
+# Rings 0.5 apart push some objects into their neighbours (meshcheck finds 931 triangle pairs):
+# said; 2 apart they are clear.
+grep -q "warning: after the explosion [0-9]* pair(s) of objects intersect" "$OUT/explode.log" ||
+  { cat "$OUT/explode.log"; echo "intersections after the explosion not said"; exit 1; }
+"$CLI" -q explode "$F" --anchor d01 --lambda 2 --max-depth 10 -o "$OUT/exploded2.obj" > "$OUT/explode2.log" 2>&1 ||
+  { cat "$OUT/explode2.log"; echo "explode --lambda 2 failed"; exit 1; }
+grep -q "do not intersect one another" "$OUT/explode2.log" || { cat "$OUT/explode2.log"; echo "no all-clear"; exit 1; }
 /usr/bin/python3 - "$OUT" <<'PY' || exit 1
 import json, math, sys
 out = sys.argv[1]
