@@ -1044,9 +1044,9 @@ int main(int argc, char** argv) {
       if (fc.intersecting_object_pairs > 0) {
         const ForestPair& first = fc.failing.front();
         std::cerr << "warning: after the explosion " << fc.intersecting_object_pairs
-                  << " pair(s) of objects intersect (first: '" << moved[first.a].name << "' and '" << moved[first.b].name
-                  << "', " << first.intersecting_pairs
-                  << " triangle pairs): a view, not a model; raise --lambda to move the rings further apart\n";
+                  << " pair(s) of objects intersect, " << fc.intersecting_triangle_pairs << " triangle pairs (first: '"
+                  << moved[first.a].name << "' and '" << moved[first.b].name << "', " << first.intersecting_pairs
+                  << "): a view, not a model; raise --lambda to move the rings further apart\n";
       } else {
         std::cout << "the exploded objects do not intersect one another\n";
       }
