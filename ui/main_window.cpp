@@ -1883,14 +1883,7 @@ void MainWindow::adopt_volume(std::shared_ptr<const ScalarVolume> volume, std::s
   spectrum_ = std::move(spectrum);
   tree_ = std::move(tree);
   selected_branch_ = kNoArc;
-  double lo = 0, hi = 0;
-  bool any = false;
-  for (float f : volume_->values)
-    if (std::isfinite(f)) {
-      lo = any ? std::min<double>(lo, f) : f;
-      hi = any ? std::max<double>(hi, f) : f;
-      any = true;
-    }
+  const auto [lo, hi] = volume_->finite_range();
   const auto& d = volume_->dims;
   const QString summary = tr("%1: %2 x %3 x %4 samples every %5 %6; %7 from %8 to %9")
                               .arg(what)
@@ -1906,7 +1899,7 @@ void MainWindow::adopt_volume(std::shared_ptr<const ScalarVolume> volume, std::s
   volume_lo_ = lo;
   volume_hi_ = hi;
   volume_panel_->set_volume(summary, lo, hi, spectrum_, volume_->field == "distance");
-  set_tree_persistence(volume_panel_->persistence_fraction());
+  simplify_tree(volume_panel_->persistence_fraction());
   view3d_->set_volume(volume_, volume_panel_->transfer_function(), volume_panel_->rendering_shown());
   refresh_isosurface();
 }
@@ -1922,6 +1915,11 @@ void MainWindow::set_volume_rendering(bool on) {
 }
 
 void MainWindow::set_tree_persistence(double fraction) {
+  simplify_tree(fraction);
+  refresh_isosurface();
+}
+
+void MainWindow::simplify_tree(double fraction) {
   if (!tree_ || tree_->nodes.empty()) {
     simple_tree_ = nullptr;
     volume_panel_->tree_view()->set_tree(nullptr, volume_lo_, volume_hi_);
@@ -1937,7 +1935,6 @@ void MainWindow::set_tree_persistence(double fraction) {
   std::fprintf(stderr, "Contour tree: %zu nodes, %zu arcs (%zu before pruning branches shorter than %g)\n",
                simple_tree_->nodes.size(), simple_tree_->arcs.size(), tree_->arcs.size(),
                fraction * (volume_hi_ - volume_lo_));
-  refresh_isosurface();
 }
 
 bool MainWindow::select_branch(std::uint32_t arc) {

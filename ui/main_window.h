@@ -243,6 +243,8 @@ class MainWindow : public QMainWindow {
   void adopt_volume(std::shared_ptr<const ScalarVolume> volume, std::shared_ptr<const ContourSpectrum> spectrum,
                     std::shared_ptr<const ContourTree> tree, const QString& what);
   void refresh_isosurface();
+  /// The simplified contour tree and its view from tree_ (no isosurface refresh).
+  void simplify_tree(double fraction);
   /// The cable section last clicked in the 3-D view: object and section (-1: none).
   std::pair<ObjectId, std::int32_t> picked_section_{0, -1};
 };

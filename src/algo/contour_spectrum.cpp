@@ -3,6 +3,7 @@
 #include <algorithm>
 #include <chrono>
 #include <cmath>
+#include <tuple>
 
 #include "algo/detail/kuhn.h"
 #include "core/errors.h"
@@ -34,13 +35,7 @@ ContourSpectrum compute_contour_spectrum(const ScalarVolume& volume, const Conto
     lo = options.range->first;
     hi = options.range->second;
   } else {
-    bool any = false;
-    for (float f : volume.values)
-      if (std::isfinite(f)) {
-        lo = any ? std::min<double>(lo, f) : f;
-        hi = any ? std::max<double>(hi, f) : f;
-        any = true;
-      }
+    std::tie(lo, hi) = volume.finite_range();
   }
   if (!(hi > lo)) hi = lo + 1;  // a constant field: one step above it
   const std::size_t K = static_cast<std::size_t>(options.samples);

@@ -268,8 +268,10 @@ SimplifiedContourTree simplify_contour_tree(const ContourTree& tree, double pers
     std::uint32_t upper, lower, samples;
     bool alive = true;
   };
+  // Each join replaces two arcs by one after a prune, so there are fewer than twice the tree's.
+  const std::size_t max_arcs = 2 * tree.arcs.size() + 1;
   std::vector<Arc> arcs;
-  arcs.reserve(2 * tree.arcs.size() + 1);
+  arcs.reserve(max_arcs);
   for (const auto& a : tree.arcs) arcs.push_back({a.upper, a.lower, a.samples});
   std::vector<std::vector<std::uint32_t>> at(n);  // live arcs at each node
   for (std::uint32_t a = 0; a < arcs.size(); ++a) {
@@ -277,9 +279,9 @@ SimplifiedContourTree simplify_contour_tree(const ContourTree& tree, double pers
     at[arcs[a].lower].push_back(a);
   }
   std::vector<std::uint8_t> alive_node(n, 1);
-  std::vector<std::uint32_t> merged_into(tree.arcs.size() * 2 + 1);  // union of joined arcs (towards the new one)
+  std::vector<std::uint32_t> merged_into(max_arcs);  // union of joined arcs (towards the new one)
   for (std::uint32_t a = 0; a < merged_into.size(); ++a) merged_into[a] = a;
-  std::vector<std::uint8_t> pruned(arcs.capacity(), 0);
+  std::vector<std::uint8_t> pruned(max_arcs, 0);
   auto remove_from = [&](std::uint32_t node, std::uint32_t arc) {
     auto& v = at[node];
     v.erase(std::remove(v.begin(), v.end(), arc), v.end());
@@ -318,8 +320,6 @@ SimplifiedContourTree simplify_contour_tree(const ContourTree& tree, double pers
     if (n_above == 1 && n_below == 1) {
       const auto joined = static_cast<std::uint32_t>(arcs.size());
       arcs.push_back({arcs[above].upper, arcs[below].lower, arcs[above].samples + arcs[below].samples + 1});
-      if (merged_into.size() <= joined) merged_into.resize(joined + 1);
-      merged_into[joined] = joined;
       merged_into[above] = joined;
       merged_into[below] = joined;
       arcs[above].alive = arcs[below].alive = false;

@@ -6,10 +6,13 @@
 // Layout: sample (i, j, k) is at origin + (i sx, j sy, k sz) in `units` (sample centres, not
 // voxel corners), stored at index i + nx (j + ny k): x fastest. Values are float32 (a distance
 // to within 1e-7 relative, an image's grey level exactly up to 2^24).
+#include <algorithm>
 #include <array>
+#include <cmath>
 #include <cstddef>
 #include <cstdint>
 #include <string>
+#include <utility>
 #include <vector>
 
 #include "core/geometry.h"
@@ -43,6 +46,18 @@ struct ScalarVolume {
     return {origin.x + i * spacing.x, origin.y + j * spacing.y, origin.z + k * spacing.z};
   }
   float at(int i, int j, int k) const { return values[index(i, j, k)]; }
+  /// The smallest and largest finite value ({0, 0} when there is none).
+  std::pair<double, double> finite_range() const {
+    double lo = 0, hi = 0;
+    bool any = false;
+    for (float f : values)
+      if (std::isfinite(f)) {
+        lo = any ? std::min<double>(lo, f) : f;
+        hi = any ? std::max<double>(hi, f) : f;
+        any = true;
+      }
+    return {lo, hi};
+  }
   /// The box spanned by the sample centres.
   Box3 bounds() const {
     Box3 b;

@@ -34,13 +34,8 @@ std::string sdf_report_json(const SdfResult& sdf, const SdfOptions& options, con
   j["labels"] = !sdf.volume.labels.empty();
   j["objects"] = sdf.volume.label_names;
   j["triangles"] = sdf.triangles;
-  float lo = 0, hi = 0;
-  if (!sdf.volume.values.empty()) {
-    const auto [a, b] = std::minmax_element(sdf.volume.values.begin(), sdf.volume.values.end());
-    lo = *a;
-    hi = *b;
-  }
-  j["range"] = {lo, hi};
+  const auto [lo, hi] = sdf.volume.finite_range();
+  j["range"] = {static_cast<float>(lo), static_cast<float>(hi)};  // the samples are float
   j["warnings"] = sdf.warnings;
   j["seconds"] = {{"index", sdf.seconds_index}, {"sign", sdf.seconds_sign}, {"distance", sdf.seconds_distance},
                   {"wall", wall_seconds}};
