@@ -7,11 +7,11 @@ PACKAGES="build-essential cmake ninja-build ccache pkg-config git
   libcgal-dev libgmp-dev libmpfr-dev libboost-dev libeigen3-dev
   libvtk9-dev libvtk9-qt-dev
   libhdf5-dev hdf5-tools libtiff-dev libpng-dev zlib1g-dev
-  libpugixml-dev nlohmann-json3-dev libcli11-dev libpolyclipping-dev liblbfgs-dev
+  libpugixml-dev nlohmann-json3-dev libcli11-dev libpolyclipping-dev liblbfgs-dev voro++-dev
   libgtest-dev libgmock-dev
   tetgen
   xvfb xauth libgl1-mesa-dri
-  python3-h5py python3-numpy python3-neuron"
+  python3-h5py python3-numpy python3-neuron python3-vtk9"
 SUDO=""
 if [ "$(id -u)" != 0 ]; then SUDO="sudo"; fi
 missing=""

@@ -62,6 +62,7 @@ add_library(um_algo STATIC
   algo/isosurface.cpp
   algo/contour_tree.cpp
   algo/contour_spectrum.cpp
+  algo/aligned_cells.cpp
 )
 # Clipper (libpolyclipping-dev): integer polygon Booleans and offsets for the 2-D curation.
 find_library(POLYCLIPPING_LIBRARY polyclipping REQUIRED)
@@ -70,7 +71,12 @@ find_package(Eigen3 3.3 REQUIRED NO_MODULE)
 include(CGAL_Eigen3_support)
 # liblbfgs (liblbfgs-dev): L-BFGS on the CVT energy, the optimiser of Liu et al. 2009.
 find_library(LBFGS_LIBRARY lbfgs REQUIRED)
-target_link_libraries(um_algo PUBLIC um_core PRIVATE CGAL::CGAL CGAL::Eigen3_support ${POLYCLIPPING_LIBRARY} ${LBFGS_LIBRARY})
+# voro++ (voro++-dev): the ordinary Voronoi cells, clipped to a box, of the aligned cells.
+find_library(VORO_LIBRARY voro++ REQUIRED)
+find_path(VORO_INCLUDE_DIR voro++/voro++.hh REQUIRED)
+target_include_directories(um_algo PRIVATE ${VORO_INCLUDE_DIR})
+target_link_libraries(um_algo PUBLIC um_core PRIVATE CGAL::CGAL CGAL::Eigen3_support ${POLYCLIPPING_LIBRARY} ${LBFGS_LIBRARY}
+                      ${VORO_LIBRARY})
 
 # um_ops: operations described once for the CLI and the GUI.
 add_library(um_ops STATIC
@@ -83,6 +89,7 @@ add_library(um_ops STATIC
   ops/mesh_ops.cpp
   ops/simulation_mesh.cpp
   ops/volume.cpp
+  ops/aligned_cells.cpp
 )
 target_link_libraries(um_ops PUBLIC um_core um_algo um_io PRIVATE nlohmann_json::nlohmann_json)
 

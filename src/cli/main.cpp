@@ -29,6 +29,7 @@
 #include "ops/cable.h"
 #include "ops/curate.h"
 #include "ops/export.h"
+#include "ops/aligned_cells.h"
 #include "ops/gvd.h"
 #include "ops/info.h"
 #include "ops/mesh_ops.h"
@@ -438,6 +439,41 @@ int main(int argc, char** argv) {
       ->check(CLI::Range(1, 30))->capture_default_str();
   explode_cmd->add_option("--objects", expl_objects, "Only objects whose name matches this regular expression");
   add_input_options(explode_cmd, common);
+
+  // aligned-cells
+  std::vector<std::string> ac_in;
+  std::string ac_out, ac_objects, ac_box_text;
+  GvdOptions ac_gvd;
+  ac_gvd.max_depth = 12;
+  AlignedCellOptions ac_opts;
+  bool ac_tetgen = false;
+  std::vector<double> ac_radius_edges{0.0};
+  auto* ac_cmd = app.add_subcommand(
+      "aligned-cells", "Aligned cells (dissertation 5.1, 7.1): the Voronoi diagram of the GVD's vertices cut by the "
+                       "GVD, in a box around the objects: convex cells, each meeting at most one piece of one "
+                       "object's boundary, for immersed-boundary solvers. Writes OUT (.vtu polyhedra with the cell's "
+                       "object, volume and sphericity; or .obj, a group per cell) and OUT's stem + .cells.json "
+                       "(counts, properties, quality, times; with --compare-tetgen the tetrahedra TetGen needs for "
+                       "the same box). Exit 1 when some cell is not aligned");
+  ac_cmd->add_option("MESH", ac_in, "Mesh files (.obj groups, .off .ply .stl .mesh .mdl), or one series "
+                                    "(reconstructed first)")->required();
+  ac_cmd->add_option("-o,--output", ac_out, "Output file: .vtu or .obj")->required();
+  ac_cmd->add_option("--box", ac_box_text, "Region X0,Y0,Z0,X1,Y1,Z1 in mesh units (default: the objects' bounds "
+                                           "grown by --margin)");
+  ac_cmd->add_option("--margin", ac_opts.margin, "Default box: growth on every side, a fraction of the largest side")
+      ->capture_default_str();
+  ac_cmd->add_option("--max-depth", ac_gvd.max_depth, "Deepest octree level of the GVD")
+      ->check(CLI::Range(1, 30))->capture_default_str();
+  ac_cmd->add_option("--max-boundary-splits", ac_opts.max_boundary_splits,
+                     "Splits in a row for a cell that meets two pieces of its object's boundary")->capture_default_str();
+  ac_cmd->add_option("--objects", ac_objects, "Only objects whose name matches this regular expression");
+  ac_cmd->add_option("--threads", ac_opts.threads, "Threads (0: one per core; the cells are the same)")
+      ->capture_default_str();
+  ac_cmd->add_flag("--compare-tetgen", ac_tetgen, "Also tetrahedralise the same box (its extracellular space and the "
+                                                  "objects) with Debian's tetgen, into OUT's stem + .tetgen/");
+  ac_cmd->add_option("--tetgen-radius-edge", ac_radius_edges, "With --compare-tetgen: one run per tetgen -q bound "
+                                                              "(0: no quality bound)")->capture_default_str();
+  add_input_options(ac_cmd, common);
 
   // sdf, isosurface
   std::vector<std::string> sdf_in;
@@ -1022,6 +1058,41 @@ int main(int argc, char** argv) {
         std::cout << "wrote " << path_out << "\n";
       }
       return 0;
+    });
+  }
+  if (*ac_cmd) {
+    return guarded([&]() -> int {
+      const auto t0 = std::chrono::steady_clock::now();
+      if (!ac_box_text.empty()) {
+        const EcsBox b = ops::parse_ecs_box(ac_box_text);
+        ac_opts.box.extend(b.lo);
+        ac_opts.box.extend(b.hi);
+      }
+      const std::vector<NamedMesh> meshes = read_mesh_inputs(ac_in, ac_objects, common, progress);
+      const GvdDiagram g = ops::gvd_of_meshes(meshes, ac_gvd, progress);
+      if (!g.statistics().separated())
+        std::cerr << "warning: the GVD did not separate every object (" << g.statistics().unresolved_leaves
+                  << " finest leaves meet two objects): cells there may meet two objects' boundaries; raise "
+                     "--max-depth, or curate and separate touching objects first\n";
+      const AlignedCells cells = ops::aligned_cells_of(meshes, g, ac_opts, progress);
+      ops::write_aligned_cells(cells, ac_out);
+      std::vector<ops::TetgenComparison> tetgen;
+      if (ac_tetgen) {
+        for (double q : ac_radius_edges) {
+          ops::TetOptions to;
+          to.radius_edge = q;
+          const fs::path dir = fs::path(ac_out).parent_path() /
+                               (fs::path(ac_out).stem().string() + ".tetgen" + (q > 0 ? "-q" + std::to_string(q).substr(0, 3) : std::string()));
+          tetgen.push_back(ops::tetgen_for_box(meshes, cells.statistics.box, to, dir, progress));
+        }
+      }
+      const double wall = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
+      const fs::path report = ops::report_path_for(ac_out, "cells");
+      io::write_file(report, ops::aligned_cells_json(cells, g, ac_opts, tetgen, command_line(argc, argv),
+                                                     fs::path(ac_in.front()).filename().string(), wall));
+      std::cout << ops::aligned_cells_summary(cells, tetgen) << std::setprecision(4) << wall << " s; wrote " << ac_out
+                << "; report in " << report.string() << "\n";
+      return cells.statistics.aligned() ? 0 : 1;
     });
   }
   if (*explode_cmd) {

@@ -8,17 +8,22 @@
 #include <sstream>
 
 #include "core/errors.h"
+#include "ops/detail/file_names.h"
 
 namespace um::ops {
 
 namespace fs = std::filesystem;
 using json = nlohmann::json;
 
-GvdDiagram gvd_of_meshes(const std::vector<NamedMesh>& meshes, const GvdOptions& options, Progress& progress) {
+std::vector<GvdMeshObject> gvd_objects_of(const std::vector<NamedMesh>& meshes) {
   std::vector<GvdMeshObject> objects;
   objects.reserve(meshes.size());
   for (const NamedMesh& m : meshes) objects.push_back({m.name, m.mesh});
-  return GvdDiagram::of_meshes(objects, options, progress);
+  return objects;
+}
+
+GvdDiagram gvd_of_meshes(const std::vector<NamedMesh>& meshes, const GvdOptions& options, Progress& progress) {
+  return GvdDiagram::of_meshes(gvd_objects_of(meshes), options, progress);
 }
 
 GvdDiagram gvd_of_section(const Series& series, int section, const GvdOptions& options, Progress& progress) {
@@ -55,16 +60,10 @@ std::ofstream open_for_writing(const fs::path& path) {
   return out;
 }
 
-std::string lower_extension(const fs::path& path) {
-  std::string ext = path.extension().string();
-  for (char& c : ext) c = static_cast<char>(std::tolower(static_cast<unsigned char>(c)));
-  return ext;
-}
-
 }  // namespace
 
 void write_gvd(const GvdDiagram& gvd, const fs::path& path) {
-  const std::string ext = lower_extension(path);
+  const std::string ext = detail::lower_extension(path);
   const bool planar = gvd.dimension() == 2;
   const auto& pts = gvd.points();
   const auto& facets = gvd.facets();

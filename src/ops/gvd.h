@@ -22,6 +22,9 @@
 
 namespace um::ops {
 
+/// The meshes as the GVD's objects (copies), in the same order.
+std::vector<GvdMeshObject> gvd_objects_of(const std::vector<NamedMesh>& meshes);
+
 /// The GVD of 3-D meshes, one object each.
 GvdDiagram gvd_of_meshes(const std::vector<NamedMesh>& meshes, const GvdOptions& options, Progress& progress);
 

@@ -320,6 +320,13 @@ if(SYSTEM_SH)
            COMMAND ${SYSTEM_SH} ${CMAKE_CURRENT_SOURCE_DIR}/gvd_cli.sh ${CLI}
                    ${PROJECT_SOURCE_DIR}/sample_data/phantom/phantom.ser ${CMAKE_CURRENT_BINARY_DIR}/gvd_out)
   set_tests_properties(cli.gvd_sample PROPERTIES LABELS cli TIMEOUT 300 PASS_REGULAR_EXPRESSION "gvd passed")
+  # Aligned cells (issue 9, deliverable 6) with TetGen's count for the same box; VTK reads the .vtu.
+  if(SYSTEM_PYTHON)
+    add_test(NAME cli.aligned_cells_sample
+             COMMAND ${SYSTEM_SH} ${CMAKE_CURRENT_SOURCE_DIR}/aligned_cells.sh ${CLI} ${SYSTEM_PYTHON}
+                     ${PROJECT_SOURCE_DIR}/sample_data/phantom/phantom.ser ${CMAKE_CURRENT_BINARY_DIR}/aligned_out)
+    set_tests_properties(cli.aligned_cells_sample PROPERTIES LABELS cli TIMEOUT 400 PASS_REGULAR_EXPRESSION "aligned cells passed")
+  endif()
   # Volumes (issue 10): sdf -> HDF5 (h5ls, h5dump, h5py) -> isosurface, spectrum, contour tree.
   add_test(NAME cli.volume_sample
            COMMAND ${SYSTEM_SH} ${CMAKE_CURRENT_SOURCE_DIR}/volume_cli.sh ${CLI}

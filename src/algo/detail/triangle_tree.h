@@ -7,6 +7,7 @@
 #include <CGAL/AABB_triangle_primitive.h>
 #include <CGAL/Exact_predicates_inexact_constructions_kernel.h>
 
+#include <algorithm>
 #include <cmath>
 #include <cstdint>
 #include <iterator>
@@ -47,6 +48,17 @@ class TriangleTree {
     std::vector<std::uint32_t> out;
     out.reserve(hits.size());
     for (const auto& h : hits) out.push_back(static_cast<std::uint32_t>(h - triangles_.cbegin()));
+    return out;
+  }
+
+  /// The triangles (mesh indices) that meet the closed box [lo, hi], in increasing order.
+  std::vector<std::uint32_t> triangles_in_box(const Vec3& lo, const Vec3& hi) const {
+    std::vector<Tree::Primitive_id> hits;
+    tree_.all_intersected_primitives(CGAL::Bbox_3(lo.x, lo.y, lo.z, hi.x, hi.y, hi.z), std::back_inserter(hits));
+    std::vector<std::uint32_t> out;
+    out.reserve(hits.size());
+    for (const auto& h : hits) out.push_back(static_cast<std::uint32_t>(h - triangles_.cbegin()));
+    std::sort(out.begin(), out.end());
     return out;
   }
 
