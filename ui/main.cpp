@@ -73,6 +73,8 @@ int main(int argc, char** argv) {
   parser.addOption(gvd_explode);
   QCommandLineOption gvd_path_opt("gvd-path", "After --gvd: the shortest path along the diagram between two points (as the Voronoi cells panel's Path).", "X,Y,Z:X,Y,Z");
   parser.addOption(gvd_path_opt);
+  QCommandLineOption aligned_opt("aligned-cells", "After --gvd: make the aligned cells of the surfaces and the diagram and write them (.vtu or .obj) with their report beside (as Surfaces > Aligned cells and File > Export aligned cells).", "file");
+  parser.addOption(aligned_opt);
   QCommandLineOption sdf_opt("sdf", "After the surfaces (and --gvd): their signed distance volume at this sample spacing (as Volume > Signed distance of the surfaces).", "spacing");
   parser.addOption(sdf_opt);
   QCommandLineOption volume_opt("volume", "Open this HDF5 volume (as Volume > Open volume), after the series and its surfaces.", "file");
@@ -107,7 +109,7 @@ int main(int argc, char** argv) {
       int first = 0;
       QString shot, chosen, csv_path, quality_path, exp_dir, exp_format, cab_dir, picked, improve_text;
       QString ecs_box, ecs_path, tet_dir, quality_shot, remesh_text, remesh_shot, remesh_json, gvd_path;
-      QString gvd_route, volume_in, volume_out, iso_out, isovalue;
+      QString gvd_route, volume_in, volume_out, iso_out, isovalue, aligned_path;
       double sdf_spacing = 0;
       bool volume_render = false, no_isosurface = false;
       int branch = -1;
@@ -143,6 +145,7 @@ int main(int argc, char** argv) {
     script.gvd_rings = parser.value(gvd_rings).toInt();
     script.gvd_explode = parser.value(gvd_explode).toDouble();
     script.gvd_route = parser.value(gvd_path_opt);
+    script.aligned_path = parser.value(aligned_opt);
     script.sdf_spacing = parser.isSet(sdf_opt) ? parser.value(sdf_opt).toDouble() : 0.0;
     script.volume_in = parser.value(volume_opt);
     script.volume_out = parser.value(volume_save_opt);
@@ -237,6 +240,10 @@ int main(int argc, char** argv) {
               return;
             }
           }
+          if (!script.aligned_path.isEmpty())
+            return window.compute_aligned_cells([&window, after_gvd, script] {
+              window.export_aligned_cells(script.aligned_path, after_gvd);
+            });
           after_gvd();
         });
       };

@@ -47,6 +47,7 @@
 #include "io/mdl_io.h"
 #include "ops/cable.h"
 #include "io/text_scan.h"
+#include "ops/aligned_cells.h"
 #include "ops/gvd.h"
 #include "io/volume_io.h"
 #include "volume_panel.h"
@@ -256,9 +257,14 @@ MainWindow::MainWindow() : tasks_(new TaskRunner(this)) {
   path_row->addWidget(gvd_from_, 1);
   path_row->addWidget(gvd_to_, 1);
   path_row->addWidget(path_button);
+  aligned_shown_ = new QCheckBox(tr("Aligned cells"));
+  aligned_shown_->setChecked(true);
+  aligned_shown_->setEnabled(false);
+  aligned_shown_->setToolTip(tr("Show the aligned cells (Surfaces > Aligned cells), shrunk, in their objects' colours"));
   gvd_layout->addWidget(gvd_summary_);
   gvd_layout->addLayout(gvd_row);
   gvd_layout->addLayout(path_row);
+  gvd_layout->addWidget(aligned_shown_);
   connect(path_button, &QPushButton::clicked, this, [this] {
     auto parse = [](const QString& text, Vec3& p) {
       const QStringList parts = text.split(',');
@@ -295,6 +301,7 @@ MainWindow::MainWindow() : tasks_(new TaskRunner(this)) {
   connect(volume_panel_, &VolumePanel::transfer_function_changed, this,
           [this] { view3d_->set_transfer_function(volume_panel_->transfer_function()); });
   connect(gvd_rings_, qOverload<int>(&QSpinBox::valueChanged), this, [this] { refresh_gvd_view(); });
+  connect(aligned_shown_, &QCheckBox::toggled, this, [this] { refresh_aligned_view(); });
   connect(gvd_explode_, &QSlider::valueChanged, this, [this] { refresh_gvd_view(); });
 
   // Section navigation.
@@ -332,6 +339,7 @@ MainWindow::MainWindow() : tasks_(new TaskRunner(this)) {
     picked_section_ = {0, -1};
     refresh_measurements();
     if (gvd_ && (gvd_rings_->value() >= 0 || gvd_explode_->value() > 0)) refresh_gvd_view();
+    if (aligned_) refresh_aligned_view();
   });
   connect(view3d_, &View3D::surface_clicked, this, &MainWindow::pick_surface);
   connect(section_view_, &SectionView::object_clicked, this, [this](const QString& name) {
@@ -374,6 +382,15 @@ void MainWindow::build_menus() {
         this, tr("Export generalized Voronoi diagram"), "gvd.obj",
         tr("OBJ, a group per cell (*.obj);;PLY, the two cells per facet (*.ply);;VTK (*.vtk)"));
     if (!path.isEmpty()) export_gvd(path);
+  });
+  file->addAction(tr("Export a&ligned cells..."), this, [this] {
+    if (!aligned_) {
+      QMessageBox::information(this, tr("Export aligned cells"), tr("No aligned cells yet: use Surfaces > Aligned cells first."));
+      return;
+    }
+    const QString path = QFileDialog::getSaveFileName(this, tr("Export aligned cells"), "cells.vtu",
+                                                      tr("VTK polyhedra (*.vtu);;OBJ, a group per cell (*.obj)"));
+    if (!path.isEmpty()) export_aligned_cells(path);
   });
   file->addAction(tr("Export extracellular &space..."), this, [this] {
     if (!ecs_) {
@@ -471,6 +488,8 @@ void MainWindow::build_menus() {
         gvd_depth_, 1, 30, 1, &ok);
     if (ok) compute_gvd(depth);
   });
+  surfaces->addAction(tr("&Aligned cells (Voronoi cells of the diagram, cut by it)"), this,
+                      [this] { compute_aligned_cells(); });
   surfaces->addSeparator();
   surfaces->addAction(tr("Reduce to &cable models (NEURON)"), this, [this] { reduce_to_cables(); });
   QMenu* volume = menuBar()->addMenu(tr("Vol&ume"));
@@ -939,6 +958,10 @@ void MainWindow::on_document_changed(std::uint32_t mask) {
     gvd_ids_.clear();
     gvd_summary_->setText(tr("The surfaces changed: compute the diagram again"));
     view3d_->set_gvd(nullptr, {});
+    gvd_meshes_ = nullptr;
+    aligned_ = nullptr;
+    aligned_shown_->setEnabled(false);
+    view3d_->set_aligned_cells(nullptr, {}, 0);
     view3d_->set_path({});
   }
   if ((mask & (kChangeMeshes | kChangeSeries)) && ecs_) {
@@ -1483,7 +1506,7 @@ void MainWindow::compute_gvd(int max_depth, std::function<void()> then) {
                 options.max_depth = max_depth;
                 *result = ops::gvd_of_meshes(*meshes, options, progress);
               },
-              [this, snapshot, result, ids, then](const QString& error) {
+              [this, snapshot, result, ids, meshes, then](const QString& error) {
                 if (ended_without_result(error, tr("Generalized Voronoi diagram cancelled"),
                                          tr("Generalized Voronoi diagram failed")))
                   return;
@@ -1493,6 +1516,10 @@ void MainWindow::compute_gvd(int max_depth, std::function<void()> then) {
                 }
                 gvd_ = result;
                 gvd_ids_ = *ids;
+                gvd_meshes_ = meshes;
+                aligned_ = nullptr;
+                aligned_shown_->setEnabled(false);
+                view3d_->set_aligned_cells(nullptr, {}, 0);
                 const GvdStatistics& st = result->statistics();
                 const QString text = tr("Generalized Voronoi diagram: %1 cells, octree depth %2, %3 leaves, %4 MB, %5 facets, "
                                         "%6 s; %7")
@@ -1635,6 +1662,105 @@ void MainWindow::export_gvd(const QString& path, std::function<void()> then) {
                          .arg(path, QString::fromStdString(report.string())));
   } catch (const Error& e) {
     stop_with(tr("Export generalized Voronoi diagram"), QString::fromStdString(e.what()));
+    return;
+  }
+  if (then) then();
+}
+
+void MainWindow::compute_aligned_cells(std::function<void()> then) {
+  if (!gvd_ || !gvd_meshes_) {
+    // The cells are made from the diagram: compute it first, at the depth last asked for.
+    if (!surfaces_or_say(doc_.state(), tr("Aligned cells"))) return;
+    compute_gvd(gvd_depth_, [this, then] {
+      if (gvd_) compute_aligned_cells(then);
+    });
+    return;
+  }
+  if (gvd_->dimension() != 3) {
+    stop_with(tr("Aligned cells"), tr("Aligned cells need the diagram of the surfaces."));
+    return;
+  }
+  const auto gvd = gvd_;
+  const auto meshes = gvd_meshes_;
+  auto result = std::make_shared<AlignedCells>();
+  tasks_->run(tr("Aligned cells of %1 objects").arg(meshes->size()),
+              [gvd, meshes, result](Progress& progress) {
+                *result = ops::aligned_cells_of(*meshes, *gvd, AlignedCellOptions{}, progress);
+              },
+              [this, gvd, result, then](const QString& error) {
+                if (ended_without_result(error, tr("Aligned cells cancelled"), tr("Aligned cells failed"))) return;
+                if (gvd_ != gvd) {
+                  status_->setText(tr("The diagram changed while the cells were made; make them again"));
+                  return;
+                }
+                aligned_ = result;
+                const AlignedCellStatistics& st = result->statistics;
+                const QString text =
+                    tr("Aligned cells: %1 cells from %2 Voronoi cells, %3 meet a boundary, sphericity median %4; %5")
+                        .arg(st.cells)
+                        .arg(st.voronoi_cells)
+                        .arg(st.cells_meeting_boundary)
+                        .arg(st.sphericity_median, 0, 'f', 3)
+                        .arg(st.aligned() ? tr("every cell aligned")
+                                          : tr("%1 cells meet several pieces of a boundary, %2 another object's")
+                                                .arg(st.cells_with_several_pieces)
+                                                .arg(st.cells_meeting_other_objects));
+                std::fprintf(stderr, "%s\n", qPrintable(text));
+                status_->setText(text);
+                gvd_summary_->setText(gvd_summary_->text().section('\n', 0, 0) + "\n" + text);
+                aligned_shown_->setEnabled(true);
+                refresh_aligned_view();
+                if (then) then();
+              });
+}
+
+void MainWindow::refresh_aligned_view() {
+  if (!aligned_ || !aligned_shown_->isChecked()) {
+    view3d_->set_aligned_cells(nullptr, {}, 0);
+    return;
+  }
+  std::vector<Color> object_colour(gvd_ids_.size(), Color{0.8f, 0.8f, 0.8f});
+  for (std::size_t k = 0; k < gvd_ids_.size(); ++k) {
+    const auto it = doc_.state().objects.find(gvd_ids_[k]);
+    if (it != doc_.state().objects.end()) object_colour[k] = it->second->color;
+  }
+  // All of them would hide one another: the selected object's cells, or else those that meet an
+  // object's boundary (where the immersed boundary is), each a little lighter or darker than its
+  // neighbours so that they can be told apart.
+  std::int32_t selected = -1;
+  const std::string name = selected_name();
+  for (std::size_t k = 0; k < gvd_->object_names().size(); ++k)
+    if (!name.empty() && gvd_->object_names()[k] == name) selected = static_cast<std::int32_t>(k);
+  auto shown = std::make_shared<AlignedCells>();
+  shown->object_names = aligned_->object_names;
+  shown->statistics = aligned_->statistics;
+  std::vector<Color> colours;
+  for (std::size_t i = 0; i < aligned_->cells.size(); ++i) {
+    const AlignedCell& c = aligned_->cells[i];
+    if (selected >= 0 ? c.object != selected : c.boundary_pieces == 0) continue;
+    Color col = c.object >= 0 && static_cast<std::size_t>(c.object) < object_colour.size() ? object_colour[c.object]
+                                                                                          : Color{0.8f, 0.8f, 0.8f};
+    const float shade = 0.65f + 0.35f * static_cast<float>((i * 2654435761u) % 1000u) / 1000.0f;
+    col = {col.r * shade, col.g * shade, col.b * shade};
+    shown->cells.push_back(c);
+    colours.push_back(col);
+  }
+  view3d_->set_aligned_cells(shown, colours, 0.15);
+}
+
+void MainWindow::export_aligned_cells(const QString& path, std::function<void()> then) {
+  if (!aligned_ || !gvd_) {
+    stop_with_notice(tr("Export aligned cells"), tr("No aligned cells yet: Surfaces > Aligned cells."));
+    return;
+  }
+  try {
+    ops::write_aligned_cells(*aligned_, path.toStdString());
+    const std::filesystem::path report = ops::report_path_for(path.toStdString(), "cells");
+    io::write_file(report, ops::aligned_cells_json(*aligned_, *gvd_, AlignedCellOptions{}, {}, "the Ultramesh app",
+                                                   doc_.series().name, 0));
+    status_->setText(tr("Aligned cells written to %1 (report in %2)").arg(path, QString::fromStdString(report.string())));
+  } catch (const Error& e) {
+    stop_with(tr("Export aligned cells"), QString::fromStdString(e.what()));
     return;
   }
   if (then) then();

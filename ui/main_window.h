@@ -11,6 +11,7 @@
 #include <vector>
 
 #include "algo/curation.h"
+#include "algo/aligned_cells.h"
 #include "algo/gvd.h"
 #include "io/mesh_io.h"
 #include "model/document.h"
@@ -20,6 +21,7 @@
 #include "ops/simulation_mesh.h"
 #include "ops/volume.h"
 
+class QCheckBox;
 class QDialog;
 class QLineEdit;
 class QPlainTextEdit;
@@ -104,6 +106,12 @@ class MainWindow : public QMainWindow {
   void compute_gvd(int max_depth, std::function<void()> then = {});
   /// File > Export GVD: ops::write_gvd (.obj, .ply or .vtk by the extension) and report.json.
   void export_gvd(const QString& path, std::function<void()> then = {});
+  /// Surfaces > Aligned cells: ops::aligned_cells_of the surfaces and the diagram computed from
+  /// them (the diagram first when there is none), in the background; the cells are drawn shrunk
+  /// towards their centres in their objects' colours and kept until a surface changes.
+  void compute_aligned_cells(std::function<void()> then = {});
+  /// File > Export aligned cells: ops::write_aligned_cells (.vtu or .obj) and the report beside it.
+  void export_aligned_cells(const QString& path, std::function<void()> then = {});
   /// The GVD panel's settings: rings shown around the selected object (-1: all) and the
   /// explosion distance per ring (series units, 0: none).
   void set_gvd_view(int rings, double explode);
@@ -218,7 +226,12 @@ class MainWindow : public QMainWindow {
   /// its objects' ids in its object order, and the panel's controls.
   std::shared_ptr<const GvdDiagram> gvd_;
   std::vector<ObjectId> gvd_ids_;
+  std::shared_ptr<const std::vector<NamedMesh>> gvd_meshes_;  ///< the surfaces it was computed from
   int gvd_depth_ = 12;
+  /// The aligned cells of gvd_ (null when none or stale) and whether they are drawn.
+  std::shared_ptr<const AlignedCells> aligned_;
+  QCheckBox* aligned_shown_ = nullptr;
+  void refresh_aligned_view();
   QSpinBox* gvd_rings_ = nullptr;
   QSlider* gvd_explode_ = nullptr;
   QLabel* gvd_summary_ = nullptr;

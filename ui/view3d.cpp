@@ -44,17 +44,18 @@ View3D::View3D(QWidget* parent) : QVTKOpenGLNativeWidget(parent) {
   ecs_actor_ = vtkSmartPointer<vtkActor>::New();
   ecs_outline_actor_ = vtkSmartPointer<vtkActor>::New();
   gvd_actor_ = vtkSmartPointer<vtkActor>::New();
+  aligned_actor_ = vtkSmartPointer<vtkActor>::New();
   path_actor_ = vtkSmartPointer<vtkActor>::New();
   iso_actor_ = vtkSmartPointer<vtkActor>::New();
   for (auto& a : {stack_actor_, current_actor_, plane_actor_, surface_actor_, ecs_actor_, ecs_outline_actor_, gvd_actor_,
-                  path_actor_, iso_actor_})
+                  aligned_actor_, path_actor_, iso_actor_})
     renderer_->AddActor(a);
   volume_actor_ = vtkSmartPointer<vtkVolume>::New();
   volume_actor_->VisibilityOff();
   volume_actor_->SetPickable(false);
   renderer_->AddVolume(volume_actor_);
   surface_actor_->VisibilityOff();
-  for (auto& a : {ecs_actor_, ecs_outline_actor_, gvd_actor_, path_actor_, iso_actor_}) {
+  for (auto& a : {ecs_actor_, ecs_outline_actor_, gvd_actor_, aligned_actor_, path_actor_, iso_actor_}) {
     a->VisibilityOff();
     a->SetPickable(false);
   }
@@ -207,6 +208,55 @@ void View3D::set_gvd(std::shared_ptr<const std::vector<Vec3>> points, const std:
   gvd_actor_->SetMapper(mapper);
   gvd_actor_->GetProperty()->SetOpacity(0.35);
   gvd_actor_->VisibilityOn();
+  renderWindow()->Render();
+}
+
+void View3D::set_aligned_cells(std::shared_ptr<const AlignedCells> cells, const std::vector<Color>& cell_colors,
+                               double shrink) {
+  if (!cells || cells->cells.empty()) {
+    aligned_actor_->VisibilityOff();
+    renderWindow()->Render();
+    return;
+  }
+  auto pts = vtkSmartPointer<vtkPoints>::New();
+  auto polys = vtkSmartPointer<vtkCellArray>::New();
+  auto colors = vtkSmartPointer<vtkUnsignedCharArray>::New();
+  colors->SetNumberOfComponents(3);
+  colors->SetName("cell");
+  std::vector<vtkIdType> ids;
+  for (std::size_t i = 0; i < cells->cells.size(); ++i) {
+    const AlignedCell& c = cells->cells[i];
+    if (c.vertices.empty()) continue;
+    Vec3 centre{};
+    for (const Vec3& v : c.vertices) centre = centre + v;
+    centre = (1.0 / static_cast<double>(c.vertices.size())) * centre;
+    const vtkIdType base = pts->GetNumberOfPoints();
+    for (const Vec3& v : c.vertices) {
+      const Vec3 q = centre + (1.0 - shrink) * (v - centre);
+      pts->InsertNextPoint(q.x, q.y, q.z);
+    }
+    const Color col = i < cell_colors.size() ? cell_colors[i] : Color{0.8f, 0.8f, 0.8f};
+    const unsigned char rgb[3] = {static_cast<unsigned char>(255 * col.r), static_cast<unsigned char>(255 * col.g),
+                                  static_cast<unsigned char>(255 * col.b)};
+    for (const auto& f : c.faces) {
+      ids.assign(f.begin(), f.end());
+      for (vtkIdType& id : ids) id += base;
+      polys->InsertNextCell(static_cast<vtkIdType>(ids.size()), ids.data());
+      colors->InsertNextTypedTuple(rgb);
+    }
+  }
+  auto poly = vtkSmartPointer<vtkPolyData>::New();
+  poly->SetPoints(pts);
+  poly->SetPolys(polys);
+  poly->GetCellData()->SetScalars(colors);
+  auto mapper = vtkSmartPointer<vtkPolyDataMapper>::New();
+  mapper->SetInputData(poly);
+  mapper->SetScalarModeToUseCellData();
+  aligned_actor_->SetMapper(mapper);
+  aligned_actor_->GetProperty()->SetOpacity(0.55);
+  aligned_actor_->GetProperty()->EdgeVisibilityOn();
+  aligned_actor_->GetProperty()->SetEdgeColor(0.15, 0.15, 0.15);
+  aligned_actor_->VisibilityOn();
   renderWindow()->Render();
 }
 

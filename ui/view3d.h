@@ -14,6 +14,7 @@
 #include <array>
 #include <tuple>
 
+#include "algo/aligned_cells.h"
 #include "model/cable_model.h"
 #include "model/series.h"
 #include "model/surface_mesh.h"
@@ -59,6 +60,9 @@ class View3D : public QVTKOpenGLNativeWidget {
     Color color;
   };
   void set_gvd(std::shared_ptr<const std::vector<Vec3>> points, const std::vector<GvdTriangle>& triangles);
+  /// Aligned cells: each cell's faces shrunk by `shrink` (0-1) towards its centre, in the colour
+  /// given per cell, so that neighbouring cells stay apart. Empty hides them.
+  void set_aligned_cells(std::shared_ptr<const AlignedCells> cells, const std::vector<Color>& cell_colors, double shrink);
   /// A path (a polyline, drawn thick and bright over everything); empty hides it.
   void set_path(const std::vector<Vec3>& path);
   /// A scalar volume drawn by volume rendering (VTK's smart mapper: the GPU ray caster where
@@ -90,7 +94,7 @@ class View3D : public QVTKOpenGLNativeWidget {
   std::set<std::string> hidden_;
   int current_ = -1;
   vtkSmartPointer<vtkRenderer> renderer_;
-  vtkSmartPointer<vtkActor> stack_actor_, current_actor_, plane_actor_, surface_actor_, ecs_actor_, ecs_outline_actor_, gvd_actor_, path_actor_,
+  vtkSmartPointer<vtkActor> stack_actor_, current_actor_, plane_actor_, surface_actor_, ecs_actor_, ecs_outline_actor_, gvd_actor_, aligned_actor_, path_actor_,
       iso_actor_;
   vtkSmartPointer<vtkVolume> volume_actor_;
   vtkSmartPointer<vtkImageData> volume_image_;

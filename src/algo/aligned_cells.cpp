@@ -895,12 +895,14 @@ AlignedCells aligned_cells(const GvdDiagram& gvd, const std::vector<GvdMeshObjec
   if (ctx.object_mesh.num_triangles() > 0) ctx.object_tree = std::make_unique<detail::TriangleTree>(ctx.object_mesh);
   progress.throw_if_cancelled();
 
-  // Sites: the GVD's points strictly inside the box; of points closer than kSiteSpacing the
-  // first (by index) only: nearly coincident sites would have Voronoi cells of no volume.
+  // Sites: the GVD's points strictly inside the box; of points closer than the spacing (at least
+  // kSiteSpacing: nearly coincident sites would have Voronoi cells of no volume) the first by
+  // index only.
   std::vector<std::uint32_t> sites;
   {
+    const double spacing = std::max(kSiteSpacing, options.site_spacing / ctx.frame.scale);
     std::unordered_map<std::uint64_t, std::vector<std::uint32_t>> grid;
-    auto cell_of = [](double x) { return static_cast<std::int64_t>(std::floor(x / kSiteSpacing)); };
+    auto cell_of = [spacing](double x) { return static_cast<std::int64_t>(std::floor(x / spacing)); };
     auto key = [](std::int64_t x, std::int64_t y, std::int64_t z) {
       return (static_cast<std::uint64_t>(x & 0x1fffff) << 42) | (static_cast<std::uint64_t>(y & 0x1fffff) << 21) |
              static_cast<std::uint64_t>(z & 0x1fffff);
@@ -915,7 +917,7 @@ AlignedCells aligned_cells(const GvdDiagram& gvd, const std::vector<GvdMeshObjec
           for (std::int64_t dz = -1; dz <= 1 && !near; ++dz) {
             auto it = grid.find(key(cx + dx, cy + dy, cz + dz));
             if (it == grid.end()) continue;
-            for (std::uint32_t j : it->second) near |= norm(ctx.gvd_points[j] - p) < kSiteSpacing;
+            for (std::uint32_t j : it->second) near |= norm(ctx.gvd_points[j] - p) < spacing;
           }
       if (near) continue;
       grid[key(cx, cy, cz)].push_back(i);

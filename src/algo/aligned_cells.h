@@ -5,7 +5,8 @@
 // constrained, conforming tetrahedralisation of the same region.
 //
 // Construction (Fig. 5.2):
-// 1. Sites: the vertices of the GVD's bisector B_G (GvdDiagram::points) inside the box.
+// 1. Sites: the vertices of the GVD's bisector B_G (GvdDiagram::points) inside the box,
+//    optionally thinned to a minimum spacing.
 // 2. V_O: their ordinary Voronoi diagram clipped to the box (voro++, cell by cell; each face's
 //    plane is the bisector voro++ cut with, not a fit to its vertices).
 // 3. B_G ∪ B_O: every Voronoi cell is cut by the plane of each GVD triangle that crosses its
@@ -50,6 +51,11 @@ struct AlignedCellOptions {
   /// `margin` times its largest side on every side.
   Box3 box;
   double margin = 0.05;
+  /// Sites closer than this (object units) are thinned to the first of them (0: every GVD
+  /// vertex, bar those within 1e-6 of the box of another). Fewer sites make fewer, larger
+  /// Voronoi cells; the GVD still cuts them, so both properties hold at any spacing (larger
+  /// cells meet more pieces of surface and are split more often).
+  double site_spacing = 0;
   /// A cell meeting two or more pieces of its object's boundary is split at most this many
   /// times in a row (each split halves the pieces between the halves); what is left is counted.
   int max_boundary_splits = 6;

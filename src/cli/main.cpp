@@ -464,6 +464,9 @@ int main(int argc, char** argv) {
       ->capture_default_str();
   ac_cmd->add_option("--max-depth", ac_gvd.max_depth, "Deepest octree level of the GVD")
       ->check(CLI::Range(1, 30))->capture_default_str();
+  ac_cmd->add_option("--site-spacing", ac_opts.site_spacing,
+                     "Thin the GVD's vertices to this minimum distance (mesh units) before the Voronoi diagram: "
+                     "fewer, larger cells (0: every vertex)")->capture_default_str();
   ac_cmd->add_option("--max-boundary-splits", ac_opts.max_boundary_splits,
                      "Splits in a row for a cell that meets two pieces of its object's boundary")->capture_default_str();
   ac_cmd->add_option("--objects", ac_objects, "Only objects whose name matches this regular expression");
@@ -1343,9 +1346,10 @@ int main(int argc, char** argv) {
       summary += "wrote: info.json, series/" + s.name + ".ser (RECONSTRUCT copy), surfaces.obj, report.json, report.csv, "
                  "cables/ (NAME.hoc, NAME.swc, NAME_regions.csv, NAME_sections.ply, report.json)\n";
       summary += "next steps for simulation: ultramesh-cli improve, remesh (CVT, kappa-CVT), ecs and tetmesh; for "
-                 "each object's Voronoi cell: gvd, path, explode; for volumes: sdf (signed distance, HDF5), "
-                 "isosurface, contour-tree, spectrum (see --help); not yet in this release: aligned cells, forests "
-                 "of label volumes (reconstruct --separate runs out of memory on pinky40)\n";
+                 "each object's Voronoi cell: gvd, path, explode, aligned-cells (convex cells for immersed-boundary "
+                 "solvers); for volumes: sdf (signed distance, HDF5), isosurface, contour-tree, spectrum (see --help); "
+                 "not yet in this release: forests of label volumes (reconstruct --separate runs out of memory on "
+                 "pinky40)\n";
       io::write_file(fs::path(pipe_out) / "summary.txt", summary);
       std::cout << summary;
     }

@@ -3,8 +3,11 @@
 #include <nlohmann/json.hpp>
 
 #include <cctype>
+#include <climits>
+#include <cstdint>
 #include <fstream>
 #include <sstream>
+#include <type_traits>
 
 #include "core/errors.h"
 #include "ops/gvd.h"
@@ -29,14 +32,55 @@ std::string obj_name(const std::string& s) {
   return out.empty() ? std::string("unnamed") : out;
 }
 
+// VTK XML inline binary: base64 of a UInt64 byte count, then base64 of the little-endian values.
+void base64(const unsigned char* data, std::size_t n, std::ostream& out) {
+  static const char* digits = "ABCDEFGHIJKLMNOPQRSTUVWXYZabcdefghijklmnopqrstuvwxyz0123456789+/";
+  std::string line;
+  line.reserve(4 * ((n + 2) / 3));
+  for (std::size_t i = 0; i < n; i += 3) {
+    const unsigned b0 = data[i], b1 = i + 1 < n ? data[i + 1] : 0u, b2 = i + 2 < n ? data[i + 2] : 0u;
+    line += digits[b0 >> 2];
+    line += digits[((b0 & 3u) << 4) | (b1 >> 4)];
+    line += i + 1 < n ? digits[((b1 & 15u) << 2) | (b2 >> 6)] : '=';
+    line += i + 2 < n ? digits[b2 & 63u] : '=';
+  }
+  out << line;
+}
+
+template <typename T>
+void binary_array(std::ostream& out, const char* type, const char* name, int components, const std::vector<T>& values) {
+  static_assert(std::is_arithmetic_v<T>);
+  out << "<DataArray type=\"" << type << "\" Name=\"" << name << "\"";
+  if (components > 1) out << " NumberOfComponents=\"" << components << "\"";
+  out << " format=\"binary\">\n";
+  const std::uint64_t bytes = values.size() * sizeof(T);
+  base64(reinterpret_cast<const unsigned char*>(&bytes), sizeof bytes, out);
+  base64(reinterpret_cast<const unsigned char*>(values.data()), bytes, out);
+  out << "\n</DataArray>\n";
+}
+
 void write_vtu(const AlignedCells& ac, std::ostream& out) {
   const auto& cells = ac.cells;
-  std::size_t points = 0;
-  for (const AlignedCell& c : cells) points += c.vertices.size();
+  std::vector<double> points;
+  std::vector<std::int64_t> connectivity, offsets, faces, face_offsets;
+  std::vector<std::uint8_t> types(cells.size(), 42);  // VTK_POLYHEDRON
+  std::int64_t base = 0;
+  for (const AlignedCell& c : cells) {
+    for (const Vec3& p : c.vertices) points.insert(points.end(), {p.x, p.y, p.z});
+    for (std::size_t i = 0; i < c.vertices.size(); ++i) connectivity.push_back(base + static_cast<std::int64_t>(i));
+    offsets.push_back(static_cast<std::int64_t>(connectivity.size()));
+    faces.push_back(static_cast<std::int64_t>(c.faces.size()));
+    for (const auto& f : c.faces) {
+      faces.push_back(static_cast<std::int64_t>(f.size()));
+      for (std::uint32_t i : f) faces.push_back(base + i);
+    }
+    face_offsets.push_back(static_cast<std::int64_t>(faces.size()));
+    base += static_cast<std::int64_t>(c.vertices.size());
+  }
   out << "<?xml version=\"1.0\"?>\n"
          "<VTKFile type=\"UnstructuredGrid\" version=\"1.0\" byte_order=\"LittleEndian\" header_type=\"UInt64\">\n"
          "<UnstructuredGrid>\n<FieldData>\n";
-  // Object names as a string array (VTK reads one name per value).
+  // Object names as a string array (ASCII: each name's bytes, then 0).
   out << "<DataArray type=\"String\" Name=\"object_names\" NumberOfTuples=\"" << ac.object_names.size()
       << "\" format=\"ascii\">\n";
   for (const std::string& name : ac.object_names) {
@@ -44,58 +88,39 @@ void write_vtu(const AlignedCells& ac, std::ostream& out) {
     out << "0\n";
   }
   out << "</DataArray>\n</FieldData>\n";
-  out << "<Piece NumberOfPoints=\"" << points << "\" NumberOfCells=\"" << cells.size() << "\">\n";
-  out << "<Points>\n<DataArray type=\"Float64\" NumberOfComponents=\"3\" format=\"ascii\">\n";
-  for (const AlignedCell& c : cells)
-    for (const Vec3& p : c.vertices) out << p.x << ' ' << p.y << ' ' << p.z << '\n';
-  out << "</DataArray>\n</Points>\n<Cells>\n";
-  out << "<DataArray type=\"Int64\" Name=\"connectivity\" format=\"ascii\">\n";
-  std::size_t base = 0;
-  for (const AlignedCell& c : cells) {
-    for (std::size_t i = 0; i < c.vertices.size(); ++i) out << base + i << ' ';
-    out << '\n';
-    base += c.vertices.size();
-  }
-  out << "</DataArray>\n<DataArray type=\"Int64\" Name=\"offsets\" format=\"ascii\">\n";
-  base = 0;
-  for (const AlignedCell& c : cells) out << (base += c.vertices.size()) << '\n';
-  out << "</DataArray>\n<DataArray type=\"UInt8\" Name=\"types\" format=\"ascii\">\n";
-  for (std::size_t i = 0; i < cells.size(); ++i) out << "42\n";
-  out << "</DataArray>\n<DataArray type=\"Int64\" Name=\"faces\" format=\"ascii\">\n";
-  base = 0;
-  std::vector<std::size_t> face_offsets;
-  std::size_t stream = 0;
-  for (const AlignedCell& c : cells) {
-    out << c.faces.size();
-    ++stream;
-    for (const auto& f : c.faces) {
-      out << ' ' << f.size();
-      for (std::uint32_t i : f) out << ' ' << base + i;
-      stream += 1 + f.size();
-    }
-    out << '\n';
-    face_offsets.push_back(stream);
-    base += c.vertices.size();
-  }
-  out << "</DataArray>\n<DataArray type=\"Int64\" Name=\"faceoffsets\" format=\"ascii\">\n";
-  for (std::size_t o : face_offsets) out << o << '\n';
-  out << "</DataArray>\n</Cells>\n<CellData Scalars=\"object\">\n";
-  auto int_array = [&](const char* name, auto get) {
-    out << "<DataArray type=\"Int32\" Name=\"" << name << "\" format=\"ascii\">\n";
-    for (const AlignedCell& c : cells) out << get(c) << '\n';
-    out << "</DataArray>\n";
+  out << "<Piece NumberOfPoints=\"" << base << "\" NumberOfCells=\"" << cells.size() << "\">\n<Points>\n";
+  binary_array(out, "Float64", "Points", 3, points);
+  out << "</Points>\n<Cells>\n";
+  // Indices as Int32 while they fit (half the bytes), else Int64.
+  const bool narrow = faces.size() < static_cast<std::size_t>(INT32_MAX) && base < INT32_MAX;
+  auto index_array = [&](const char* name, const std::vector<std::int64_t>& v) {
+    if (!narrow) return binary_array(out, "Int64", name, 1, v);
+    binary_array(out, "Int32", name, 1, std::vector<std::int32_t>(v.begin(), v.end()));
   };
-  auto real_array = [&](const char* name, auto get) {
-    out << "<DataArray type=\"Float64\" Name=\"" << name << "\" format=\"ascii\">\n";
-    for (const AlignedCell& c : cells) out << get(c) << '\n';
-    out << "</DataArray>\n";
+  index_array("connectivity", connectivity);
+  index_array("offsets", offsets);
+  binary_array(out, "UInt8", "types", 1, types);
+  index_array("faces", faces);
+  index_array("faceoffsets", face_offsets);
+  out << "</Cells>\n<CellData Scalars=\"object\">\n";
+  auto ints = [&](auto get) {
+    std::vector<std::int32_t> v;
+    v.reserve(cells.size());
+    for (const AlignedCell& c : cells) v.push_back(static_cast<std::int32_t>(get(c)));
+    return v;
   };
-  int_array("object", [](const AlignedCell& c) { return c.object; });
-  int_array("site", [](const AlignedCell& c) { return c.site; });
-  int_array("boundary_pieces", [](const AlignedCell& c) { return c.boundary_pieces; });
-  int_array("other_objects", [](const AlignedCell& c) { return c.other_objects; });
-  real_array("volume", [](const AlignedCell& c) { return c.volume; });
-  real_array("sphericity", [](const AlignedCell& c) { return c.sphericity; });
+  auto reals = [&](auto get) {
+    std::vector<double> v;
+    v.reserve(cells.size());
+    for (const AlignedCell& c : cells) v.push_back(get(c));
+    return v;
+  };
+  binary_array(out, "Int32", "object", 1, ints([](const AlignedCell& c) { return c.object; }));
+  binary_array(out, "Int32", "site", 1, ints([](const AlignedCell& c) { return c.site; }));
+  binary_array(out, "Int32", "boundary_pieces", 1, ints([](const AlignedCell& c) { return c.boundary_pieces; }));
+  binary_array(out, "Int32", "other_objects", 1, ints([](const AlignedCell& c) { return c.other_objects; }));
+  binary_array(out, "Float64", "volume", 1, reals([](const AlignedCell& c) { return c.volume; }));
+  binary_array(out, "Float64", "sphericity", 1, reals([](const AlignedCell& c) { return c.sphericity; }));
   out << "</CellData>\n</Piece>\n</UnstructuredGrid>\n</VTKFile>\n";
 }
 
@@ -197,7 +222,8 @@ std::string aligned_cells_json(const AlignedCells& ac, const GvdDiagram& gvd, co
       {"command", command},
       {"source", source},
       {"box", {st.box.lo.x, st.box.lo.y, st.box.lo.z, st.box.hi.x, st.box.hi.y, st.box.hi.z}},
-      {"options", {{"margin", options.margin}, {"max_boundary_splits", options.max_boundary_splits}}},
+      {"options", {{"margin", options.margin}, {"site_spacing", options.site_spacing},
+                   {"max_boundary_splits", options.max_boundary_splits}}},
       {"gvd", {{"points", gvd.points().size()}, {"facets", gvd.facets().size()}, {"separated", gvd.statistics().separated()},
                {"depth_reached", gvd.statistics().depth_reached}}},
       {"sites", st.sites},

@@ -5,8 +5,8 @@
 // ops/simulation_mesh.h: the extracellular space of the box and the objects, meshed together).
 //
 // Files (the extension picks the format):
-//  * .vtu: VTK XML unstructured grid of polyhedra (cell type 42), each cell with its own
-//    points; cell data `object` (index of its generalized Voronoi cell), `site`, `volume`,
+//  * .vtu: VTK XML unstructured grid of polyhedra (cell type 42, arrays inline base64 binary),
+//    each cell with its own points; cell data `object` (index of its generalized Voronoi cell), `site`, `volume`,
 //    `sphericity`, `boundary_pieces`, `other_objects`; field data `object_names`.
 //  * .obj: per cell its vertices and an `o cell_<index>_<object>` group of polygons
 //    (counter-clockwise seen from outside).

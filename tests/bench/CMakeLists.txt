@@ -33,6 +33,10 @@ target_link_libraries(bench_improve PRIVATE um_io um_algo)
 add_executable(bench_remesh bench_remesh.cpp)
 target_link_libraries(bench_remesh PRIVATE um_io um_algo)
 
+add_executable(bench_aligned_cells bench_aligned_cells.cpp)
+target_link_libraries(bench_aligned_cells PRIVATE um_ops um_io um_algo)
+target_compile_definitions(bench_aligned_cells PRIVATE ULTRAMESH_SHARED_DATA="${ULTRAMESH_SHARED_DATA}"
+                                                       ULTRAMESH_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
 add_executable(bench_gvd bench_gvd.cpp)
 target_link_libraries(bench_gvd PRIVATE um_ops um_io um_algo)
 target_compile_definitions(bench_gvd PRIVATE ULTRAMESH_SHARED_DATA="${ULTRAMESH_SHARED_DATA}"
