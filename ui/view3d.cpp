@@ -29,6 +29,23 @@
 
 namespace um::ui {
 
+namespace {
+
+// A mapper drawing polygons in per-polygon colours (surfaces, the GVD's facets, the aligned cells' faces).
+vtkSmartPointer<vtkPolyDataMapper> cell_coloured_mapper(vtkPoints* points, vtkCellArray* polys,
+                                                        vtkUnsignedCharArray* colors) {
+  auto poly = vtkSmartPointer<vtkPolyData>::New();
+  poly->SetPoints(points);
+  poly->SetPolys(polys);
+  poly->GetCellData()->SetScalars(colors);
+  auto mapper = vtkSmartPointer<vtkPolyDataMapper>::New();
+  mapper->SetInputData(poly);
+  mapper->SetScalarModeToUseCellData();
+  return mapper;
+}
+
+}  // namespace
+
 View3D::View3D(QWidget* parent) : QVTKOpenGLNativeWidget(parent) {
   auto window = vtkSmartPointer<vtkGenericOpenGLRenderWindow>::New();
   setRenderWindow(window);
@@ -128,13 +145,7 @@ void View3D::set_surfaces(const std::vector<Surface>& surfaces) {
       surface_owner_.push_back(owner);
     }
   }
-  auto poly = vtkSmartPointer<vtkPolyData>::New();
-  poly->SetPoints(points);
-  poly->SetPolys(polys);
-  poly->GetCellData()->SetScalars(colors);
-  auto mapper = vtkSmartPointer<vtkPolyDataMapper>::New();
-  mapper->SetInputData(poly);
-  surface_actor_->SetMapper(mapper);
+  surface_actor_->SetMapper(cell_coloured_mapper(points, polys, colors));
   surface_actor_->SetVisibility(polys->GetNumberOfCells() > 0);
   // With surfaces shown, the contour stack fades to a hint.
   stack_actor_->GetProperty()->SetOpacity(polys->GetNumberOfCells() > 0 ? 0.15 : 0.55);
@@ -198,14 +209,7 @@ void View3D::set_gvd(std::shared_ptr<const std::vector<Vec3>> points, const std:
                                   static_cast<unsigned char>(255 * t.color.b)};
     colors->InsertNextTypedTuple(rgb);
   }
-  auto poly = vtkSmartPointer<vtkPolyData>::New();
-  poly->SetPoints(pts);
-  poly->SetPolys(polys);
-  poly->GetCellData()->SetScalars(colors);
-  auto mapper = vtkSmartPointer<vtkPolyDataMapper>::New();
-  mapper->SetInputData(poly);
-  mapper->SetScalarModeToUseCellData();
-  gvd_actor_->SetMapper(mapper);
+  gvd_actor_->SetMapper(cell_coloured_mapper(pts, polys, colors));
   gvd_actor_->GetProperty()->SetOpacity(0.35);
   gvd_actor_->VisibilityOn();
   renderWindow()->Render();
@@ -245,14 +249,7 @@ void View3D::set_aligned_cells(std::shared_ptr<const AlignedCells> cells, const 
       colors->InsertNextTypedTuple(rgb);
     }
   }
-  auto poly = vtkSmartPointer<vtkPolyData>::New();
-  poly->SetPoints(pts);
-  poly->SetPolys(polys);
-  poly->GetCellData()->SetScalars(colors);
-  auto mapper = vtkSmartPointer<vtkPolyDataMapper>::New();
-  mapper->SetInputData(poly);
-  mapper->SetScalarModeToUseCellData();
-  aligned_actor_->SetMapper(mapper);
+  aligned_actor_->SetMapper(cell_coloured_mapper(pts, polys, colors));
   aligned_actor_->GetProperty()->SetOpacity(0.55);
   aligned_actor_->GetProperty()->EdgeVisibilityOn();
   aligned_actor_->GetProperty()->SetEdgeColor(0.15, 0.15, 0.15);

@@ -24,6 +24,7 @@
 
 #include "algo/aligned_cells.h"
 #include "algo/gvd.h"
+#include "bench_common.h"
 #include "io/readers.h"
 #include "ops/aligned_cells.h"
 #include "ops/gvd.h"
@@ -31,16 +32,10 @@
 
 namespace fs = std::filesystem;
 using namespace um;
+using um::bench::now;
+using um::bench::peak_rss_kb;
 
 namespace {
-
-double now() { return std::chrono::duration<double>(std::chrono::steady_clock::now().time_since_epoch()).count(); }
-
-long peak_rss_kb() {
-  rusage u{};
-  getrusage(RUSAGE_SELF, &u);
-  return u.ru_maxrss;
-}
 
 struct Input {
   std::string name;

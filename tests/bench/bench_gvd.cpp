@@ -28,21 +28,16 @@
 
 #include "../unit/gvd_inputs.h"
 #include "algo/gvd.h"
+#include "bench_common.h"
 #include "io/readers.h"
 #include "ops/reconstruct.h"
 
 namespace fs = std::filesystem;
 using namespace um;
+using um::bench::now;
+using um::bench::peak_rss_kb;
 
 namespace {
-
-double now() { return std::chrono::duration<double>(std::chrono::steady_clock::now().time_since_epoch()).count(); }
-
-long peak_rss_kb() {
-  rusage u{};
-  getrusage(RUSAGE_SELF, &u);
-  return u.ru_maxrss;
-}
 
 std::vector<GvdMeshObject> forest(const fs::path& series, const std::string& regex, double delta) {
   Progress progress;
