@@ -364,6 +364,7 @@ struct Context {
   std::vector<std::int32_t> triangle_object;
   std::unique_ptr<detail::TriangleTree> object_tree;
   int max_boundary_splits = 6;
+  double thinnest = kThinnest;   // a GVD plane cuts only what reaches this far past it, both sides
 };
 
 struct Counts {
@@ -388,13 +389,15 @@ Plane triangle_plane(const Vec3& a, const Vec3& b, const Vec3& c) {
   return {n, dot(n, (1.0 / 3.0) * (a + b + c))};
 }
 
-// Whether the triangle's plane splits p and the triangle meets p's interior.
-bool crosses_interior(const Polytope& p, const Vec3& a, const Vec3& b, const Vec3& c, const Plane& plane) {
+// Whether the triangle's plane splits p (p reaching more than `thinnest` past it on both sides)
+// and the triangle meets p's interior.
+bool crosses_interior(const Polytope& p, const Vec3& a, const Vec3& b, const Vec3& c, const Plane& plane,
+                      double thinnest) {
   bool above = false, below = false;
   for (const Vec3& q : p.v) {
     const double s = plane.side(q);
-    above |= s > kThinnest;
-    below |= s < -kThinnest;
+    above |= s > thinnest;
+    below |= s < -thinnest;
   }
   if (!above || !below) return false;
   const double area = triangle_area(a, b, c);
@@ -713,7 +716,7 @@ std::vector<AlignedCell> cells_of_site(const Context& ctx, Polytope voronoi, std
     const auto& f = ctx.facets[t];
     const Vec3 &a = GP[f.v[0]], &b = GP[f.v[1]], &c = GP[f.v[2]];
     const Plane plane = triangle_plane(a, b, c);
-    if (norm(plane.n) == 0 || !crosses_interior(voronoi, a, b, c, plane)) continue;
+    if (norm(plane.n) == 0 || !crosses_interior(voronoi, a, b, c, plane, ctx.thinnest)) continue;
     crossing.push_back({-polygon_area(clip_triangle(voronoi, a, b, c, 0)), t});
   }
   std::sort(crossing.begin(), crossing.end());
@@ -733,7 +736,7 @@ std::vector<AlignedCell> cells_of_site(const Context& ctx, Polytope voronoi, std
       const auto& f = ctx.facets[t];
       const Vec3 &a = GP[f.v[0]], &b = GP[f.v[1]], &c = GP[f.v[2]];
       const Plane plane = triangle_plane(a, b, c);
-      if (!crosses_interior(nodes[i].poly, a, b, c, plane)) continue;
+      if (!crosses_interior(nodes[i].poly, a, b, c, plane, ctx.thinnest)) continue;
       Node outer, inner;
       if (clip(nodes[i].poly, plane, gvd_tag(t, 1), outer.poly) != ClipResult::cut ||
           clip(nodes[i].poly, {-1.0 * plane.n, -plane.d}, gvd_tag(t, 0), inner.poly) != ClipResult::cut)
@@ -869,6 +872,7 @@ AlignedCells aligned_cells(const GvdDiagram& gvd, const std::vector<GvdMeshObjec
   Context ctx{gvd, {box.lo, std::max({extent.x, extent.y, extent.z})}, {}, gvd.facets(), {}, {}, {}, {}, {},
               options.max_boundary_splits};
   const Vec3 side = ctx.frame.to_box(box.hi);
+  ctx.thinnest = std::max(kThinnest, options.gvd_tolerance / ctx.frame.scale);
 
   progress.set_total_weight(1.0);
   progress.begin_stage("aligned cells: Voronoi diagram of the GVD's vertices", 0.1);

@@ -56,6 +56,11 @@ struct AlignedCellOptions {
   /// Voronoi cells; the GVD still cuts them, so both properties hold at any spacing (larger
   /// cells meet more pieces of surface and are split more often).
   double site_spacing = 0;
+  /// A GVD plane cuts a piece only where the piece reaches more than this (object units) past it
+  /// on both sides (at least 1e-7 of the box). The GVD itself is only as exact as its finest
+  /// leaves: a tolerance of a fraction of a leaf leaves far fewer, rounder cells, which may reach
+  /// that far across the bisector (their GVD contacts then disagree: counted as label conflicts).
+  double gvd_tolerance = 0;
   /// A cell meeting two or more pieces of its object's boundary is split at most this many
   /// times in a row (each split halves the pieces between the halves); what is left is counted.
   int max_boundary_splits = 6;

@@ -467,6 +467,10 @@ int main(int argc, char** argv) {
   ac_cmd->add_option("--site-spacing", ac_opts.site_spacing,
                      "Thin the GVD's vertices to this minimum distance (mesh units) before the Voronoi diagram: "
                      "fewer, larger cells (0: every vertex)")->capture_default_str();
+  ac_cmd->add_option("--gvd-tolerance", ac_opts.gvd_tolerance,
+                     "A GVD plane cuts a cell only where the cell reaches this far (mesh units) past it on both "
+                     "sides: a fraction of the GVD's finest leaf gives fewer, rounder cells that may cross the "
+                     "bisector by as much (0: 1e-7 of the box)")->capture_default_str();
   ac_cmd->add_option("--max-boundary-splits", ac_opts.max_boundary_splits,
                      "Splits in a row for a cell that meets two pieces of its object's boundary")->capture_default_str();
   ac_cmd->add_option("--objects", ac_objects, "Only objects whose name matches this regular expression");

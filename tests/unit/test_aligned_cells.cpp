@@ -200,6 +200,23 @@ TEST(AlignedCells, ACellMeetingTwoPiecesOfItsBoundaryIsSplitAndWithoutSplitsRepo
   EXPECT_EQ(shape.not_convex + shape.not_closed + shape.inward, 0u);
 }
 
+TEST(AlignedCells, AToleranceAtTheGvdsResolutionGivesFewerRounderCellsThatStillTile) {
+  const TwoSpheres in;
+  NullProgress progress;
+  const AlignedCells strict = aligned_cells(in.gvd, in.objects, AlignedCellOptions{}, progress);
+  AlignedCellOptions loose;
+  loose.gvd_tolerance = 0.02;  // a third of the finest leaf (1/64 of the ~4.3 root box)
+  const AlignedCells ac = aligned_cells(in.gvd, in.objects, loose, progress);
+  EXPECT_LT(ac.statistics.cells, strict.statistics.cells);
+  EXPECT_GE(ac.statistics.sphericity_median, strict.statistics.sphericity_median);
+  EXPECT_NEAR(ac.statistics.cells_volume, ac.statistics.box_volume, 1e-9 * ac.statistics.box_volume);
+  const CellShape shape = check_shapes(ac, 1e-7 * (ac.statistics.box.hi.x - ac.statistics.box.lo.x));
+  EXPECT_EQ(shape.not_convex + shape.not_closed + shape.inward, 0u);
+  // Cells reach across the bisector x = 0 by at most the tolerance (plus the GVD's own error).
+  for (const AlignedCell& c : ac.cells)
+    for (const Vec3& v : c.vertices) EXPECT_LE((c.object == 0 ? 1.0 : -1.0) * v.x, 0.15 + 0.02);
+}
+
 TEST(AlignedCells, SameCellsOnAnyThreadCount) {
   const TwoSpheres in;
   NullProgress progress;
