@@ -365,6 +365,8 @@ struct Context {
   std::unique_ptr<detail::TriangleTree> object_tree;
   int max_boundary_splits = 6;
   double thinnest = kThinnest;   // a GVD plane cuts only what reaches this far past it, both sides
+  std::vector<double> facet_thinnest;  // per GVD facet, when the tolerance follows the leaf size
+  double thinnest_of(std::size_t t) const { return facet_thinnest.empty() ? thinnest : facet_thinnest[t]; }
 };
 
 struct Counts {
@@ -716,7 +718,7 @@ std::vector<AlignedCell> cells_of_site(const Context& ctx, Polytope voronoi, std
     const auto& f = ctx.facets[t];
     const Vec3 &a = GP[f.v[0]], &b = GP[f.v[1]], &c = GP[f.v[2]];
     const Plane plane = triangle_plane(a, b, c);
-    if (norm(plane.n) == 0 || !crosses_interior(voronoi, a, b, c, plane, ctx.thinnest)) continue;
+    if (norm(plane.n) == 0 || !crosses_interior(voronoi, a, b, c, plane, ctx.thinnest_of(t))) continue;
     crossing.push_back({-polygon_area(clip_triangle(voronoi, a, b, c, 0)), t});
   }
   std::sort(crossing.begin(), crossing.end());
@@ -736,7 +738,7 @@ std::vector<AlignedCell> cells_of_site(const Context& ctx, Polytope voronoi, std
       const auto& f = ctx.facets[t];
       const Vec3 &a = GP[f.v[0]], &b = GP[f.v[1]], &c = GP[f.v[2]];
       const Plane plane = triangle_plane(a, b, c);
-      if (!crosses_interior(nodes[i].poly, a, b, c, plane, ctx.thinnest)) continue;
+      if (!crosses_interior(nodes[i].poly, a, b, c, plane, ctx.thinnest_of(t))) continue;
       Node outer, inner;
       if (clip(nodes[i].poly, plane, gvd_tag(t, 1), outer.poly) != ClipResult::cut ||
           clip(nodes[i].poly, {-1.0 * plane.n, -plane.d}, gvd_tag(t, 0), inner.poly) != ClipResult::cut)
@@ -870,7 +872,7 @@ AlignedCells aligned_cells(const GvdDiagram& gvd, const std::vector<GvdMeshObjec
     throw InvalidInput("", 0, "the box for the aligned cells is empty or flat", "give a box with lo < hi on every axis");
 
   Context ctx{gvd, {box.lo, std::max({extent.x, extent.y, extent.z})}, {}, gvd.facets(), {}, {}, {}, {}, {},
-              options.max_boundary_splits};
+              options.max_boundary_splits, kThinnest, {}};
   const Vec3 side = ctx.frame.to_box(box.hi);
   ctx.thinnest = std::max(kThinnest, options.gvd_tolerance / ctx.frame.scale);
 
@@ -897,6 +899,18 @@ AlignedCells aligned_cells(const GvdDiagram& gvd, const std::vector<GvdMeshObjec
     }
   }
   if (ctx.object_mesh.num_triangles() > 0) ctx.object_tree = std::make_unique<detail::TriangleTree>(ctx.object_mesh);
+  if (options.gvd_tolerance_leaves > 0) {
+    // The octree leaf holding each facet's centroid sets what the GVD resolves there.
+    ctx.facet_thinnest.resize(ctx.facets.size(), ctx.thinnest);
+    for (std::size_t t = 0; t < ctx.facets.size(); ++t) {
+      const GvdFacet& f = ctx.facets[t];
+      const Vec3 c = (1.0 / 3.0) * (gvd.points()[f.v[0]] + gvd.points()[f.v[1]] + gvd.points()[f.v[2]]);
+      const GvdQuery q = gvd.query(c);
+      if (q.inside)
+        ctx.facet_thinnest[t] = std::max(ctx.thinnest, options.gvd_tolerance_leaves * q.leaf_width / ctx.frame.scale);
+      if ((t & 4095u) == 0) progress.throw_if_cancelled();
+    }
+  }
   progress.throw_if_cancelled();
 
   // Sites: the GVD's points strictly inside the box; of points closer than the spacing (at least

@@ -61,6 +61,9 @@ struct AlignedCellOptions {
   /// leaves: a tolerance of a fraction of a leaf leaves far fewer, rounder cells, which may reach
   /// that far across the bisector (their GVD contacts then disagree: counted as label conflicts).
   double gvd_tolerance = 0;
+  /// The same tolerance as a fraction of the GVD's octree leaf at each facet (0: off): fine where
+  /// objects come close and the leaves are small, coarse far from them. The larger of the two.
+  double gvd_tolerance_leaves = 0;
   /// A cell meeting two or more pieces of its object's boundary is split at most this many
   /// times in a row (each split halves the pieces between the halves); what is left is counted.
   int max_boundary_splits = 6;

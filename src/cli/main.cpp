@@ -471,6 +471,9 @@ int main(int argc, char** argv) {
                      "A GVD plane cuts a cell only where the cell reaches this far (mesh units) past it on both "
                      "sides: a fraction of the GVD's finest leaf gives fewer, rounder cells that may cross the "
                      "bisector by as much (0: 1e-7 of the box)")->capture_default_str();
+  ac_cmd->add_option("--gvd-tolerance-leaves", ac_opts.gvd_tolerance_leaves,
+                     "The same as a fraction of the GVD's octree leaf at each facet (e.g. 0.25; 0: off)")
+      ->capture_default_str();
   ac_cmd->add_option("--max-boundary-splits", ac_opts.max_boundary_splits,
                      "Splits in a row for a cell that meets two pieces of its object's boundary")->capture_default_str();
   ac_cmd->add_option("--objects", ac_objects, "Only objects whose name matches this regular expression");

@@ -224,6 +224,7 @@ std::string aligned_cells_json(const AlignedCells& ac, const GvdDiagram& gvd, co
       {"box", {st.box.lo.x, st.box.lo.y, st.box.lo.z, st.box.hi.x, st.box.hi.y, st.box.hi.z}},
       {"options", {{"margin", options.margin}, {"site_spacing", options.site_spacing},
                    {"gvd_tolerance", options.gvd_tolerance},
+                   {"gvd_tolerance_leaves", options.gvd_tolerance_leaves},
                    {"max_boundary_splits", options.max_boundary_splits}}},
       {"gvd", {{"points", gvd.points().size()}, {"facets", gvd.facets().size()}, {"separated", gvd.statistics().separated()},
                {"depth_reached", gvd.statistics().depth_reached}}},

@@ -217,6 +217,20 @@ TEST(AlignedCells, AToleranceAtTheGvdsResolutionGivesFewerRounderCellsThatStillT
     for (const Vec3& v : c.vertices) EXPECT_LE((c.object == 0 ? 1.0 : -1.0) * v.x, 0.15 + 0.02);
 }
 
+TEST(AlignedCells, AToleranceInLeavesFollowsTheOctree) {
+  const TwoSpheres in;
+  NullProgress progress;
+  const AlignedCells strict = aligned_cells(in.gvd, in.objects, AlignedCellOptions{}, progress);
+  AlignedCellOptions leaves;
+  leaves.gvd_tolerance_leaves = 0.5;
+  const AlignedCells ac = aligned_cells(in.gvd, in.objects, leaves, progress);
+  EXPECT_LT(ac.statistics.cells, strict.statistics.cells);
+  EXPECT_NEAR(ac.statistics.cells_volume, ac.statistics.box_volume, 1e-9 * ac.statistics.box_volume);
+  const CellShape shape = check_shapes(ac, 1e-7 * (ac.statistics.box.hi.x - ac.statistics.box.lo.x));
+  EXPECT_EQ(shape.not_convex + shape.not_closed + shape.inward, 0u);
+  EXPECT_EQ(ac.statistics.cells_meeting_other_objects, 0u);
+}
+
 TEST(AlignedCells, SameCellsOnAnyThreadCount) {
   const TwoSpheres in;
   NullProgress progress;
