@@ -961,7 +961,7 @@ void MainWindow::on_document_changed(std::uint32_t mask) {
     gvd_meshes_ = nullptr;
     aligned_ = nullptr;
     aligned_shown_->setEnabled(false);
-    view3d_->set_aligned_cells(nullptr, {}, 0);
+    view3d_->set_aligned_cells(nullptr, {}, {}, 0);
     view3d_->set_path({});
   }
   if ((mask & (kChangeMeshes | kChangeSeries)) && ecs_) {
@@ -1519,7 +1519,7 @@ void MainWindow::compute_gvd(int max_depth, std::function<void()> then) {
                 gvd_meshes_ = meshes;
                 aligned_ = nullptr;
                 aligned_shown_->setEnabled(false);
-                view3d_->set_aligned_cells(nullptr, {}, 0);
+                view3d_->set_aligned_cells(nullptr, {}, {}, 0);
                 const GvdStatistics& st = result->statistics();
                 const QString text = tr("Generalized Voronoi diagram: %1 cells, octree depth %2, %3 leaves, %4 MB, %5 facets, "
                                         "%6 s; %7")
@@ -1716,7 +1716,7 @@ void MainWindow::compute_aligned_cells(std::function<void()> then) {
 
 void MainWindow::refresh_aligned_view() {
   if (!aligned_ || !aligned_shown_->isChecked()) {
-    view3d_->set_aligned_cells(nullptr, {}, 0);
+    view3d_->set_aligned_cells(nullptr, {}, {}, 0);
     return;
   }
   std::vector<Color> object_colour(gvd_ids_.size(), Color{0.8f, 0.8f, 0.8f});
@@ -1731,9 +1731,7 @@ void MainWindow::refresh_aligned_view() {
   const std::string name = selected_name();
   for (std::size_t k = 0; k < gvd_->object_names().size(); ++k)
     if (!name.empty() && gvd_->object_names()[k] == name) selected = static_cast<std::int32_t>(k);
-  auto shown = std::make_shared<AlignedCells>();
-  shown->object_names = aligned_->object_names;
-  shown->statistics = aligned_->statistics;
+  std::vector<std::uint32_t> shown;
   std::vector<Color> colours;
   for (std::size_t i = 0; i < aligned_->cells.size(); ++i) {
     const AlignedCell& c = aligned_->cells[i];
@@ -1742,10 +1740,10 @@ void MainWindow::refresh_aligned_view() {
                                                                                           : Color{0.8f, 0.8f, 0.8f};
     const float shade = 0.65f + 0.35f * static_cast<float>((i * 2654435761u) % 1000u) / 1000.0f;
     col = {col.r * shade, col.g * shade, col.b * shade};
-    shown->cells.push_back(c);
+    shown.push_back(static_cast<std::uint32_t>(i));
     colours.push_back(col);
   }
-  view3d_->set_aligned_cells(shown, colours, 0.15);
+  view3d_->set_aligned_cells(aligned_, shown, colours, 0.15);
 }
 
 void MainWindow::export_aligned_cells(const QString& path, std::function<void()> then) {

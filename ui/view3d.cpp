@@ -215,21 +215,21 @@ void View3D::set_gvd(std::shared_ptr<const std::vector<Vec3>> points, const std:
   renderWindow()->Render();
 }
 
-void View3D::set_aligned_cells(std::shared_ptr<const AlignedCells> cells, const std::vector<Color>& cell_colors,
-                               double shrink) {
-  if (!cells || cells->cells.empty()) {
+void View3D::set_aligned_cells(std::shared_ptr<const AlignedCells> cells, const std::vector<std::uint32_t>& shown,
+                               const std::vector<Color>& colors, double shrink) {
+  if (!cells || shown.empty()) {
     aligned_actor_->VisibilityOff();
     renderWindow()->Render();
     return;
   }
   auto pts = vtkSmartPointer<vtkPoints>::New();
   auto polys = vtkSmartPointer<vtkCellArray>::New();
-  auto colors = vtkSmartPointer<vtkUnsignedCharArray>::New();
-  colors->SetNumberOfComponents(3);
-  colors->SetName("cell");
+  auto rgb_array = vtkSmartPointer<vtkUnsignedCharArray>::New();
+  rgb_array->SetNumberOfComponents(3);
+  rgb_array->SetName("cell");
   std::vector<vtkIdType> ids;
-  for (std::size_t i = 0; i < cells->cells.size(); ++i) {
-    const AlignedCell& c = cells->cells[i];
+  for (std::size_t k = 0; k < shown.size(); ++k) {
+    const AlignedCell& c = cells->cells[shown[k]];
     if (c.vertices.empty()) continue;
     Vec3 centre{};
     for (const Vec3& v : c.vertices) centre = centre + v;
@@ -239,17 +239,17 @@ void View3D::set_aligned_cells(std::shared_ptr<const AlignedCells> cells, const 
       const Vec3 q = centre + (1.0 - shrink) * (v - centre);
       pts->InsertNextPoint(q.x, q.y, q.z);
     }
-    const Color col = i < cell_colors.size() ? cell_colors[i] : Color{0.8f, 0.8f, 0.8f};
+    const Color col = k < colors.size() ? colors[k] : Color{0.8f, 0.8f, 0.8f};
     const unsigned char rgb[3] = {static_cast<unsigned char>(255 * col.r), static_cast<unsigned char>(255 * col.g),
                                   static_cast<unsigned char>(255 * col.b)};
     for (const auto& f : c.faces) {
       ids.assign(f.begin(), f.end());
       for (vtkIdType& id : ids) id += base;
       polys->InsertNextCell(static_cast<vtkIdType>(ids.size()), ids.data());
-      colors->InsertNextTypedTuple(rgb);
+      rgb_array->InsertNextTypedTuple(rgb);
     }
   }
-  aligned_actor_->SetMapper(cell_coloured_mapper(pts, polys, colors));
+  aligned_actor_->SetMapper(cell_coloured_mapper(pts, polys, rgb_array));
   aligned_actor_->GetProperty()->SetOpacity(0.55);
   aligned_actor_->GetProperty()->EdgeVisibilityOn();
   aligned_actor_->GetProperty()->SetEdgeColor(0.15, 0.15, 0.15);

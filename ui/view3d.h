@@ -60,9 +60,11 @@ class View3D : public QVTKOpenGLNativeWidget {
     Color color;
   };
   void set_gvd(std::shared_ptr<const std::vector<Vec3>> points, const std::vector<GvdTriangle>& triangles);
-  /// Aligned cells: each cell's faces shrunk by `shrink` (0-1) towards its centre, in the colour
-  /// given per cell, so that neighbouring cells stay apart. Empty hides them.
-  void set_aligned_cells(std::shared_ptr<const AlignedCells> cells, const std::vector<Color>& cell_colors, double shrink);
+  /// Aligned cells: the cells `shown` (indices into cells->cells) with their faces shrunk by
+  /// `shrink` (0-1) towards each cell's centre, in `colors` (one per shown cell), so that
+  /// neighbouring cells stay apart. Null or none shown hides them.
+  void set_aligned_cells(std::shared_ptr<const AlignedCells> cells, const std::vector<std::uint32_t>& shown,
+                         const std::vector<Color>& colors, double shrink);
   /// A path (a polyline, drawn thick and bright over everything); empty hides it.
   void set_path(const std::vector<Vec3>& path);
   /// A scalar volume drawn by volume rendering (VTK's smart mapper: the GPU ray caster where

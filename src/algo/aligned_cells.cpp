@@ -31,7 +31,7 @@ constexpr double kAreaFraction = 1e-7;
 // and features this small are far below the GVD's resolution (a finest octree leaf at depth 14
 // is 6e-5 of the box).
 constexpr double kThinnest = 1e-7;
-// Nor where one side would hold less than this fraction of the piece's volume.
+// A piece of less than this fraction of its sibling's volume is given back to the sibling.
 constexpr double kSmallestPiece = 1e-6;
 // Sites closer than this (box units) are one site.
 constexpr double kSiteSpacing = 1e-6;
@@ -51,11 +51,6 @@ std::int64_t gvd_tag(std::size_t t, int side) { return kGvdTagBase - (2 * static
 bool is_gvd_tag(std::int64_t tag) { return tag <= kGvdTagBase; }
 std::size_t gvd_tag_triangle(std::int64_t tag) { return static_cast<std::size_t>((kGvdTagBase - tag) / 2); }
 int gvd_tag_side(std::int64_t tag) { return static_cast<int>((kGvdTagBase - tag) % 2); }
-
-Vec3 normalized(Vec3 v) {
-  const double n = norm(v);
-  return n > 0 ? (1.0 / n) * v : Vec3{};
-}
 
 // A plane n.x = d with unit normal n.
 struct Plane {
@@ -366,18 +361,19 @@ struct Context {
   int max_boundary_splits = 6;
   double thinnest = kThinnest;   // a GVD plane cuts only what reaches this far past it, both sides
   std::vector<double> facet_thinnest;  // per GVD facet, when the tolerance follows the leaf size
+  std::vector<Plane> facet_planes;     // per GVD facet, box units (zero normal when degenerate)
   double thinnest_of(std::size_t t) const { return facet_thinnest.empty() ? thinnest : facet_thinnest[t]; }
 };
 
 struct Counts {
-  std::size_t gvd_cuts = 0, rejoined = 0, boundary_splits = 0, unlabelled = 0, conflicts = 0, slivers_kept = 0;
+  std::size_t gvd_cuts = 0, rejoined = 0, boundary_splits = 0, unlabelled = 0, conflicts = 0, slivers_given_back = 0;
   std::size_t merged = 0, empty_cells = 0;
   double empty_volume = 0;
   void add(const Counts& o) {
     empty_cells += o.empty_cells;
     empty_volume += o.empty_volume;
     merged += o.merged;
-    slivers_kept += o.slivers_kept;
+    slivers_given_back += o.slivers_given_back;
     gvd_cuts += o.gvd_cuts;
     rejoined += o.rejoined;
     boundary_splits += o.boundary_splits;
@@ -409,7 +405,6 @@ bool crosses_interior(const Polytope& p, const Vec3& a, const Vec3& b, const Vec
 struct PieceCheck {
   int pieces = 0;
   int other_objects = 0;
-  Vec3 centroid_a{}, centroid_b{};  // of two distinct pieces, when pieces >= 2
   bool has_separator = false;       // a plane between two of the pieces
   Plane separator;
 };
@@ -497,8 +492,7 @@ PieceCheck check_boundary(const Context& ctx, const Polytope& p, std::int32_t ob
   }
   out.pieces = static_cast<int>(roots.size());
   if (out.pieces >= 2) {
-    out.centroid_a = (1.0 / weights[0]) * sums[0];
-    out.centroid_b = (1.0 / weights[1]) * sums[1];
+    const Vec3 centroid_a = (1.0 / weights[0]) * sums[0], centroid_b = (1.0 / weights[1]) * sums[1];
     // The split goes between the two pieces: among a fixed set of directions (the pieces'
     // centroids, their closest corners, and 64 spread over the sphere) the one along which the
     // pieces' corners are furthest apart, the plane in the middle of that gap. Pieces that no
@@ -512,13 +506,15 @@ PieceCheck check_boundary(const Context& ctx, const Polytope& p, std::int32_t ob
     double closest = std::numeric_limits<double>::infinity();
     Vec3 ca{}, cb{};
     for (const Vec3& a : a_corners)
-      for (const Vec3& b : b_corners)
-        if (norm(b - a) < closest) {
-          closest = norm(b - a);
+      for (const Vec3& b : b_corners) {
+        const double d = norm(b - a);
+        if (d < closest) {
+          closest = d;
           ca = a;
           cb = b;
         }
-    std::vector<Vec3> directions{normalized(out.centroid_b - out.centroid_a), normalized(cb - ca)};
+      }
+    std::vector<Vec3> directions{normalized(centroid_b - centroid_a), normalized(cb - ca)};
     const int spread = 64;
     for (int k = 0; k < spread; ++k) {  // a Fibonacci sphere (half of it: a plane has two sides)
       const double z = 1.0 - (k + 0.5) / spread;
@@ -561,8 +557,8 @@ struct Leaf {
   PieceCheck check;
 };
 
-// Splits a leaf whose cell meets several pieces of its object's surface, by the plane
-// bisecting two pieces' centroids (along the longest side when they coincide), recursively.
+// Splits a leaf whose cell meets several pieces of its object's surface, by check_boundary's
+// separator (else across its longest side through its centroid), recursively.
 void split_for_boundary(const Context& ctx, Leaf leaf, int depth, std::vector<Leaf>& out, Counts& counts) {
   if (leaf.check.pieces < 2 || depth >= ctx.max_boundary_splits) {
     out.push_back(std::move(leaf));
@@ -602,7 +598,7 @@ void split_for_boundary(const Context& ctx, Leaf leaf, int depth, std::vector<Le
   }
 }
 
-AlignedCell to_cell(const Context& ctx, const Leaf& leaf, std::uint32_t site) {
+AlignedCell to_cell(const Context& ctx, const Leaf& leaf, const Measures& m, std::uint32_t site) {
   AlignedCell cell;
   cell.site = site;
   cell.object = leaf.object;
@@ -622,7 +618,6 @@ AlignedCell to_cell(const Context& ctx, const Leaf& leaf, std::uint32_t site) {
     cell.faces.push_back(std::move(loop));
     cell.face_kinds.push_back(face_kind(f.tag));
   }
-  const Measures m = measure(leaf.poly);
   const double s = ctx.frame.scale;
   cell.volume = m.volume * s * s * s;
   cell.area = m.area * s * s;
@@ -717,7 +712,7 @@ std::vector<AlignedCell> cells_of_site(const Context& ctx, Polytope voronoi, std
   for (std::uint32_t t : near) {
     const auto& f = ctx.facets[t];
     const Vec3 &a = GP[f.v[0]], &b = GP[f.v[1]], &c = GP[f.v[2]];
-    const Plane plane = triangle_plane(a, b, c);
+    const Plane& plane = ctx.facet_planes[t];
     if (norm(plane.n) == 0 || !crosses_interior(voronoi, a, b, c, plane, ctx.thinnest_of(t))) continue;
     crossing.push_back({-polygon_area(clip_triangle(voronoi, a, b, c, 0)), t});
   }
@@ -737,7 +732,7 @@ std::vector<AlignedCell> cells_of_site(const Context& ctx, Polytope voronoi, std
       const std::uint32_t t = crossing[k].second;
       const auto& f = ctx.facets[t];
       const Vec3 &a = GP[f.v[0]], &b = GP[f.v[1]], &c = GP[f.v[2]];
-      const Plane plane = triangle_plane(a, b, c);
+      const Plane& plane = ctx.facet_planes[t];
       if (!crosses_interior(nodes[i].poly, a, b, c, plane, ctx.thinnest_of(t))) continue;
       Node outer, inner;
       if (clip(nodes[i].poly, plane, gvd_tag(t, 1), outer.poly) != ClipResult::cut ||
@@ -803,7 +798,7 @@ std::vector<AlignedCell> cells_of_site(const Context& ctx, Polytope voronoi, std
       n.leaf = true;
       n.object = v0 >= v1 ? c0.object : c1.object;
       c0.leaf = c1.leaf = false;
-      ++counts.slivers_kept;
+      ++counts.slivers_given_back;
     }
   }
 
@@ -821,13 +816,13 @@ std::vector<AlignedCell> cells_of_site(const Context& ctx, Polytope voronoi, std
   for (const Leaf& leaf : leaves) {
     // Cells of no volume (rounding leaves a few where several planes meet within kWeld) are
     // left out and counted; what they held is below the tolerance of every decision here.
-    const double volume = measure(leaf.poly).volume;
-    if (volume <= kNoVolume) {
+    const Measures m = measure(leaf.poly);
+    if (m.volume <= kNoVolume) {
       ++counts.empty_cells;
-      counts.empty_volume += std::max(0.0, volume);
+      counts.empty_volume += std::max(0.0, m.volume);
       continue;
     }
-    out.push_back(to_cell(ctx, leaf, site));
+    out.push_back(to_cell(ctx, leaf, m, site));
   }
   return out;
 }
@@ -872,7 +867,7 @@ AlignedCells aligned_cells(const GvdDiagram& gvd, const std::vector<GvdMeshObjec
     throw InvalidInput("", 0, "the box for the aligned cells is empty or flat", "give a box with lo < hi on every axis");
 
   Context ctx{gvd, {box.lo, std::max({extent.x, extent.y, extent.z})}, {}, gvd.facets(), {}, {}, {}, {}, {},
-              options.max_boundary_splits, kThinnest, {}};
+              options.max_boundary_splits, kThinnest, {}, {}};
   const Vec3 side = ctx.frame.to_box(box.hi);
   ctx.thinnest = std::max(kThinnest, options.gvd_tolerance / ctx.frame.scale);
 
@@ -885,7 +880,10 @@ AlignedCells aligned_cells(const GvdDiagram& gvd, const std::vector<GvdMeshObjec
     ctx.gvd_points.push_back(q);
     ctx.gvd_mesh.add_vertex(q);
   }
-  for (const GvdFacet& f : ctx.facets) ctx.gvd_mesh.add_triangle(f.v[0], f.v[1], f.v[2]);
+  for (const GvdFacet& f : ctx.facets) {
+    ctx.gvd_mesh.add_triangle(f.v[0], f.v[1], f.v[2]);
+    ctx.facet_planes.push_back(triangle_plane(ctx.gvd_points[f.v[0]], ctx.gvd_points[f.v[1]], ctx.gvd_points[f.v[2]]));
+  }
   if (ctx.gvd_mesh.num_triangles() == 0)
     throw InvalidInput("", 0, "the GVD has no facets", "compute the GVD of at least two separated objects");
   ctx.gvd_tree = std::make_unique<detail::TriangleTree>(ctx.gvd_mesh);
@@ -1000,7 +998,7 @@ AlignedCells aligned_cells(const GvdDiagram& gvd, const std::vector<GvdMeshObjec
   for (const Counts& c : per_thread) counts.add(c);
   for (std::size_t v : voronoi_per_thread) st.voronoi_cells += v;
   st.gvd_cuts = counts.gvd_cuts;
-  st.slivers_not_cut = counts.slivers_kept;
+  st.slivers_given_back = counts.slivers_given_back;
   st.merged = counts.merged;
   st.cells_of_no_volume = counts.empty_cells;
   st.volume_of_no_volume_cells = counts.empty_volume * ctx.frame.scale * ctx.frame.scale * ctx.frame.scale;

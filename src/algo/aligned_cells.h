@@ -100,7 +100,7 @@ struct AlignedCellStatistics {
   std::size_t rejoined = 0;            ///< sibling pieces joined again (same object, convex parent)
   /// Pieces of less than a millionth of their sibling's volume (needles where GVD planes nearly
   /// coincide near a Voronoi edge) given back to the sibling, which keeps its object.
-  std::size_t slivers_not_cut = 0;
+  std::size_t slivers_given_back = 0;
   std::size_t merged = 0;              ///< pieces of one object joined where their union is convex
   std::size_t boundary_splits = 0;     ///< cuts made for property 2
   std::size_t cells = 0;

@@ -607,11 +607,6 @@ bool cut_along_fitted_plane(InterfaceGroup& g, const SurfaceMesh& mesh, const st
   return true;
 }
 
-Vec3 normalized(Vec3 v) {
-  const double n = norm(v);
-  return n > 0 ? (1.0 / n) * v : Vec3{};
-}
-
 }  // namespace
 
 CableModel build_cable_model(const SurfaceMesh& mesh, const CableOptions& options, Progress& progress) {

@@ -34,6 +34,11 @@ inline Vec3 cross(Vec3 a, Vec3 b) {
   return {a.y * b.z - a.z * b.y, a.z * b.x - a.x * b.z, a.x * b.y - a.y * b.x};
 }
 inline double norm(Vec3 a) { return std::sqrt(dot(a, a)); }
+/// a / |a|, or the zero vector for a zero vector.
+inline Vec3 normalized(Vec3 a) {
+  const double n = norm(a);
+  return n > 0 ? (1.0 / n) * a : Vec3{};
+}
 
 /// Axis-aligned box; empty() until the first extend().
 struct Box2 {

@@ -232,7 +232,7 @@ std::string aligned_cells_json(const AlignedCells& ac, const GvdDiagram& gvd, co
       {"voronoi_cells", st.voronoi_cells},
       {"gvd_cuts", st.gvd_cuts},
       {"rejoined", st.rejoined},
-      {"slivers_not_cut", st.slivers_not_cut},
+      {"slivers_given_back", st.slivers_given_back},
       {"merged", st.merged},
       {"boundary_splits", st.boundary_splits},
       {"cells", st.cells},
