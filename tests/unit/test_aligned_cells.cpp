@@ -13,6 +13,9 @@
 #include "algo/gvd.h"
 #include "core/errors.h"
 #include "implicit_mesh.h"
+#include "io/readers.h"
+#include "ops/reconstruct.h"
+#include "test_support.h"
 
 using namespace um;
 using um::test::implicit_mesh;
@@ -264,4 +267,41 @@ TEST(AlignedCells, BadInputIsNamedAndCancellationStops) {
   NullProgress cancelled;
   cancelled.cancel();
   EXPECT_THROW(aligned_cells(in.gvd, in.objects, AlignedCellOptions{}, cancelled), Cancelled);
+}
+
+TEST(AlignedCellsReal, CalibrationPairIsDecomposedIntoAlignedCells) {
+  const auto ser = test::shared_data() / "reconstruct/pyrecon_test_series/calibrationTool/calibration.ser";
+  if (!std::filesystem::exists(ser)) GTEST_SKIP() << "shared data absent: " << ser;
+  NullProgress progress;
+  const Series series = read_reconstruct(ser, progress);
+  ops::ReconstructOptions ro = ops::forest_options(0.01);
+  ro.objects_regex = "^d(04|30)$";
+  ro.first_section = 40, ro.last_section = 60;
+  const ops::ReconstructResult rec = ops::reconstruct(series, ro, progress);
+  std::vector<GvdMeshObject> objects;
+  for (const auto& o : rec.objects)
+    if (o.certified()) objects.push_back({o.name, o.tiled.mesh});
+  ASSERT_EQ(objects.size(), 2u);
+  GvdOptions go;
+  go.max_depth = 12;
+  const GvdDiagram g = GvdDiagram::of_meshes(objects, go, progress);
+  ASSERT_TRUE(g.statistics().separated());
+  const AlignedCells ac = aligned_cells(g, objects, AlignedCellOptions{}, progress);
+  const AlignedCellStatistics& st = ac.statistics;
+  EXPECT_TRUE(st.aligned()) << st.cells_with_several_pieces << " several pieces, " << st.cells_meeting_other_objects
+                            << " other objects, " << st.label_conflicts << " conflicts";
+  EXPECT_GT(st.cells_meeting_boundary, 0u);
+  EXPECT_NEAR(st.cells_volume, st.box_volume, 1e-9 * st.box_volume);
+  const CellShape shape = check_shapes(ac, 1e-7 * (st.box.hi.x - st.box.lo.x));
+  EXPECT_EQ(shape.not_convex + shape.not_closed + shape.inward, 0u);
+  EXPECT_EQ(badly_covered_points(ac, 1000), 0u);
+  // Both objects have cells, and every cell touching a surface touches its own object's only.
+  std::size_t of[2] = {0, 0};
+  for (const AlignedCell& c : ac.cells) {
+    ASSERT_GE(c.object, 0);
+    ++of[c.object];
+    EXPECT_EQ(c.other_objects, 0);
+  }
+  EXPECT_GT(of[0], 0u);
+  EXPECT_GT(of[1], 0u);
 }
