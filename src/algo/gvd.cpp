@@ -364,6 +364,7 @@ class Engine {
     Point<D> lo, hi;
     std::uint32_t first = 0, count = 0;  // a leaf's range in bvh_order_
     std::int32_t left = -1, right = -1;
+    std::int32_t object = -2;  ///< the one object of all its primitives, or -2 for several
   };
   std::vector<BvhNode> bvh_;
   mutable std::atomic<std::size_t> built_leaves_{0};  // leaves made by the build, on all threads
@@ -381,6 +382,9 @@ class Engine {
     for (std::uint32_t i = first; i < last; ++i)
       for (int k = 0; k < D; ++k)
         node.lo[k] = std::min(node.lo[k], prims_[bvh_order_[i]].lo[k]), node.hi[k] = std::max(node.hi[k], prims_[bvh_order_[i]].hi[k]);
+    node.object = prims_[bvh_order_[first]].object;
+    for (std::uint32_t i = first; i < last; ++i)
+      if (prims_[bvh_order_[i]].object != node.object) node.object = -2;
     const auto id = static_cast<std::int32_t>(bvh_.size());
     bvh_.push_back(node);
     if (last - first <= 8) {
@@ -400,6 +404,36 @@ class Engine {
     bvh_[id].left = left, bvh_[id].right = right;
     return id;
   }
+  /// Whether primitives of two different objects meet the closed box [lo, hi] (exact), given
+  /// `known`, an object known to meet it, or -1. Subtrees of the known object alone are skipped,
+  /// and the search stops at the second object: a cell of one object costs the other objects'
+  /// primitives near it, not all the primitives near it.
+  bool two_objects_meet(const Point<D>& lo, const Point<D>& hi, std::int32_t known) const {
+    if (bvh_.empty()) return false;
+    std::int32_t first = known;
+    std::array<std::int32_t, 128> stack;  // the median-split hierarchy is at most 33 deep
+    int top = 0;
+    stack[top++] = 0;
+    while (top > 0) {
+      const BvhNode& n = bvh_[stack[--top]];
+      if (n.object >= 0 && n.object == first) continue;
+      bool overlaps = true;
+      for (int k = 0; k < D; ++k) overlaps = overlaps && n.lo[k] <= hi[k] && lo[k] <= n.hi[k];
+      if (!overlaps) continue;
+      if (n.left >= 0) {
+        stack[top++] = n.left, stack[top++] = n.right;
+        continue;
+      }
+      for (std::uint32_t i = n.first; i < n.first + n.count; ++i) {
+        const Primitive<D>& p = prims_[bvh_order_[i]];
+        if (p.object == first || !meets_box(p, lo, hi)) continue;
+        if (first >= 0) return true;
+        first = p.object;
+      }
+    }
+    return false;
+  }
+
   /// Primitives whose bounding boxes meet the box (unordered).
   void bvh_query(const Point<D>& lo, const Point<D>& hi, std::vector<std::uint32_t>& out) const {
     if (bvh_.empty()) return;
@@ -456,9 +490,28 @@ class Engine {
     std::vector<std::uint32_t> candidates;
   };
 
-  /// Builds the subtree of the cell at `lo`, `level` into `out` (leaves in Morton order), from
-  /// the primitives among `candidates` that meet its dilated box. With `tasks`, a cell reached
-  /// at `hand_out_level` is not built but left as a pending leaf and listed in `tasks`.
+  /// The closed box of the cell at `lo` of width `w`, dilated by `grow` cell widths on each side
+  /// (the same arithmetic wherever a cell's box is needed, so that decisions agree).
+  void cell_box(const Coord<D>& lo, std::uint32_t w, double grow, Point<D>& blo, Point<D>& bhi) const {
+    for (int k = 0; k < D; ++k) {
+      blo[k] = origin_[k] + unit_ * (static_cast<double>(lo[k]) - grow * w);
+      bhi[k] = origin_[k] + unit_ * (static_cast<double>(lo[k]) + (1.0 + grow) * w);
+    }
+  }
+
+  /// The primitives among `candidates` that meet the closed box [lo, hi], in their order.
+  std::vector<std::uint32_t> meeting(const std::vector<std::uint32_t>& candidates, const Point<D>& lo,
+                                     const Point<D>& hi) const {
+    std::vector<std::uint32_t> out;
+    for (std::uint32_t p : candidates)
+      if (meets_box(prims_[p], lo, hi)) out.push_back(p);
+    return out;
+  }
+
+  /// Builds the subtree of the cell at `lo`, `level` into `out` (leaves in Morton order);
+  /// `candidates` are exactly the primitives that meet the cell's closed box.
+  /// With `tasks`, a cell reached at `hand_out_level` is not built but left as a pending leaf and
+  /// listed in `tasks`.
   void subdivide(const Coord<D>& lo, int level, const std::vector<std::uint32_t>& candidates, Subtree& out,
                  const Progress& progress, bool forced = false, std::vector<Task>* tasks = nullptr,
                  int hand_out_level = -1) const {
@@ -474,53 +527,56 @@ class Engine {
     }
     if ((out.leaves.size() & 1023u) == 0) progress.throw_if_cancelled();
     const std::uint32_t w = width_of(level);
-    // The cell dilated by its own width.
-    Point<D> dlo, dhi;
-    for (int k = 0; k < D; ++k) {
-      dlo[k] = origin_[k] + unit_ * (static_cast<double>(lo[k]) - w);
-      dhi[k] = origin_[k] + unit_ * (static_cast<double>(lo[k]) + 2.0 * w);
-    }
-    // Whether two objects meet the dilated box: once one primitive of some object meets it,
-    // only the other objects' primitives need testing (most cells see one object).
-    std::int32_t first = -1;
+    // Whether two objects meet the cell's box dilated by its width: among the candidates (those
+    // meeting the cell itself), else through the hierarchy.
+    const std::int32_t first = candidates.empty() ? -1 : prims_[candidates.front()].object;
     bool several = false;
-    for (std::uint32_t p : candidates) {
-      const std::int32_t o = prims_[p].object;
-      if (o == first) continue;
-      if (!meets_box(prims_[p], dlo, dhi)) continue;
-      if (first < 0) first = o;
-      else {
+    for (std::uint32_t p : candidates)
+      if (prims_[p].object != first) {
         several = true;
         break;
       }
+    const bool split_anyway = forced && level < M_;
+    if (!several && !split_anyway) {
+      Point<D> dlo, dhi;
+      cell_box(lo, w, 1.0, dlo, dhi);
+      several = two_objects_meet(dlo, dhi, first);
     }
     Leaf leaf;
     leaf.lo = lo;
     leaf.level = static_cast<std::uint8_t>(level);
     if ((several || forced) && level < M_) {
-      std::vector<std::uint32_t> near;
-      near.reserve(candidates.size());
-      for (std::uint32_t p : candidates)
-        if (meets_box(prims_[p], dlo, dhi)) near.push_back(p);
+      // Each candidate's bounding box is read once and sorted into the children it may meet; the
+      // exact test runs only where it neither misses a child's box nor lies inside it.
       const std::uint32_t h = w / 2;
+      std::array<Coord<D>, kCorners> child;
+      std::array<Point<D>, kCorners> clo, chi;
+      std::array<std::vector<std::uint32_t>, kCorners> near;
       for (int c = 0; c < kCorners; ++c) {
-        Coord<D> child = lo;
+        child[c] = lo;
         for (int k = 0; k < D; ++k)
-          if ((c >> (D - 1 - k)) & 1) child[k] += h;  // Morton order of the children
-        subdivide(child, level + 1, near, out, progress, false, tasks, hand_out_level);
+          if ((c >> (D - 1 - k)) & 1) child[c][k] += h;  // Morton order of the children
+        cell_box(child[c], h, 0.0, clo[c], chi[c]);
       }
+      for (std::uint32_t p : candidates) {
+        const Primitive<D>& prim = prims_[p];
+        for (int c = 0; c < kCorners; ++c) {
+          bool overlaps = true, inside = true;
+          for (int k = 0; k < D; ++k) {
+            overlaps = overlaps && prim.hi[k] >= clo[c][k] && prim.lo[k] <= chi[c][k];
+            inside = inside && prim.lo[k] >= clo[c][k] && prim.hi[k] <= chi[c][k];
+          }
+          if (overlaps && (inside || meets_box(prim, clo[c], chi[c]))) near[c].push_back(p);
+        }
+      }
+      for (int c = 0; c < kCorners; ++c) subdivide(child[c], level + 1, near[c], out, progress, false, tasks, hand_out_level);
       return;
     }
-    Point<D> clo = position(lo), chi;
-    for (int k = 0; k < D; ++k) chi[k] = origin_[k] + unit_ * (static_cast<double>(lo[k]) + w);
-    std::vector<std::uint32_t> inside;
-    if (first >= 0)  // nothing meets the dilated box: nothing meets the cell
-      for (std::uint32_t p : candidates)
-        if (meets_box(prims_[p], clo, chi)) {
-          inside.push_back(p);
-          const std::int32_t o = prims_[p].object;
-          leaf.object = leaf.object == -1 ? o : (leaf.object == o ? o : -2);
-        }
+    std::vector<std::uint32_t> inside = candidates;
+    for (std::uint32_t p : inside) {
+      const std::int32_t o = prims_[p].object;
+      leaf.object = leaf.object == -1 ? o : (leaf.object == o ? o : -2);
+    }
     leaf.unresolved = several;  // at the finest level, another object within one cell
     if (built_leaves_.fetch_add(1, std::memory_order_relaxed) + 1 > options_.max_leaves)
       throw InvalidInput("", 0,
@@ -546,7 +602,9 @@ class Engine {
     const int hand_out_level = std::min(M_, D == 3 ? 2 : 3);
     std::vector<Task> tasks;
     Subtree top;
-    subdivide(Coord<D>{}, 0, all, top, progress, true, &tasks, hand_out_level);
+    Point<D> rlo, rhi;
+    cell_box(Coord<D>{}, width_of(0), 0.0, rlo, rhi);
+    subdivide(Coord<D>{}, 0, meeting(all, rlo, rhi), top, progress, true, &tasks, hand_out_level);
     std::vector<Subtree> parts(tasks.size());
     parallel_for(
         tasks.size(), 0,
@@ -591,16 +649,12 @@ class Engine {
         split.size(), 0,
         [&](std::size_t k) {
           const Leaf& leaf = leaves_[split[k]];
-          const std::uint32_t w = width_of(leaf.level);
           Point<D> dlo, dhi;
-          for (int a = 0; a < D; ++a) {
-            dlo[a] = origin_[a] + unit_ * (static_cast<double>(leaf.lo[a]) - w);
-            dhi[a] = origin_[a] + unit_ * (static_cast<double>(leaf.lo[a]) + 2.0 * w);
-          }
+          cell_box(leaf.lo, width_of(leaf.level), 0.0, dlo, dhi);
           std::vector<std::uint32_t> candidates;
           bvh_query(dlo, dhi, candidates);
           std::sort(candidates.begin(), candidates.end());  // the order the initial build uses
-          subdivide(leaf.lo, leaf.level, candidates, parts[k], progress, true);
+          subdivide(leaf.lo, leaf.level, meeting(candidates, dlo, dhi), parts[k], progress, true);
         },
         progress);
     std::vector<Leaf> leaves;
