@@ -73,6 +73,12 @@ int main(int argc, char** argv) {
   parser.addOption(gvd_explode);
   QCommandLineOption gvd_path_opt("gvd-path", "After --gvd: the shortest path along the diagram between two points (as the Voronoi cells panel's Path).", "X,Y,Z:X,Y,Z");
   parser.addOption(gvd_path_opt);
+  QCommandLineOption gvd_pick_opt("gvd-pick", "After --gvd: click the 3-D view where these two points appear and take what is hit as the path's ends (as the Voronoi cells panel's Pick).", "X,Y,Z:X,Y,Z");
+  parser.addOption(gvd_pick_opt);
+  QCommandLineOption section_gvd_opt("section-gvd", "After opening (and --curate): the 2-D generalized Voronoi diagram of the section shown (--section) with the quadtree down to this depth, drawn over its contours (as Contours > Voronoi diagram of this section).", "depth");
+  parser.addOption(section_gvd_opt);
+  QCommandLineOption section_gvd_export("section-gvd-export", "After --section-gvd: write it (.obj, .ply or .vtk) and report.json beside it (as File > Export section Voronoi diagram).", "file");
+  parser.addOption(section_gvd_export);
   QCommandLineOption aligned_opt("aligned-cells", "After --gvd: make the aligned cells of the surfaces and the diagram and write them (.vtu or .obj) with their report beside (as Surfaces > Aligned cells and File > Export aligned cells).", "file");
   parser.addOption(aligned_opt);
   QCommandLineOption sdf_opt("sdf", "After the surfaces (and --gvd): their signed distance volume at this sample spacing (as Volume > Signed distance of the surfaces).", "spacing");
@@ -109,11 +115,11 @@ int main(int argc, char** argv) {
       int first = 0;
       QString shot, chosen, csv_path, quality_path, exp_dir, exp_format, cab_dir, picked, improve_text;
       QString ecs_box, ecs_path, tet_dir, quality_shot, remesh_text, remesh_shot, remesh_json, gvd_path;
-      QString gvd_route, volume_in, volume_out, iso_out, isovalue, aligned_path;
+      QString gvd_route, gvd_pick, section_gvd_path, volume_in, volume_out, iso_out, isovalue, aligned_path;
       double sdf_spacing = 0;
       bool volume_render = false, no_isosurface = false;
       int branch = -1;
-      int gvd_depth = 0, gvd_rings = -1;
+      int gvd_depth = 0, gvd_rings = -1, section_gvd_depth = 0;
       double gvd_explode = 0;
       bool rec = false;
       double curate_delta = 0, forest_delta = 0, contact_distance = 0, radius_edge = 2;
@@ -145,6 +151,9 @@ int main(int argc, char** argv) {
     script.gvd_rings = parser.value(gvd_rings).toInt();
     script.gvd_explode = parser.value(gvd_explode).toDouble();
     script.gvd_route = parser.value(gvd_path_opt);
+    script.gvd_pick = parser.value(gvd_pick_opt);
+    script.section_gvd_depth = parser.isSet(section_gvd_opt) ? parser.value(section_gvd_opt).toInt() : 0;
+    script.section_gvd_path = parser.value(section_gvd_export);
     script.aligned_path = parser.value(aligned_opt);
     script.sdf_spacing = parser.isSet(sdf_opt) ? parser.value(sdf_opt).toDouble() : 0.0;
     script.volume_in = parser.value(volume_opt);
@@ -156,7 +165,7 @@ int main(int argc, char** argv) {
     script.branch = parser.isSet(branch_opt) ? parser.value(branch_opt).toInt() : -1;
     // With an output asked for, nobody is there to close a message box.
     window.set_scripted(!script.shot.isEmpty() || !script.exp_dir.isEmpty() || !script.tet_dir.isEmpty() ||
-                        !script.cab_dir.isEmpty() || !script.gvd_path.isEmpty() || !script.volume_out.isEmpty() ||
+                        !script.cab_dir.isEmpty() || !script.gvd_path.isEmpty() || !script.section_gvd_path.isEmpty() || !script.volume_out.isEmpty() ||
                         !script.iso_out.isEmpty());
     window.open_path(args.front(), [&window, script] {
       window.go_to_section(script.first);
@@ -228,14 +237,22 @@ int main(int argc, char** argv) {
         window.compute_gvd(script.gvd_depth, [&window, after_gvd, script] {
           if (!script.gvd_path.isEmpty()) window.export_gvd(script.gvd_path);
           window.set_gvd_view(script.gvd_rings, script.gvd_explode);
+          auto point = [](const QString& t) {
+            const QStringList c = t.split(',');
+            return c.size() == 3 ? um::Vec3{c[0].toDouble(), c[1].toDouble(), c[2].toDouble()} : um::Vec3{};
+          };
           if (!script.gvd_route.isEmpty()) {
             const QStringList ends = script.gvd_route.split(':');
-            auto point = [](const QString& t) {
-              const QStringList c = t.split(',');
-              return c.size() == 3 ? um::Vec3{c[0].toDouble(), c[1].toDouble(), c[2].toDouble()} : um::Vec3{};
-            };
             if (ends.size() != 2 || !window.find_gvd_path(point(ends[0]), point(ends[1]))) {
               std::fprintf(stderr, "--gvd-path: no path (give X,Y,Z:X,Y,Z)\n");
+              QApplication::exit(1);
+              return;
+            }
+          }
+          if (!script.gvd_pick.isEmpty()) {
+            const QStringList ends = script.gvd_pick.split(':');
+            if (ends.size() != 2 || !window.pick_gvd_path(point(ends[0]), point(ends[1]))) {
+              std::fprintf(stderr, "--gvd-pick: the clicks found no path (give X,Y,Z:X,Y,Z of two points in view)\n");
               QApplication::exit(1);
               return;
             }
@@ -285,10 +302,17 @@ int main(int argc, char** argv) {
                                   after_improvement);
         else after_improvement();
       };
-      auto after_curation = [&window, finish, after_reconstruction, script] {
+      auto after_section_gvd = [&window, finish, after_reconstruction, script] {
         if (script.forest_delta > 0) window.reconstruct_forest(script.forest_delta, after_reconstruction);
         else if (script.rec) window.reconstruct_surfaces(after_reconstruction);
         else after_reconstruction();  // surfaces opened from a mesh file, or none (each step then says so)
+      };
+      auto after_curation = [&window, after_section_gvd, script] {
+        if (script.section_gvd_depth <= 0) return after_section_gvd();
+        window.compute_section_gvd(script.section_gvd_depth, [&window, after_section_gvd, script] {
+          if (script.section_gvd_path.isEmpty()) return after_section_gvd();
+          window.export_section_gvd(script.section_gvd_path, after_section_gvd);
+        });
       };
       if (script.curate_delta > 0) window.curate_contours(script.curate_delta, after_curation);
       else after_curation();

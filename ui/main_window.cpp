@@ -254,9 +254,18 @@ MainWindow::MainWindow() : tasks_(new TaskRunner(this)) {
   gvd_to_->setPlaceholderText(tr("to X,Y,Z"));
   auto* path_button = new QPushButton(tr("Path"));
   path_button->setToolTip(tr("The shortest path along the diagram between the two points: on the bisectors, away from the objects"));
+  gvd_pick_ = new QPushButton(tr("Pick"));
+  gvd_pick_->setCheckable(true);
+  gvd_pick_->setToolTip(tr("Click the path's two ends on the surfaces in the 3-D view; the path follows"));
   path_row->addWidget(gvd_from_, 1);
   path_row->addWidget(gvd_to_, 1);
+  path_row->addWidget(gvd_pick_);
   path_row->addWidget(path_button);
+  connect(gvd_pick_, &QPushButton::toggled, this, [this](bool on) {
+    gvd_picked_from_ = false;
+    view3d_->set_point_picking(on);
+    if (on) status_->setText(tr("Click the path's start on a surface in the 3-D view"));
+  });
   aligned_shown_ = new QCheckBox(tr("Aligned cells"));
   aligned_shown_->setChecked(true);
   aligned_shown_->setEnabled(false);
@@ -342,6 +351,7 @@ MainWindow::MainWindow() : tasks_(new TaskRunner(this)) {
     if (aligned_) refresh_aligned_view();
   });
   connect(view3d_, &View3D::surface_clicked, this, &MainWindow::pick_surface);
+  connect(view3d_, &View3D::point_picked, this, &MainWindow::gvd_point_picked);
   connect(section_view_, &SectionView::object_clicked, this, [this](const QString& name) {
     select_object(name);
     status_->setText(tr("Selected %1").arg(name));
@@ -371,6 +381,17 @@ void MainWindow::build_menus() {
   file->addAction(tr("Export ca&ble models (NEURON hoc, SWC)..."), this, [this] {
     const QString dir = QFileDialog::getExistingDirectory(this, tr("Folder to write the cable models into"));
     if (!dir.isEmpty()) export_cables(dir);
+  });
+  file->addAction(tr("Export section &Voronoi diagram..."), this, [this] {
+    if (!section_gvd_) {
+      QMessageBox::information(this, tr("Export section Voronoi diagram"),
+                               tr("No diagram yet: use Contours > Voronoi diagram of this section first."));
+      return;
+    }
+    const QString path = QFileDialog::getSaveFileName(
+        this, tr("Export section Voronoi diagram"), "section_gvd.obj",
+        tr("OBJ, a group per cell (*.obj);;PLY, the two cells per segment (*.ply);;VTK (*.vtk)"));
+    if (!path.isEmpty()) export_section_gvd(path);
   });
   file->addAction(tr("Export &generalized Voronoi diagram..."), this, [this] {
     if (!gvd_) {
@@ -431,6 +452,16 @@ void MainWindow::build_menus() {
                                    tr("On every section, contours of different objects end at least this far apart\n"
                                       "(series units; an object mostly inside another keeps its trace):"));
     if (delta > 0) curate_contours(delta);
+  });
+
+  contours->addAction(tr("&Voronoi diagram of this section..."), this, [this] {
+    bool ok = false;
+    const int depth = QInputDialog::getInt(
+        this, tr("Voronoi diagram of this section"),
+        tr("Deepest quadtree level (the finest cells are 2^-depth of the contours' extent;\n"
+           "contours closer than that cannot be separated):"),
+        section_gvd_depth_, 1, 30, 1, &ok);
+    if (ok) compute_section_gvd(depth);
   });
 
   QMenu* surfaces = menuBar()->addMenu(tr("&Surfaces"));
@@ -964,6 +995,12 @@ void MainWindow::on_document_changed(std::uint32_t mask) {
     view3d_->set_aligned_cells(nullptr, {}, {}, 0);
     view3d_->set_path({});
   }
+  if ((mask & kChangeSeries) && section_gvd_) {
+    // The section's diagram was computed from its contours before this change.
+    section_gvd_ = nullptr;
+    section_gvd_position_ = -1;
+    section_view_->set_bisectors(-1, {});
+  }
   if ((mask & (kChangeMeshes | kChangeSeries)) && ecs_) {
     // The space was built from the surfaces before this change.
     ecs_ = nullptr;
@@ -1488,6 +1525,25 @@ std::string MainWindow::selected_name() const {
   return items.isEmpty() ? std::string() : items.front()->text(0).toStdString();
 }
 
+namespace {
+/// The status line of a computed diagram: its cells, tree, size, time and separation.
+QString diagram_summary(const GvdDiagram& gvd, const QString& title) {
+  const GvdStatistics& st = gvd.statistics();
+  const bool planar = gvd.dimension() == 2;
+  return QObject::tr("%1: %2 cells, %3 depth %4, %5 leaves, %6 MB, %7 %8, %9 s; %10")
+      .arg(title)
+      .arg(gvd.object_names().size())
+      .arg(planar ? QObject::tr("quadtree") : QObject::tr("octree"))
+      .arg(st.depth_reached)
+      .arg(st.leaves)
+      .arg(st.memory_bytes / 1048576.0, 0, 'f', 1)
+      .arg(gvd.facets().size())
+      .arg(planar ? QObject::tr("segments") : QObject::tr("facets"))
+      .arg(st.seconds_octree + st.seconds_distance + st.seconds_refinement + st.seconds_surface, 0, 'f', 2)
+      .arg(st.separated() ? QObject::tr("every object separated") : QObject::tr("NOT every object separated"));
+}
+}  // namespace
+
 void MainWindow::compute_gvd(int max_depth, std::function<void()> then) {
   auto snapshot = doc_.snapshot();
   const auto surfaces = surfaces_or_say(*snapshot, tr("Generalized Voronoi diagram"));
@@ -1521,17 +1577,7 @@ void MainWindow::compute_gvd(int max_depth, std::function<void()> then) {
                 aligned_shown_->setEnabled(false);
                 view3d_->set_aligned_cells(nullptr, {}, {}, 0);
                 const GvdStatistics& st = result->statistics();
-                const QString text = tr("Generalized Voronoi diagram: %1 cells, octree depth %2, %3 leaves, %4 MB, %5 facets, "
-                                        "%6 s; %7")
-                                         .arg(result->object_names().size())
-                                         .arg(st.depth_reached)
-                                         .arg(st.leaves)
-                                         .arg(st.memory_bytes / 1048576.0, 0, 'f', 1)
-                                         .arg(result->facets().size())
-                                         .arg(st.seconds_octree + st.seconds_distance + st.seconds_refinement + st.seconds_surface,
-                                              0, 'f', 2)
-                                         .arg(st.separated() ? tr("every object separated")
-                                                             : tr("NOT every object separated"));
+                const QString text = diagram_summary(*result, tr("Generalized Voronoi diagram"));
                 std::fprintf(stderr, "%s\n", qPrintable(text));
                 status_->setText(text);
                 gvd_summary_->setText(text);
@@ -1580,6 +1626,7 @@ void MainWindow::refresh_gvd_view() {
     if (lambda > 0) moved = gvd_->explode(anchor, lambda);
   }
   std::vector<View3D::Surface> surfaces;
+  std::map<std::string, Vec3> contour_offsets;
   std::set<std::int32_t> shown_cells;
   for (const auto& [id, o] : doc_.state().objects) {
     if (!o->mesh || !o->visible) continue;
@@ -1592,10 +1639,12 @@ void MainWindow::refresh_gvd_view() {
       auto copy = std::make_shared<SurfaceMesh>(*o->mesh);
       for (Vec3& p : copy->positions()) p = p + moved[cell];
       mesh = copy;
+      contour_offsets[o->name] = moved[cell];
     }
     surfaces.push_back({o->name, o->color, mesh, o->cable, o->triangle_group});
   }
   view3d_->set_surfaces(surfaces);
+  view3d_->set_contour_offsets(std::move(contour_offsets));
   if (!gvd_ || !moved.empty()) {
     // An exploded view moves the objects off their diagram: it is hidden meanwhile.
     view3d_->set_gvd(nullptr, {});
@@ -1616,7 +1665,38 @@ void MainWindow::refresh_gvd_view() {
   view3d_->set_gvd(std::make_shared<const std::vector<Vec3>>(gvd_->points()), triangles);
 }
 
+bool MainWindow::pick_gvd_path(Vec3 from, Vec3 to) {
+  gvd_path_found_ = false;
+  gvd_pick_->setChecked(true);
+  for (Vec3 p : {from, to}) {
+    const QPoint at = view3d_->display_position(p);
+    view3d_->pick_at(at.x(), at.y());
+  }
+  const bool both = !gvd_pick_->isChecked();
+  gvd_pick_->setChecked(false);
+  return both && gvd_path_found_;
+}
+
+void MainWindow::gvd_point_picked(Vec3 p) {
+  const QString text = QString("%1,%2,%3").arg(p.x, 0, 'g', 8).arg(p.y, 0, 'g', 8).arg(p.z, 0, 'g', 8);
+  std::fprintf(stderr, "Picked %s for the path's %s\n", qPrintable(text), gvd_picked_from_ ? "end" : "start");
+  if (!gvd_picked_from_) {
+    gvd_from_->setText(text);
+    gvd_to_->clear();
+    gvd_picked_from_ = true;
+    status_->setText(tr("Path start %1: now click its end").arg(text));
+    return;
+  }
+  gvd_to_->setText(text);
+  gvd_pick_->setChecked(false);  // ends the picking
+  Vec3 from;
+  const QStringList parts = gvd_from_->text().split(',');
+  from = {parts.value(0).toDouble(), parts.value(1).toDouble(), parts.value(2).toDouble()};
+  find_gvd_path(from, p);
+}
+
 bool MainWindow::find_gvd_path(Vec3 from, Vec3 to) {
+  gvd_path_found_ = false;
   if (!gvd_) {
     stop_with_notice(tr("Path on the diagram"), tr("No diagram yet: use Surfaces > Generalized Voronoi diagram first."));
     return false;
@@ -1637,6 +1717,7 @@ bool MainWindow::find_gvd_path(Vec3 from, Vec3 to) {
     return false;
   }
   view3d_->set_path(path.points);
+  gvd_path_found_ = true;
   const QString text = tr("Path on the diagram: %1 points, length %2 (%3 and %4 of it from the points onto the diagram)")
                            .arg(path.points.size())
                            .arg(path.length, 0, 'g', 6)
@@ -1652,19 +1733,87 @@ void MainWindow::export_gvd(const QString& path, std::function<void()> then) {
     stop_with_notice(tr("Export generalized Voronoi diagram"), tr("No diagram yet."));
     return;
   }
+  if (write_diagram(*gvd_, gvd_depth_, path, tr("Export generalized Voronoi diagram")) && then) then();
+}
+
+bool MainWindow::write_diagram(const GvdDiagram& gvd, int max_depth, const QString& path, const QString& title) {
   try {
-    ops::write_gvd(*gvd_, path.toStdString());
+    ops::write_gvd(gvd, path.toStdString());
     const std::filesystem::path report = std::filesystem::path(path.toStdString()).parent_path() / "report.json";
     GvdOptions options;
-    options.max_depth = gvd_depth_;
-    io::write_file(report, ops::gvd_report_json(*gvd_, options, "the Ultramesh app", doc_.series().name, 0));
+    options.max_depth = max_depth;
+    io::write_file(report, ops::gvd_report_json(gvd, options, "the Ultramesh app", doc_.series().name, 0));
     status_->setText(tr("Generalized Voronoi diagram written to %1 (report in %2)")
                          .arg(path, QString::fromStdString(report.string())));
+    return true;
   } catch (const Error& e) {
-    stop_with(tr("Export generalized Voronoi diagram"), QString::fromStdString(e.what()));
+    stop_with(title, QString::fromStdString(e.what()));
+    return false;
+  }
+}
+
+void MainWindow::export_section_gvd(const QString& path, std::function<void()> then) {
+  if (!section_gvd_) {
+    stop_with_notice(tr("Export section Voronoi diagram"), tr("No diagram yet."));
     return;
   }
-  if (then) then();
+  if (write_diagram(*section_gvd_, section_gvd_depth_, path, tr("Export section Voronoi diagram")) && then) then();
+}
+
+void MainWindow::compute_section_gvd(int max_depth, std::function<void()> then) {
+  auto snapshot = doc_.snapshot();
+  const int position = section_view_->current_section();
+  const Series& series = *snapshot->series;
+  if (position < 0 || position >= static_cast<int>(series.sections.size())) {
+    stop_with_notice(tr("Voronoi diagram of this section"), tr("No section shown."));
+    return;
+  }
+  const int number = series.sections[static_cast<std::size_t>(position)].index;
+  section_gvd_depth_ = max_depth;
+  auto result = std::make_shared<GvdDiagram>();
+  tasks_->run(tr("Voronoi diagram of section %1").arg(number),
+              [snapshot, number, result, max_depth](Progress& progress) {
+                GvdOptions options;
+                options.max_depth = max_depth;
+                *result = ops::gvd_of_section(*snapshot->series, number, options, progress);
+              },
+              [this, snapshot, result, position, number, then](const QString& error) {
+                if (ended_without_result(error, tr("Voronoi diagram of the section cancelled"),
+                                         tr("Voronoi diagram of the section failed")))
+                  return;
+                if (doc_.snapshot() != snapshot) {
+                  status_->setText(tr("The contours changed while the diagram was computed; compute it again"));
+                  return;
+                }
+                section_gvd_ = result;
+                section_gvd_position_ = position;
+                // Each segment in the colour of one of its two cells (the object's trace colour).
+                std::map<std::string, Color> colour_of;
+                for (const Contour& c : snapshot->series->sections[static_cast<std::size_t>(position)].contours)
+                  colour_of.emplace(c.name, c.border);
+                const auto& names = result->object_names();
+                const auto& points = result->points();
+                std::vector<SectionView::Bisector> segments;
+                segments.reserve(result->facets().size());
+                for (const GvdFacet& f : result->facets()) {
+                  const std::int32_t cell = f.inner >= 0 ? f.inner : f.outer;
+                  const auto it = cell < 0 ? colour_of.end() : colour_of.find(names[static_cast<std::size_t>(cell)]);
+                  const Vec3 a = points[f.v[0]], b = points[f.v[1]];
+                  segments.push_back({{a.x, a.y}, {b.x, b.y}, it == colour_of.end() ? Color{0.8f, 0.8f, 0.8f} : it->second});
+                }
+                section_view_->set_bisectors(position, std::move(segments));
+                const GvdStatistics& st = result->statistics();
+                const QString text = diagram_summary(*result, tr("Voronoi diagram of section %1").arg(number));
+                std::fprintf(stderr, "%s\n", qPrintable(text));
+                status_->setText(text);
+                if (!st.separated())
+                  note_problem(tr("Voronoi diagram of this section"),
+                               tr("%1 finest leaves still meet or touch two objects: their contours touch, overlap or "
+                                  "are closer than the finest cell. Curate the contours first (Contours > Curate), "
+                                  "or raise the depth.")
+                                   .arg(st.unresolved_leaves + st.unseparated_leaves));
+                if (then) then();
+              });
 }
 
 void MainWindow::compute_aligned_cells(std::function<void()> then) {

@@ -24,6 +24,7 @@
 class QCheckBox;
 class QDialog;
 class QLineEdit;
+class QPushButton;
 class QPlainTextEdit;
 class QSlider;
 class QSpinBox;
@@ -104,6 +105,12 @@ class MainWindow : public QMainWindow {
   /// objects' colours, and kept until a surface changes. The GVD panel then shows the selected
   /// object's k-ring of neighbours (dual graph) and explodes the view around it.
   void compute_gvd(int max_depth, std::function<void()> then = {});
+  /// Contours > Voronoi diagram of this section: the 2-D GVD (quadtree, ops::gvd_of_section) of
+  /// the closed contours on the section shown, in the background, drawn over them in the section
+  /// view in the cells' colours; `then` runs once it is shown.
+  void compute_section_gvd(int max_depth, std::function<void()> then = {});
+  /// File > Export section Voronoi diagram: as export_gvd, of the section's diagram.
+  void export_section_gvd(const QString& path, std::function<void()> then = {});
   /// File > Export GVD: ops::write_gvd (.obj, .ply or .vtk by the extension) and report.json.
   void export_gvd(const QString& path, std::function<void()> then = {});
   /// Surfaces > Aligned cells: ops::aligned_cells_of the surfaces and the diagram computed from
@@ -119,6 +126,10 @@ class MainWindow : public QMainWindow {
   /// units; shortest_gvd_path, the legs from the cells holding the points), drawn in the 3-D
   /// view; the length in the status bar. False (and a note) without a diagram or a path.
   bool find_gvd_path(Vec3 from, Vec3 to);
+  /// The panel's Pick, scripted: clicks the 3-D view where the two points appear on screen (what
+  /// is hit there, usually a surface in front, gives the ends). True when both clicks hit
+  /// something and a path was found between them.
+  bool pick_gvd_path(Vec3 from, Vec3 to);
   /// File > Export cable models: NAME.hoc, NAME.swc, NAME_regions.csv, NAME_sections.ply and
   /// report.json into `dir`, as `ultramesh-cli cable` writes them.
   void export_cables(const QString& dir, std::function<void()> then = {});
@@ -228,6 +239,11 @@ class MainWindow : public QMainWindow {
   std::vector<ObjectId> gvd_ids_;
   std::shared_ptr<const std::vector<NamedMesh>> gvd_meshes_;  ///< the surfaces it was computed from
   int gvd_depth_ = 12;
+  /// The 2-D diagram of one section (null: none), the section's position and the depth asked.
+  std::shared_ptr<const GvdDiagram> section_gvd_;
+  int section_gvd_position_ = -1, section_gvd_depth_ = 16;
+  /// Writes a diagram with its report.json beside; false (said) on failure.
+  bool write_diagram(const GvdDiagram& gvd, int max_depth, const QString& path, const QString& title);
   /// The aligned cells of gvd_ (null when none or stale) and whether they are drawn.
   std::shared_ptr<const AlignedCells> aligned_;
   QCheckBox* aligned_shown_ = nullptr;
@@ -237,6 +253,11 @@ class MainWindow : public QMainWindow {
   QLabel* gvd_summary_ = nullptr;
   QLineEdit* gvd_from_ = nullptr;
   QLineEdit* gvd_to_ = nullptr;
+  /// The panel's Pick: the next two points clicked in the 3-D view are the path's ends.
+  QPushButton* gvd_pick_ = nullptr;
+  bool gvd_picked_from_ = false;  ///< while picking: the start is in, the end is next
+  bool gvd_path_found_ = false;   ///< the last path asked for was found
+  void gvd_point_picked(Vec3 p);
   /// Redraws the surfaces (k-ring, explosion) and the GVD from the panel's settings.
   void refresh_gvd_view();
   /// The name of the first selected object in the list (empty: none).

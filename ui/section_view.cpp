@@ -4,6 +4,7 @@
 #include <QGraphicsScene>
 #include <QMouseEvent>
 #include <QWheelEvent>
+#include <array>
 #include <cmath>
 #include <map>
 #include <vector>
@@ -61,6 +62,12 @@ void SectionView::fit_all() {
   fitInView(r, Qt::KeepAspectRatio);
 }
 
+void SectionView::set_bisectors(int section, std::vector<Bisector> bisectors) {
+  bisector_section_ = bisectors.empty() ? -1 : section;
+  bisectors_ = std::move(bisectors);
+  rebuild();
+}
+
 void SectionView::rebuild() {
   scene_->clear();
   if (!series_ || current_ < 0) return;
@@ -100,6 +107,23 @@ void SectionView::rebuild() {
     item->setData(kNameRole, QString::fromStdString(name));
     item->setToolTip(QString::fromStdString(name));
   }
+  if (current_ == bisector_section_) {
+    // One path per colour: a diagram has thousands of segments.
+    std::map<std::array<int, 3>, QPainterPath> by_colour;
+    for (const Bisector& s : bisectors_) {
+      const QColor q = to_qcolor(s.color);
+      QPainterPath& path = by_colour[{q.red(), q.green(), q.blue()}];
+      path.moveTo(s.a.x, s.a.y);
+      path.lineTo(s.b.x, s.b.y);
+    }
+    for (const auto& [rgb, path] : by_colour) {
+      auto* item = scene_->addPath(path);
+      QPen pen(QColor(rgb[0], rgb[1], rgb[2]).lighter(140), 1.6);
+      pen.setCosmetic(true);
+      item->setPen(pen);
+      item->setZValue(1);  // over the contours; carries no name, so clicks pass to them
+    }
+  }
   if (!fitted_) {
     fit_all();
     fitted_ = true;
@@ -121,7 +145,7 @@ void SectionView::mousePressEvent(QMouseEvent* e) {
     double best_area = 0;
     for (QGraphicsItem* it : scene_->items(p)) {
       auto* path = dynamic_cast<QGraphicsPathItem*>(it);
-      if (!path || !path->path().contains(p)) continue;
+      if (!path || path->data(kNameRole).toString().isEmpty() || !path->path().contains(p)) continue;
       const QRectF b = path->path().boundingRect();
       const double area = b.width() * b.height();
       if (best.isEmpty() || area < best_area) {

@@ -6,6 +6,7 @@
 #include <memory>
 #include <set>
 #include <string>
+#include <vector>
 
 #include "model/series.h"
 
@@ -23,6 +24,14 @@ class SectionView : public QGraphicsView {
   int current_section() const { return current_; }
   void set_hidden_objects(std::set<std::string> hidden);
   void set_selected_object(const std::string& name);
+  /// A section's generalized Voronoi diagram drawn over its contours: segments (section
+  /// coordinates), each in the colour of one of the two cells it separates. Shown while the
+  /// view shows section position `section`; none (or -1) hides it.
+  struct Bisector {
+    Vec2 a, b;
+    Color color;
+  };
+  void set_bisectors(int section, std::vector<Bisector> bisectors);
   void fit_all();
 
  signals:
@@ -41,6 +50,8 @@ class SectionView : public QGraphicsView {
   std::set<std::string> hidden_;
   std::string selected_;
   bool fitted_ = false;
+  int bisector_section_ = -1;
+  std::vector<Bisector> bisectors_;
 };
 
 }  // namespace um::ui

@@ -101,6 +101,28 @@ void View3D::set_hidden_objects(std::set<std::string> hidden) {
   renderWindow()->Render();
 }
 
+void View3D::set_contour_offsets(std::map<std::string, Vec3> offsets) {
+  if (offsets == contour_offsets_) return;
+  contour_offsets_ = std::move(offsets);
+  rebuild_stack();
+  rebuild_current();
+  renderWindow()->Render();
+}
+
+void View3D::set_point_picking(bool on) {
+  point_picking_ = on;
+  setCursor(on ? Qt::CrossCursor : Qt::ArrowCursor);
+}
+
+QPoint View3D::display_position(Vec3 p) {
+  renderWindow()->Render();  // the camera of the frame shown
+  renderer_->SetWorldPoint(p.x, p.y, p.z, 1.0);
+  renderer_->WorldToDisplay();
+  double d[3];
+  renderer_->GetDisplayPoint(d);
+  return QPoint(static_cast<int>(std::lround(d[0])), static_cast<int>(std::lround(d[1])));
+}
+
 void View3D::set_surfaces(const std::vector<Surface>& surfaces) {
   auto points = vtkSmartPointer<vtkPoints>::New();
   auto polys = vtkSmartPointer<vtkCellArray>::New();
@@ -384,7 +406,7 @@ void View3D::reset_camera() {
 
 namespace {
 vtkSmartPointer<vtkPolyData> contour_lines(const Series& s, const std::set<std::string>& hidden,
-                                           int only_section,
+                                           const std::map<std::string, Vec3>& offsets, int only_section,
                                            std::vector<std::pair<int, std::string>>* owner) {
   auto points = vtkSmartPointer<vtkPoints>::New();
   auto lines = vtkSmartPointer<vtkCellArray>::New();
@@ -397,7 +419,9 @@ vtkSmartPointer<vtkPolyData> contour_lines(const Series& s, const std::set<std::
     for (const Contour& c : sec.contours) {
       if (hidden.count(c.name) || c.points.size() < 2) continue;
       const vtkIdType first = points->GetNumberOfPoints();
-      for (const Vec2& p : c.points) points->InsertNextPoint(p.x, p.y, sec.z);
+      const auto moved = offsets.find(c.name);
+      const Vec3 offset = moved == offsets.end() ? Vec3{0, 0, 0} : moved->second;
+      for (const Vec2& p : c.points) points->InsertNextPoint(p.x + offset.x, p.y + offset.y, sec.z + offset.z);
       const vtkIdType n = static_cast<vtkIdType>(c.points.size());
       lines->InsertNextCell(c.closed ? n + 1 : n);
       for (vtkIdType i = 0; i < n; ++i) lines->InsertCellPoint(first + i);
@@ -421,7 +445,7 @@ void View3D::rebuild_stack() {
   cell_owner_.clear();
   if (!series_) return;
   auto mapper = vtkSmartPointer<vtkPolyDataMapper>::New();
-  mapper->SetInputData(contour_lines(*series_, hidden_, -1, &cell_owner_));
+  mapper->SetInputData(contour_lines(*series_, hidden_, contour_offsets_, -1, &cell_owner_));
   stack_actor_->SetMapper(mapper);
   stack_actor_->GetProperty()->SetOpacity(0.55);
   stack_actor_->GetProperty()->SetLineWidth(1.0);
@@ -430,7 +454,7 @@ void View3D::rebuild_stack() {
 void View3D::rebuild_current() {
   if (!series_ || current_ < 0 || current_ >= static_cast<int>(series_->sections.size())) return;
   auto mapper = vtkSmartPointer<vtkPolyDataMapper>::New();
-  mapper->SetInputData(contour_lines(*series_, hidden_, current_, nullptr));
+  mapper->SetInputData(contour_lines(*series_, hidden_, contour_offsets_, current_, nullptr));
   current_actor_->SetMapper(mapper);
   current_actor_->GetProperty()->SetLineWidth(3.0);
   const SeriesStats st = compute_stats(*series_);
@@ -456,11 +480,19 @@ void View3D::mouseReleaseEvent(QMouseEvent* e) {
   QVTKOpenGLNativeWidget::mouseReleaseEvent(e);
   if (e->button() != Qt::LeftButton || (e->pos() - press_pos_).manhattanLength() > 3) return;
   const double ratio = devicePixelRatioF();
-  const int x = static_cast<int>(e->pos().x() * ratio);
-  const int y = static_cast<int>((height() - e->pos().y() - 1) * ratio);
+  pick_at(static_cast<int>(e->pos().x() * ratio), static_cast<int>((height() - e->pos().y() - 1) * ratio));
+}
+
+void View3D::pick_at(int x, int y) {
   auto picker = vtkSmartPointer<vtkCellPicker>::New();
   picker->SetTolerance(0.005);
   if (!picker->Pick(x, y, 0, renderer_)) return;
+  if (point_picking_) {
+    double p[3];
+    picker->GetPickPosition(p);
+    emit point_picked(Vec3{p[0], p[1], p[2]});
+    return;
+  }
   if (picker->GetActor() == surface_actor_) {
     const vtkIdType cell = picker->GetCellId();
     if (cell >= 0 && static_cast<std::size_t>(cell) < surface_owner_.size()) {

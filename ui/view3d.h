@@ -4,6 +4,7 @@
 // its section; clicking a surface selects its object and jumps to the nearest section.
 #include <QPoint>
 #include <QVTKOpenGLNativeWidget.h>
+#include <map>
 #include <memory>
 #include <set>
 #include <string>
@@ -36,6 +37,16 @@ class View3D : public QVTKOpenGLNativeWidget {
   void set_series(std::shared_ptr<const Series> series);
   void set_current_section(int section);
   void set_hidden_objects(std::set<std::string> hidden);
+  /// Moves each named object's traced contours by its offset (series units), as an exploded
+  /// view moves its surface; objects not named stay. Empty puts every contour back.
+  void set_contour_offsets(std::map<std::string, Vec3> offsets);
+  /// While on, a click in the view picks a point (on a surface, the diagram or a contour) and
+  /// emits point_picked only: no selection, no jump to a section.
+  void set_point_picking(bool on);
+  /// Picks at a display position (VTK's pixels, origin bottom left) as a click there does.
+  void pick_at(int x, int y);
+  /// Where a world point appears in the view (VTK's display pixels, origin bottom left).
+  QPoint display_position(Vec3 p);
   /// Shows reconstructed surfaces (object colour, name) in place of nothing; empty clears.
   /// One surface: its object's name and colour, the mesh, and optionally a cable section per
   /// triangle (neighbouring sections are drawn in alternating shades of the colour).
@@ -84,6 +95,8 @@ class View3D : public QVTKOpenGLNativeWidget {
   void contour_clicked(int section, QString name);
   /// A surface was clicked: its object's name and the z of the picked point.
   void surface_clicked(QString name, double z, long triangle);
+  /// In point picking (set_point_picking): the picked point, on whatever was hit.
+  void point_picked(Vec3 position);
 
  protected:
   void mousePressEvent(QMouseEvent* e) override;
@@ -106,6 +119,8 @@ class View3D : public QVTKOpenGLNativeWidget {
   std::vector<std::size_t> surface_first_cell_;  // per surface: its first triangle's cell
   std::vector<std::string> surface_names_;
   QPoint press_pos_;
+  std::map<std::string, Vec3> contour_offsets_;
+  bool point_picking_ = false;
 };
 
 }  // namespace um::ui
