@@ -29,6 +29,7 @@ add_library(um_io STATIC
   io/cable_io.cpp
   io/volume_io.cpp
   io/image_stack.cpp
+  io/project_io.cpp
 )
 target_link_libraries(um_io PUBLIC um_core
   PRIVATE pugixml::pugixml nlohmann_json::nlohmann_json ZLIB::ZLIB TIFF::TIFF PNG::PNG

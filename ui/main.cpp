@@ -79,6 +79,14 @@ int main(int argc, char** argv) {
   parser.addOption(section_gvd_opt);
   QCommandLineOption section_gvd_export("section-gvd-export", "After --section-gvd: write it (.obj, .ply or .vtk) and report.json beside it (as File > Export section Voronoi diagram).", "file");
   parser.addOption(section_gvd_export);
+  QCommandLineOption save_project_opt("save-project", "At the end (after --undo): save the project (contours, objects, surfaces and results) to this .umproj file (as File > Save project).", "file.umproj");
+  parser.addOption(save_project_opt);
+  QCommandLineOption undo_opt("undo", "At the end, before --save-project: undo the last N steps (as Edit > Undo, N times).", "n", "0");
+  parser.addOption(undo_opt);
+  QCommandLineOption autosave_opt("autosave-seconds", "Autosave unsaved work this often (0: never; default 120); a stopped session's autosave is offered at the next start.", "s", "120");
+  parser.addOption(autosave_opt);
+  QCommandLineOption recover_opt("recover", "Instead of opening a file: open the newest work autosaved by an Ultramesh that stopped without closing (as File > Recover autosaved work), then run the other options.");
+  parser.addOption(recover_opt);
   QCommandLineOption aligned_opt("aligned-cells", "After --gvd: make the aligned cells of the surfaces and the diagram and write them (.vtu or .obj) with their report beside (as Surfaces > Aligned cells and File > Export aligned cells).", "file");
   parser.addOption(aligned_opt);
   QCommandLineOption sdf_opt("sdf", "After the surfaces (and --gvd): their signed distance volume at this sample spacing (as Volume > Signed distance of the surfaces).", "spacing");
@@ -105,21 +113,23 @@ int main(int argc, char** argv) {
   parser.process(app);
 
   um::ui::MainWindow window;
+  window.set_autosave_interval(parser.value(autosave_opt).toInt());
   window.show();
   const QStringList args = parser.positionalArguments();
+  const bool recover = parser.isSet(recover_opt);
   const int first = parser.value(section).toInt();
   const QString shot = parser.value(screenshot);
-  if (!args.isEmpty()) {
+  if (!args.isEmpty() || recover) {
     // What the command line asks for, run in the order of the menus once the series is open.
     struct Script {
       int first = 0;
       QString shot, chosen, csv_path, quality_path, exp_dir, exp_format, cab_dir, picked, improve_text;
       QString ecs_box, ecs_path, tet_dir, quality_shot, remesh_text, remesh_shot, remesh_json, gvd_path;
-      QString gvd_route, gvd_pick, section_gvd_path, volume_in, volume_out, iso_out, isovalue, aligned_path;
+      QString gvd_route, gvd_pick, section_gvd_path, project_out, volume_in, volume_out, iso_out, isovalue, aligned_path;
       double sdf_spacing = 0;
       bool volume_render = false, no_isosurface = false;
       int branch = -1;
-      int gvd_depth = 0, gvd_rings = -1, section_gvd_depth = 0;
+      int gvd_depth = 0, gvd_rings = -1, section_gvd_depth = 0, undo = 0;
       double gvd_explode = 0;
       bool rec = false;
       double curate_delta = 0, forest_delta = 0, contact_distance = 0, radius_edge = 2;
@@ -155,6 +165,8 @@ int main(int argc, char** argv) {
     script.section_gvd_depth = parser.isSet(section_gvd_opt) ? parser.value(section_gvd_opt).toInt() : 0;
     script.section_gvd_path = parser.value(section_gvd_export);
     script.aligned_path = parser.value(aligned_opt);
+    script.project_out = parser.value(save_project_opt);
+    script.undo = parser.value(undo_opt).toInt();
     script.sdf_spacing = parser.isSet(sdf_opt) ? parser.value(sdf_opt).toDouble() : 0.0;
     script.volume_in = parser.value(volume_opt);
     script.volume_out = parser.value(volume_save_opt);
@@ -165,9 +177,9 @@ int main(int argc, char** argv) {
     script.branch = parser.isSet(branch_opt) ? parser.value(branch_opt).toInt() : -1;
     // With an output asked for, nobody is there to close a message box.
     window.set_scripted(!script.shot.isEmpty() || !script.exp_dir.isEmpty() || !script.tet_dir.isEmpty() ||
-                        !script.cab_dir.isEmpty() || !script.gvd_path.isEmpty() || !script.section_gvd_path.isEmpty() || !script.volume_out.isEmpty() ||
+                        !script.cab_dir.isEmpty() || !script.gvd_path.isEmpty() || !script.section_gvd_path.isEmpty() || !script.volume_out.isEmpty() || !script.project_out.isEmpty() ||
                         !script.iso_out.isEmpty());
-    window.open_path(args.front(), [&window, script] {
+    auto opened = [&window, script] {
       window.go_to_section(script.first);
       auto write_text = [](const QString& path, const std::string& text) {
         std::FILE* f = std::fopen(qPrintable(path), "w");
@@ -175,7 +187,7 @@ int main(int argc, char** argv) {
         const bool written = std::fwrite(text.data(), 1, text.size(), f) == text.size();
         if (std::fclose(f) != 0 || !written) std::fprintf(stderr, "cannot write %s (disk full?)\n", qPrintable(path));
       };
-      auto finish = [&window, script, write_text] {
+      auto finish_view = [&window, script, write_text] {
         if (!script.chosen.isEmpty()) window.select_object(script.chosen);
         const int colon = script.picked.lastIndexOf(':');
         if (colon > 0) window.pick_surface(script.picked.left(colon), 0, script.picked.mid(colon + 1).toLong());
@@ -197,6 +209,18 @@ int main(int argc, char** argv) {
             std::fprintf(stderr, ok ? "saved %s\n" : "cannot save %s\n", qPrintable(shot));
             QApplication::exit(ok ? 0 : 1);
           });
+      };
+      auto finish = [&window, finish_view, script] {
+        for (int k = 0; k < script.undo; ++k) {
+          if (!window.document().can_undo()) {
+            std::fprintf(stderr, "--undo: only %d step(s) to undo\n", k);
+            QApplication::exit(1);
+            return;
+          }
+          window.undo();
+        }
+        if (script.project_out.isEmpty()) return finish_view();
+        window.save_project(script.project_out, finish_view);
       };
       auto after_export = [&window, finish, script] {
         if (script.cab_dir.isEmpty()) return finish();
@@ -316,10 +340,17 @@ int main(int argc, char** argv) {
       };
       if (script.curate_delta > 0) window.curate_contours(script.curate_delta, after_curation);
       else after_curation();
-    });
+    };
+    if (!recover) {
+      window.open_path(args.front(), opened);
+    } else if (!window.recover_autosave({}, opened)) {
+      std::fprintf(stderr, "--recover: no autosaved work waits to be recovered\n");
+      return 1;
+    }
   } else if (!shot.isEmpty()) {
     std::fprintf(stderr, "--screenshot needs a series to open\n");
     return 2;
   }
+  if (!window.scripted()) QTimer::singleShot(0, &window, [&window] { window.offer_recovery(); });
   return app.exec();
 }

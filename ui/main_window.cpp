@@ -35,6 +35,18 @@
 #include <QToolBar>
 #include <QTimer>
 #include <QTreeWidget>
+#include <QCloseEvent>
+#include <QDateTime>
+#include <QDir>
+#include <QJsonDocument>
+#include <QJsonObject>
+#include <QSaveFile>
+#include <QStandardPaths>
+#include <QThreadPool>
+
+#include <csignal>
+#include <cerrno>
+#include <unistd.h>
 
 #include <cmath>
 #include <filesystem>
@@ -45,6 +57,7 @@
 #include "algo/forest_certificate.h"
 #include "io/readers.h"
 #include "io/mdl_io.h"
+#include "io/project_io.h"
 #include "ops/cable.h"
 #include "io/text_scan.h"
 #include "ops/aligned_cells.h"
@@ -65,7 +78,8 @@ namespace um::ui {
 namespace {
 constexpr int kIdRole = Qt::UserRole + 1;
 const char* kFileFilter =
-    "Series and surfaces (*.ser *.jser *.xml *.xml.gz *.nrrd *.nhdr *.h5 *.hdf5 *.tif *.tiff *.obj *.off *.ply *.stl);;"
+    "Projects, series and surfaces (*.umproj *.ser *.jser *.xml *.xml.gz *.nrrd *.nhdr *.h5 *.hdf5 *.tif *.tiff *.obj *.off *.ply *.stl);;"
+    "Ultramesh projects (*.umproj);;"
     "Surface meshes (*.obj *.off *.ply *.stl);;"
     "RECONSTRUCT (*.ser);;PyReconstruct (*.jser);;TrakEM2 (*.xml *.xml.gz);;"
     "Label volumes (*.nrrd *.nhdr *.h5 *.hdf5 *.tif *.tiff);;All files (*)";
@@ -364,6 +378,9 @@ MainWindow::MainWindow() : tasks_(new TaskRunner(this)) {
 
   doc_.add_listener([this](std::uint32_t mask) { on_document_changed(mask); });
   build_menus();
+  autosave_timer_ = new QTimer(this);
+  connect(autosave_timer_, &QTimer::timeout, this, [this] { autosave(); });
+  set_autosave_interval(120);
 }
 
 void MainWindow::build_menus() {
@@ -375,6 +392,22 @@ void MainWindow::build_menus() {
   open->setShortcut(QKeySequence::Open);
   recent_menu_ = file->addMenu(tr("Open &Recent"));
   refresh_recent_menu();
+  file->addAction(tr("&Save project"), this, [this] { save_project({}); }, QKeySequence::Save);
+  file->addAction(tr("Save project &as..."), this, [this] {
+    const QString name = QString::fromStdString(doc_.series().name.empty() ? "project" : doc_.series().name);
+    const QString path = QFileDialog::getSaveFileName(this, tr("Save project"), name + kProjectExtension,
+                                                      tr("Ultramesh projects (*.umproj)"));
+    if (!path.isEmpty()) save_project(path);
+  }, QKeySequence::SaveAs);
+  file->addAction(tr("Re&cover autosaved work..."), this, [this] {
+    if (stale_autosaves().isEmpty()) {
+      QMessageBox::information(this, tr("Recover autosaved work"), tr("No autosaved work is waiting: every Ultramesh that "
+                                                                      "autosaved closed cleanly or is still running."));
+      return;
+    }
+    offer_recovery();
+  });
+  file->addSeparator();
   file->addAction(tr("&Export surfaces..."), this, [this] { ask_and_export(); },
                   QKeySequence(Qt::CTRL | Qt::Key_E));
   file->addSeparator();
@@ -427,7 +460,7 @@ void MainWindow::build_menus() {
   quit->setShortcut(QKeySequence::Quit);
 
   QMenu* edit = menuBar()->addMenu(tr("&Edit"));
-  undo_ = edit->addAction(tr("&Undo"), this, [this] { doc_.undo(); });
+  undo_ = edit->addAction(tr("&Undo"), this, [this] { undo(); });
   undo_->setShortcut(QKeySequence::Undo);
   redo_ = edit->addAction(tr("&Redo"), this, [this] { doc_.redo(); });
   redo_->setShortcut(QKeySequence::Redo);
@@ -586,6 +619,7 @@ void MainWindow::open_path(const QString& path, std::function<void()> then) {
   const std::string p = path.toStdString();
   const QString suffix = QFileInfo(path).suffix().toLower();
   const bool mesh_file = suffix == "obj" || suffix == "off" || suffix == "ply" || suffix == "stl";
+  if (suffix == "umproj" || is_project_file(p)) return open_project(path, path, then);
   tasks_->run(tr("Opening %1").arg(QFileInfo(path).fileName()),
               [result, surfaces, p, mesh_file](Progress& progress) {
                 if (!mesh_file) {
@@ -617,14 +651,10 @@ void MainWindow::open_path(const QString& path, std::function<void()> then) {
                 if (ended_without_result(error, tr("Opening cancelled; nothing changed"), tr("Cannot open"))) return;
                 doc_.reset(std::move(*result), std::move(*surfaces));
                 last_remesh_ = nullptr;
-                QSettings settings;
-                QStringList recent = settings.value("recent").toStringList();
-                recent.removeAll(path);
-                recent.prepend(path);
-                while (recent.size() > 10) recent.removeLast();
-                settings.setValue("recent", recent);
-                refresh_recent_menu();
-                setWindowTitle(QString("Ultramesh - %1").arg(QFileInfo(path).fileName()));
+                project_path_.clear();
+                saved_state_ = doc_.snapshot();  // as opened: nothing to save yet
+                add_recent(path);
+                refresh_title();
                 const Series& s = doc_.series();
                 if (mesh_file) {
                   std::size_t certified = 0;
@@ -952,6 +982,7 @@ void MainWindow::set_visibility_of_selected(bool visible) {
 }
 
 void MainWindow::on_document_changed(std::uint32_t mask) {
+  refresh_title();
   const Series& s = doc_.series();
   if (mask & kChangeSeries) {
     auto series = doc_.state().series;
@@ -2304,6 +2335,291 @@ void MainWindow::save_isosurface(const QString& path, std::function<void()> then
                   note_problem(tr("Save isosurface"), QString::fromStdString(run->certificate.problems.front()));
                 if (then) then();
               });
+}
+
+
+// ---- projects, autosave and recovery ---------------------------------------------------------
+
+namespace {
+std::vector<std::shared_ptr<const Object>> objects_of(const DocumentState& state) {
+  std::vector<std::shared_ptr<const Object>> objects;
+  objects.reserve(state.objects.size());
+  for (const auto& [id, o] : state.objects) objects.push_back(o);
+  return objects;
+}
+
+/// The description beside an autosave file (same name, .json).
+QString about_file_of(const QString& umproj) {
+  return umproj.left(umproj.size() - static_cast<int>(QString(kProjectExtension).size())) + ".json";
+}
+
+void remove_autosave_pair(const QString& umproj) {
+  QFile::remove(umproj);
+  QFile::remove(about_file_of(umproj));
+}
+
+/// Whether a process runs (a zombie, dead but not yet reaped by its parent, does not).
+bool process_alive(qint64 pid) {
+  if (pid <= 0 || (::kill(static_cast<pid_t>(pid), 0) != 0 && errno != EPERM)) return false;
+  QFile stat(QString("/proc/%1/stat").arg(pid));
+  if (!stat.open(QIODevice::ReadOnly)) return true;
+  const QByteArray text = stat.readAll();
+  const int close = text.lastIndexOf(')');  // after the command name, which may hold blanks
+  return !(close > 0 && close + 2 < text.size() && text[close + 2] == 'Z');
+}
+
+QJsonObject autosave_about(const QString& umproj) {
+  QFile f(about_file_of(umproj));
+  if (!f.open(QIODevice::ReadOnly)) return {};
+  return QJsonDocument::fromJson(f.readAll()).object();
+}
+}  // namespace
+
+void MainWindow::undo() {
+  if (!doc_.can_undo()) return;
+  const QString what = QString::fromStdString(doc_.undo_text());
+  doc_.undo();
+  status_->setText(tr("Undid %1").arg(what));
+  std::fprintf(stderr, "Undid %s\n", qPrintable(what));
+}
+
+MainWindow::~MainWindow() {
+  // An autosave still being written refers to this window; a clean exit leaves no autosave.
+  QThreadPool::globalInstance()->waitForDone();
+  drop_autosave();
+}
+
+void MainWindow::add_recent(const QString& path) {
+  QSettings settings;
+  QStringList recent = settings.value("recent").toStringList();
+  recent.removeAll(path);
+  recent.prepend(path);
+  while (recent.size() > 10) recent.removeLast();
+  settings.setValue("recent", recent);
+  refresh_recent_menu();
+}
+
+void MainWindow::refresh_title() {
+  const bool modified = doc_.snapshot() != saved_state_;
+  const QString name = !project_path_.isEmpty() ? QFileInfo(project_path_).fileName()
+                       : doc_.series().source_path.empty()
+                           ? QString()
+                           : QFileInfo(QString::fromStdString(doc_.series().source_path)).fileName();
+  setWindowTitle(name.isEmpty() ? QString("Ultramesh") : QString("Ultramesh - %1%2").arg(name, modified ? " *" : ""));
+}
+
+std::string MainWindow::project_settings() const {
+  QJsonObject o;
+  o["section"] = section_view_->current_section();
+  o["selected"] = QString::fromStdString(selected_name());
+  o["gvd_depth"] = gvd_depth_;
+  o["section_gvd_depth"] = section_gvd_depth_;
+  return QJsonDocument(o).toJson(QJsonDocument::Compact).toStdString();
+}
+
+void MainWindow::apply_project_settings(const std::string& json) {
+  const QJsonObject o = QJsonDocument::fromJson(QByteArray::fromStdString(json)).object();
+  if (o.contains("gvd_depth")) gvd_depth_ = std::clamp(o["gvd_depth"].toInt(), 1, 30);
+  if (o.contains("section_gvd_depth")) section_gvd_depth_ = std::clamp(o["section_gvd_depth"].toInt(), 1, 30);
+  if (o.contains("section")) go_to_section(o["section"].toInt());
+  if (!o["selected"].toString().isEmpty()) select_object(o["selected"].toString());
+}
+
+void MainWindow::open_project(const QString& file, const QString& shown_as, std::function<void()> then) {
+  auto result = std::make_shared<ProjectData>();
+  const std::string p = file.toStdString();
+  tasks_->run(tr("Opening %1").arg(QFileInfo(file).fileName()),
+              [result, p](Progress& progress) { *result = read_project(p, progress); },
+              [this, result, file, shown_as, then](const QString& error) {
+                if (ended_without_result(error, tr("Opening cancelled; nothing changed"), tr("Cannot open"))) return;
+                std::size_t meshes = 0;
+                for (const Object& o : result->objects) meshes += o.mesh ? 1 : 0;
+                doc_.load(std::move(result->series), std::move(result->objects));
+                last_remesh_ = nullptr;
+                project_path_ = shown_as;
+                // A recovered autosave is unsaved work; a project as opened is saved.
+                saved_state_ = shown_as == file ? doc_.snapshot() : nullptr;
+                if (!shown_as.isEmpty()) add_recent(shown_as);
+                apply_project_settings(result->settings);
+                refresh_title();
+                status_->setText(tr("Opened %1: %2 sections, %3 objects, %4 with surfaces")
+                                     .arg(file)
+                                     .arg(doc_.series().sections.size())
+                                     .arg(doc_.state().objects.size())
+                                     .arg(meshes));
+                std::fprintf(stderr, "%s\n", qPrintable(status_->text()));
+                if (then) then();
+              });
+}
+
+void MainWindow::save_project(const QString& path, std::function<void()> then) {
+  QString target = path.isEmpty() ? project_path_ : path;
+  if (target.isEmpty()) {
+    if (scripted_) return stop_with(tr("Save project"), tr("The project has no file yet: give one."));
+    const QString name = QString::fromStdString(doc_.series().name.empty() ? "project" : doc_.series().name);
+    target = QFileDialog::getSaveFileName(this, tr("Save project"), name + kProjectExtension,
+                                          tr("Ultramesh projects (*.umproj)"));
+    if (target.isEmpty()) return;
+  }
+  if (!target.endsWith(kProjectExtension, Qt::CaseInsensitive)) target += kProjectExtension;
+  auto snapshot = doc_.snapshot();
+  const std::string settings = project_settings();
+  const std::string file = target.toStdString();
+  tasks_->run(tr("Saving %1").arg(QFileInfo(target).fileName()),
+              [snapshot, settings, file](Progress& progress) {
+                write_project(*snapshot->series, objects_of(*snapshot), settings, file, progress);
+              },
+              [this, snapshot, target, then](const QString& error) {
+                if (ended_without_result(error, tr("Saving cancelled; the file is as it was"), tr("Cannot save the project")))
+                  return;
+                project_path_ = target;
+                saved_state_ = snapshot;
+                add_recent(target);
+                drop_autosave();
+                refresh_title();
+                const QString text = tr("Saved the project to %1").arg(target);
+                std::fprintf(stderr, "%s\n", qPrintable(text));
+                status_->setText(text);
+                if (then) then();
+              });
+}
+
+void MainWindow::set_autosave_interval(int seconds) {
+  autosave_timer_->stop();
+  if (seconds > 0) autosave_timer_->start(seconds * 1000);
+}
+
+QString MainWindow::autosave_dir() {
+  return QStandardPaths::writableLocation(QStandardPaths::AppLocalDataLocation) + "/autosave";
+}
+
+QString MainWindow::autosave_file() const {
+  return autosave_dir() + QString("/%1%2").arg(QCoreApplication::applicationPid()).arg(kProjectExtension);
+}
+
+void MainWindow::drop_autosave() {
+  remove_autosave_pair(autosave_file());
+  autosaved_state_ = nullptr;
+  // Recovered work now lives on in this session's own save.
+  if (!recovered_from_.isEmpty()) remove_autosave_pair(recovered_from_);
+  recovered_from_.clear();
+}
+
+void MainWindow::autosave() {
+  auto snapshot = doc_.snapshot();
+  if (autosaving_ || !snapshot || snapshot == saved_state_ || snapshot == autosaved_state_ ||
+      (snapshot->series->sections.empty() && snapshot->objects.empty()))
+    return;
+  autosaving_ = true;
+  const QString file = autosave_file();
+  QJsonObject about;
+  about["pid"] = QCoreApplication::applicationPid();
+  about["project"] = project_path_;
+  about["source"] = QString::fromStdString(snapshot->series->source_path);
+  about["name"] = QString::fromStdString(snapshot->series->name);
+  about["saved_at"] = QDateTime::currentDateTime().toString(Qt::ISODate);
+  const QByteArray about_text = QJsonDocument(about).toJson();
+  const std::string settings = project_settings();
+  QThreadPool::globalInstance()->start([this, snapshot, file, about_text, settings] {
+    QString error;
+    try {
+      QDir().mkpath(QFileInfo(file).path());
+      NullProgress progress;
+      write_project(*snapshot->series, objects_of(*snapshot), settings, file.toStdString(), progress);
+      // The description last, so that one always comes with a whole project.
+      QSaveFile f(about_file_of(file));
+      if (!f.open(QIODevice::WriteOnly) || f.write(about_text) != about_text.size() || !f.commit())
+        error = tr("cannot write %1").arg(f.fileName());
+    } catch (const std::exception& e) {
+      error = QString::fromStdString(e.what());
+    }
+    QMetaObject::invokeMethod(
+        this,
+        [this, snapshot, error, file] {
+          autosaving_ = false;
+          if (!error.isEmpty()) {
+            status_->setText(tr("Autosave failed: %1").arg(error));
+            return;
+          }
+          autosaved_state_ = snapshot;
+          // Recovered work now lives on in this session's own autosave.
+          if (!recovered_from_.isEmpty()) remove_autosave_pair(recovered_from_);
+          recovered_from_.clear();
+          std::fprintf(stderr, "Autosaved to %s\n", qPrintable(file));
+        },
+        Qt::QueuedConnection);
+  });
+}
+
+QStringList MainWindow::stale_autosaves() {
+  QDir dir(autosave_dir());
+  std::vector<std::pair<QString, QString>> found;  // saved_at, file
+  for (const QFileInfo& fi : dir.entryInfoList({QString("*") + kProjectExtension}, QDir::Files)) {
+    const QJsonObject about = autosave_about(fi.filePath());
+    if (about.isEmpty()) continue;  // still being written, or not ours
+    const qint64 pid = about["pid"].toVariant().toLongLong();
+    if (pid == QCoreApplication::applicationPid() || process_alive(pid)) continue;
+    found.emplace_back(about["saved_at"].toString(), fi.filePath());
+  }
+  std::sort(found.begin(), found.end(), [](const auto& a, const auto& b) { return a.first > b.first; });
+  QStringList out;
+  for (const auto& [when, file] : found) out << file;
+  return out;
+}
+
+bool MainWindow::recover_autosave(const QString& file, std::function<void()> then) {
+  const QStringList stale = stale_autosaves();
+  const QString chosen = file.isEmpty() ? (stale.isEmpty() ? QString() : stale.front()) : file;
+  if (chosen.isEmpty()) return false;
+  const QJsonObject about = autosave_about(chosen);
+  open_project(chosen, about["project"].toString(), [this, chosen, about, then] {
+    recovered_from_ = chosen;
+    saved_state_ = nullptr;  // recovered work is unsaved until saved
+    refresh_title();
+    const QString text = tr("Recovered the work on %1 autosaved at %2; save it (File > Save project)")
+                             .arg(about["name"].toString(), about["saved_at"].toString());
+    std::fprintf(stderr, "%s\n", qPrintable(text));
+    status_->setText(text);
+    if (then) then();
+  });
+  return true;
+}
+
+void MainWindow::offer_recovery() {
+  const QStringList stale = stale_autosaves();
+  if (stale.isEmpty()) return;
+  const QJsonObject about = autosave_about(stale.front());
+  QMessageBox box(QMessageBox::Question, tr("Recover autosaved work"),
+                  tr("Ultramesh stopped without closing while working on %1 (autosaved at %2%3).\n\nRecover that work?")
+                      .arg(about["name"].toString(), about["saved_at"].toString(),
+                           stale.size() > 1 ? tr("; %1 older autosaves wait too").arg(stale.size() - 1) : QString()),
+                  QMessageBox::NoButton, this);
+  QPushButton* recover = box.addButton(tr("Recover"), QMessageBox::AcceptRole);
+  QPushButton* discard = box.addButton(tr("Discard"), QMessageBox::DestructiveRole);
+  box.addButton(tr("Later"), QMessageBox::RejectRole);
+  box.exec();
+  if (box.clickedButton() == recover) {
+    recover_autosave(stale.front());
+  } else if (box.clickedButton() == discard) {
+    remove_autosave_pair(stale.front());
+  }
+}
+
+void MainWindow::closeEvent(QCloseEvent* e) {
+  if (scripted_ || doc_.snapshot() == saved_state_ || tasks_->busy()) return QMainWindow::closeEvent(e);
+  const auto answer = QMessageBox::question(this, tr("Unsaved work"),
+                                            tr("The work on %1 is not saved. Save it as a project first?")
+                                                .arg(windowTitle().section(" - ", 1).remove(" *")),
+                                            QMessageBox::Save | QMessageBox::Discard | QMessageBox::Cancel,
+                                            QMessageBox::Save);
+  if (answer == QMessageBox::Cancel) return e->ignore();
+  if (answer == QMessageBox::Save) {
+    e->ignore();
+    save_project({}, [this] { close(); });
+    return;
+  }
+  saved_state_ = doc_.snapshot();  // discarded on purpose: no autosave to recover
+  QMainWindow::closeEvent(e);
 }
 
 }  // namespace um::ui

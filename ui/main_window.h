@@ -32,6 +32,7 @@ class QTreeWidget;
 class QMenu;
 class QLabel;
 class QTimer;
+class QCloseEvent;
 
 namespace um::ui {
 
@@ -46,6 +47,24 @@ class MainWindow : public QMainWindow {
   MainWindow();
   /// Opens a series in the background; `then` runs on the GUI thread after success.
   void open_path(const QString& path, std::function<void()> then = {});
+  ~MainWindow() override;
+  /// File > Save project: the contours, objects with their surfaces and results, and the
+  /// panels' settings in one .umproj file (io/project_io.h), written in the background and
+  /// atomically; the autosaved copy is dropped once it is saved. Empty `path`: the project's
+  /// own path (Save as when it has none). `then` runs after success.
+  void save_project(const QString& path, std::function<void()> then = {});
+  /// How often unsaved work is autosaved (seconds; 0: never). Default 120.
+  void set_autosave_interval(int seconds);
+  /// Autosaved work of an Ultramesh that stopped without closing (its process is gone), newest
+  /// first: the autosave files.
+  static QStringList stale_autosaves();
+  /// Opens the newest stale autosave (or `file`), as File > Recover does; false when none.
+  bool recover_autosave(const QString& file = {}, std::function<void()> then = {});
+  /// At start: asks whether to recover stale autosaves (Recover, Discard, Later).
+  void offer_recovery();
+  /// Edit > Undo.
+  void undo();
+  bool scripted() const { return scripted_; }
   void go_to_section(int position);
   /// Reconstructs every object in the background (undoable); `then` runs after success.
   void reconstruct_surfaces(std::function<void()> then = {});
@@ -263,6 +282,28 @@ class MainWindow : public QMainWindow {
   /// The name of the first selected object in the list (empty: none).
   std::string selected_name() const;
   bool scripted_ = false;
+  /// Projects: the file the document was opened from or saved to ("" when none), the state
+  /// last saved there (the document is modified when its state differs), the autosave timer,
+  /// the state last autosaved and whether an autosave is being written.
+  QString project_path_;
+  std::shared_ptr<const DocumentState> saved_state_, autosaved_state_;
+  QTimer* autosave_timer_ = nullptr;
+  bool autosaving_ = false;
+  void autosave();
+  void refresh_title();
+  /// The panels' settings kept in a project (JSON text) and their return.
+  std::string project_settings() const;
+  void apply_project_settings(const std::string& json);
+  /// This process's autosave file (and its description beside it, .json).
+  static QString autosave_dir();
+  QString autosave_file() const;
+  void drop_autosave();
+  QString recovered_from_;  ///< a stale autosave recovered: dropped once this work is saved or autosaved
+  /// Opens a project file in the background; `shown_as` is the path the title and Save use
+  /// ("" for a recovered autosave, which has to be saved somewhere new).
+  void open_project(const QString& file, const QString& shown_as, std::function<void()> then);
+  void add_recent(const QString& path);
+  void closeEvent(QCloseEvent* e) override;
   /// The volume shown (null: none), its contour spectrum, the isosurface at the panel's value.
   std::shared_ptr<const ScalarVolume> volume_;
   std::shared_ptr<const ContourSpectrum> spectrum_;

@@ -2,6 +2,7 @@
 
 #include "core/errors.h"
 #include "io/readers.h"
+#include "io/project_io.h"
 
 namespace um {
 
@@ -24,11 +25,13 @@ Series read_any(const std::filesystem::path& path, Progress& progress,
   if (ends_with(name, ".ser")) return read_reconstruct(path, progress);
   if (ends_with(name, ".jser")) return read_jser(path, progress);
   if (ends_with(name, ".xml") || ends_with(name, ".xml.gz")) return read_trakem2(path, progress);
+  // A project: its series as saved (its surfaces are the app's; commands rebuild what they need).
+  if (ends_with(name, kProjectExtension)) return read_project(path, progress).series;
   for (const char* ext : {".nrrd", ".nhdr", ".h5", ".hdf5", ".hdf", ".tif", ".tiff"})
     if (ends_with(name, ext)) return read_label_volume(path, label_options, progress);
   throw InvalidInput(path.string(), 0, "unknown file type",
-                     "open a RECONSTRUCT .ser, a PyReconstruct .jser, a TrakEM2 .xml, or a label "
-                     "volume (.nrrd, .nhdr, .h5, .tif)");
+                     "open a RECONSTRUCT .ser, a PyReconstruct .jser, a TrakEM2 .xml, an Ultramesh project "
+                     "(.umproj) or a label volume (.nrrd, .nhdr, .h5, .tif)");
 }
 
 }  // namespace um

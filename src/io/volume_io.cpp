@@ -18,6 +18,8 @@ namespace {
 namespace fs = std::filesystem;
 using detail::Hdf5Handle;
 using detail::hdf5_last_error;
+using detail::read_string_attribute;
+using detail::write_string_attribute;
 
 constexpr const char* kFormat = "ultramesh-volume";
 constexpr int kVersion = 1;
@@ -26,18 +28,6 @@ constexpr int kVersion = 1;
 
 void check(herr_t status, const std::string& file, const std::string& what) {
   if (status < 0) throw IoError(file + ": cannot write " + what + hdf5_last_error());
-}
-
-/// A variable-length UTF-8 string: what h5py reads back as `str` (fixed-length ones come back as bytes).
-void write_string_attribute(hid_t obj, const char* name, const std::string& value, const std::string& file) {
-  Hdf5Handle type(H5Tcopy(H5T_C_S1));
-  H5Tset_size(type.get(), H5T_VARIABLE);
-  H5Tset_cset(type.get(), H5T_CSET_UTF8);
-  Hdf5Handle space(H5Screate(H5S_SCALAR));
-  Hdf5Handle attr(H5Acreate2(obj, name, type.get(), space.get(), H5P_DEFAULT, H5P_DEFAULT));
-  if (!attr.valid()) throw IoError(file + ": cannot write attribute " + name + hdf5_last_error());
-  const char* text = value.c_str();
-  check(H5Awrite(attr.get(), type.get(), &text), file, std::string("attribute ") + name);
 }
 
 void write_doubles_attribute(hid_t obj, const char* name, const std::array<double, 3>& v, const std::string& file) {
@@ -75,28 +65,6 @@ Hdf5Handle create_dataset(hid_t file_id, const char* name, hid_t file_type, cons
 }
 
 // --- reading
-
-std::optional<std::string> read_string_attribute(hid_t obj, const char* name) {
-  if (H5Aexists(obj, name) <= 0) return std::nullopt;
-  Hdf5Handle attr(H5Aopen(obj, name, H5P_DEFAULT));
-  Hdf5Handle type(H5Aget_type(attr.get()));
-  if (!type.valid() || H5Tget_class(type.get()) != H5T_STRING) return std::nullopt;
-  if (H5Tis_variable_str(type.get()) > 0) {
-    Hdf5Handle mem(H5Tcopy(H5T_C_S1));
-    H5Tset_size(mem.get(), H5T_VARIABLE);
-    H5Tset_cset(mem.get(), H5Tget_cset(type.get()));  // HDF5 does not convert between character sets
-    char* s = nullptr;
-    if (H5Aread(attr.get(), mem.get(), &s) < 0 || !s) return std::nullopt;
-    std::string out(s);
-    H5free_memory(s);
-    return out;
-  }
-  const std::size_t n = H5Tget_size(type.get());
-  std::string buf(n, '\0');
-  if (H5Aread(attr.get(), type.get(), buf.data()) < 0) return std::nullopt;
-  buf.resize(std::strlen(buf.c_str()));
-  return buf;
-}
 
 std::optional<std::array<double, 3>> read_doubles_attribute(hid_t obj, const char* name) {
   if (H5Aexists(obj, name) <= 0) return std::nullopt;

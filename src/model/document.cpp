@@ -27,6 +27,19 @@ void Document::reset(Series series, std::vector<Object> surfaces) {
   notify(kChangeAll);
 }
 
+void Document::load(Series series, std::vector<Object> objects) {
+  auto s = std::make_shared<DocumentState>();
+  s->series = std::make_shared<const Series>(std::move(series));
+  for (Object& o : objects) {
+    const ObjectId id = o.id;
+    s->objects.emplace(id, std::make_shared<const Object>(std::move(o)));
+  }
+  current_ = std::move(s);
+  undo_.clear();
+  redo_.clear();
+  notify(kChangeAll);
+}
+
 void Document::commit(DocumentState next, std::uint32_t mask, const std::string& description) {
   if (!next.series) next.series = current_->series;
   undo_.push_back({current_, mask, description});

@@ -40,6 +40,9 @@ class Document {
   /// objects without contours (surface meshes opened from a file), numbered after the
   /// series' objects.
   void reset(Series series, std::vector<Object> surfaces = {});
+  /// Replaces everything with saved objects (a project read back), ids as they are (unique);
+  /// clears undo history.
+  void load(Series series, std::vector<Object> objects);
 
   const DocumentState& state() const { return *current_; }
   std::shared_ptr<const DocumentState> snapshot() const { return current_; }

@@ -187,6 +187,11 @@ if(TARGET ultramesh AND XVFB_RUN AND SYSTEM_SH)
            COMMAND ${SYSTEM_SH} ${CMAKE_CURRENT_SOURCE_DIR}/gui_gvd.sh ${XVFB_RUN} $<TARGET_FILE:ultramesh> ${CLI}
                    ${PROJECT_SOURCE_DIR}/sample_data/phantom/phantom.ser ${CMAKE_CURRENT_BINARY_DIR}/gui_gvd)
   set_tests_properties(gui.gvd_matches_cli PROPERTIES LABELS gui RESOURCE_LOCK xvfb TIMEOUT 400 PASS_REGULAR_EXPRESSION "gvd in the app matches")
+  add_test(NAME gui.project_round_trip
+           COMMAND ${SYSTEM_SH} ${CMAKE_CURRENT_SOURCE_DIR}/gui_project.sh ${XVFB_RUN} $<TARGET_FILE:ultramesh>
+                   ${PROJECT_SOURCE_DIR}/sample_data/phantom/phantom.ser ${CMAKE_CURRENT_BINARY_DIR}/gui_project)
+  set_tests_properties(gui.project_round_trip PROPERTIES LABELS gui RESOURCE_LOCK xvfb TIMEOUT 400
+                       PASS_REGULAR_EXPRESSION "project saved, reopened and recovered")
   add_test(NAME gui.aligned_cells_match_cli
            COMMAND ${SYSTEM_SH} ${CMAKE_CURRENT_SOURCE_DIR}/gui_aligned.sh ${XVFB_RUN} $<TARGET_FILE:ultramesh> ${CLI}
                    ${PROJECT_SOURCE_DIR}/sample_data/phantom/phantom.ser ${CMAKE_CURRENT_BINARY_DIR}/gui_aligned)
