@@ -6,12 +6,14 @@
 #include <QPointer>
 #include <QTimer>
 #include <QVTKOpenGLNativeWidget.h>
+#include <chrono>
 #include <cstdio>
 
 #include "core/errors.h"
 #include "main_window.h"
 
 int main(int argc, char** argv) {
+  const auto started = std::chrono::steady_clock::now();
   // Must precede the QApplication so the VTK widget gets a core-profile context.
   QSurfaceFormat::setDefaultFormat(QVTKOpenGLNativeWidget::defaultFormat());
   QApplication app(argc, argv);
@@ -85,6 +87,8 @@ int main(int argc, char** argv) {
   parser.addOption(undo_opt);
   QCommandLineOption autosave_opt("autosave-seconds", "Autosave unsaved work this often (0: never; default 120); a stopped session's autosave is offered at the next start.", "s", "120");
   parser.addOption(autosave_opt);
+  QCommandLineOption measure_opt("measure-ui", "After everything else: time paging through every section, the densest section and rotating the 3-D view (60 frames), with the time from start to the first painted section, and write them as JSON (docs/performance.md).", "file.json");
+  parser.addOption(measure_opt);
   QCommandLineOption recover_opt("recover", "Instead of opening a file: open the newest work autosaved by an Ultramesh that stopped without closing (as File > Recover autosaved work), then run the other options.");
   parser.addOption(recover_opt);
   QCommandLineOption aligned_opt("aligned-cells", "After --gvd: make the aligned cells of the surfaces and the diagram and write them (.vtu or .obj) with their report beside (as Surfaces > Aligned cells and File > Export aligned cells).", "file");
@@ -125,7 +129,7 @@ int main(int argc, char** argv) {
       int first = 0;
       QString shot, chosen, csv_path, quality_path, exp_dir, exp_format, cab_dir, picked, improve_text;
       QString ecs_box, ecs_path, tet_dir, quality_shot, remesh_text, remesh_shot, remesh_json, gvd_path;
-      QString gvd_route, gvd_pick, section_gvd_path, project_out, volume_in, volume_out, iso_out, isovalue, aligned_path;
+      QString gvd_route, gvd_pick, section_gvd_path, project_out, measure_out, volume_in, volume_out, iso_out, isovalue, aligned_path;
       double sdf_spacing = 0;
       bool volume_render = false, no_isosurface = false;
       int branch = -1;
@@ -166,6 +170,7 @@ int main(int argc, char** argv) {
     script.section_gvd_path = parser.value(section_gvd_export);
     script.aligned_path = parser.value(aligned_opt);
     script.project_out = parser.value(save_project_opt);
+    script.measure_out = parser.value(measure_opt);
     script.undo = parser.value(undo_opt).toInt();
     script.sdf_spacing = parser.isSet(sdf_opt) ? parser.value(sdf_opt).toDouble() : 0.0;
     script.volume_in = parser.value(volume_opt);
@@ -177,17 +182,24 @@ int main(int argc, char** argv) {
     script.branch = parser.isSet(branch_opt) ? parser.value(branch_opt).toInt() : -1;
     // With an output asked for, nobody is there to close a message box.
     window.set_scripted(!script.shot.isEmpty() || !script.exp_dir.isEmpty() || !script.tet_dir.isEmpty() ||
-                        !script.cab_dir.isEmpty() || !script.gvd_path.isEmpty() || !script.section_gvd_path.isEmpty() || !script.volume_out.isEmpty() || !script.project_out.isEmpty() ||
+                        !script.cab_dir.isEmpty() || !script.gvd_path.isEmpty() || !script.section_gvd_path.isEmpty() || !script.volume_out.isEmpty() || !script.project_out.isEmpty() || !script.measure_out.isEmpty() ||
                         !script.iso_out.isEmpty());
-    auto opened = [&window, script] {
+    auto opened = [&window, script, started] {
       window.go_to_section(script.first);
+      window.paint_section_now();
+      const double first_paint_s = std::chrono::duration<double>(std::chrono::steady_clock::now() - started).count();
       auto write_text = [](const QString& path, const std::string& text) {
         std::FILE* f = std::fopen(qPrintable(path), "w");
         if (!f) return std::fprintf(stderr, "cannot write %s\n", qPrintable(path)), void();
         const bool written = std::fwrite(text.data(), 1, text.size(), f) == text.size();
         if (std::fclose(f) != 0 || !written) std::fprintf(stderr, "cannot write %s (disk full?)\n", qPrintable(path));
       };
-      auto finish_view = [&window, script, write_text] {
+      auto finish_view = [&window, script, write_text, first_paint_s] {
+        if (!script.measure_out.isEmpty()) {
+          const std::string figures = window.measure_ui(first_paint_s);
+          write_text(script.measure_out, figures);
+          std::fprintf(stderr, "%s", figures.c_str());
+        }
         if (!script.chosen.isEmpty()) window.select_object(script.chosen);
         const int colon = script.picked.lastIndexOf(':');
         if (colon > 0) window.pick_surface(script.picked.left(colon), 0, script.picked.mid(colon + 1).toLong());

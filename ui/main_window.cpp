@@ -48,6 +48,7 @@
 #include <cerrno>
 #include <unistd.h>
 
+#include <chrono>
 #include <cmath>
 #include <filesystem>
 #include <cstdio>
@@ -2374,6 +2375,85 @@ QJsonObject autosave_about(const QString& umproj) {
   return QJsonDocument::fromJson(f.readAll()).object();
 }
 }  // namespace
+
+void MainWindow::paint_section_now() { section_view_->viewport()->repaint(); }
+
+namespace {
+QJsonObject timing_json(std::vector<double> ms) {
+  QJsonObject o;
+  if (ms.empty()) return o;
+  std::sort(ms.begin(), ms.end());
+  double sum = 0;
+  for (double m : ms) sum += m;
+  o["frames"] = static_cast<int>(ms.size());
+  o["mean_ms"] = sum / static_cast<double>(ms.size());
+  o["median_ms"] = ms[ms.size() / 2];
+  o["p95_ms"] = ms[std::min(ms.size() - 1, ms.size() * 95 / 100)];
+  o["max_ms"] = ms.back();
+  return o;
+}
+}  // namespace
+
+std::string MainWindow::measure_ui(double first_paint_s) {
+  using clock = std::chrono::steady_clock;
+  auto ms_since = [](clock::time_point t0) { return std::chrono::duration<double, std::milli>(clock::now() - t0).count(); };
+  const Series& s = doc_.series();
+  QJsonObject out;
+  out["series"] = QString::fromStdString(s.name);
+  out["sections"] = static_cast<int>(s.sections.size());
+  out["first_paint_s"] = first_paint_s;
+  // Paging: each section once, as Page Down does; both views paint before the next.
+  std::vector<double> step, paint, both;
+  std::size_t densest = 0, densest_points = 0;
+  for (std::size_t i = 0; i < s.sections.size(); ++i) {
+    std::size_t points = 0;
+    for (const Contour& c : s.sections[i].contours) points += c.points.size();
+    if (points > densest_points) densest = i, densest_points = points;
+    const auto t0 = clock::now();
+    go_to_section(static_cast<int>(i));
+    const auto t1 = clock::now();
+    section_view_->viewport()->repaint();
+    paint.push_back(ms_since(t1));
+    step.push_back(ms_since(t0));
+    QCoreApplication::processEvents();  // the 3-D view's frame for this section
+    both.push_back(ms_since(t0));
+  }
+  out["paging"] = timing_json(step);
+  out["section_paint"] = timing_json(paint);
+  out["paging_with_3d_frame"] = timing_json(both);
+  // The densest section, entered from its neighbour again and again.
+  std::vector<double> dense_step, dense_paint;
+  if (!s.sections.empty()) {
+    const int other = densest > 0 ? static_cast<int>(densest) - 1 : std::min<int>(1, static_cast<int>(s.sections.size()) - 1);
+    for (int k = 0; k < 20; ++k) {
+      go_to_section(other);
+      section_view_->viewport()->repaint();
+      QCoreApplication::processEvents();
+      const auto t0 = clock::now();
+      go_to_section(static_cast<int>(densest));
+      const auto t1 = clock::now();
+      section_view_->viewport()->repaint();
+      dense_paint.push_back(ms_since(t1));
+      dense_step.push_back(ms_since(t0));
+      QCoreApplication::processEvents();
+    }
+    QJsonObject d = timing_json(dense_step);
+    d["section"] = s.sections[densest].index;
+    d["contours"] = static_cast<int>(s.sections[densest].contours.size());
+    d["points"] = static_cast<int>(densest_points);
+    d["section_paint"] = timing_json(dense_paint);
+    out["densest_section"] = d;
+  }
+  // Rotation with the surfaces shown.
+  QJsonObject rotation = timing_json(view3d_->render_rotating(60));
+  rotation["triangles"] = static_cast<qint64>(view3d_->surface_triangles());
+  if (rotation.contains("mean_ms")) rotation["fps"] = 1000.0 / rotation["mean_ms"].toDouble();
+  out["rotation"] = rotation;
+  out["view_pixels"] = QString("%1x%2").arg(view3d_->width()).arg(view3d_->height());
+  out["renderer"] = QString::fromStdString(view3d_->renderer_name());
+  out["multisamples"] = view3d_->multisamples();
+  return QJsonDocument(out).toJson().toStdString();
+}
 
 void MainWindow::undo() {
   if (!doc_.can_undo()) return;

@@ -64,6 +64,13 @@ class MainWindow : public QMainWindow {
   void offer_recovery();
   /// Edit > Undo.
   void undo();
+  /// Paints the section view now (synchronously), for timing the first painted section.
+  void paint_section_now();
+  /// The UI benchmark (docs/performance.md): paging through every section (the time from a
+  /// section change until both views have painted it, and the section view's own paint), the
+  /// densest section shown again and again, and rotating the 3-D view with the surfaces shown;
+  /// JSON text with the figures, `first_paint_s` as given.
+  std::string measure_ui(double first_paint_s);
   bool scripted() const { return scripted_; }
   void go_to_section(int position);
   /// Reconstructs every object in the background (undoable); `then` runs after success.

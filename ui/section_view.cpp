@@ -17,11 +17,16 @@ QColor to_qcolor(const Color& c, int alpha = 255) {
                           alpha / 255.0);
 }
 constexpr int kNameRole = 0;
+// A one-pixel cosmetic pen takes Qt's fast path; 1.2 px went through the stroker and cost 20 %
+// of the densest excel section's paint (performance.md).
+constexpr double kTracePen = 1.0;
 }  // namespace
 
 SectionView::SectionView(QWidget* parent) : QGraphicsView(parent), scene_(new QGraphicsScene(this)) {
   setScene(scene_);
   setRenderHint(QPainter::Antialiasing);
+  // The scene is rebuilt on every section change: an index would be built for nothing.
+  scene_->setItemIndexMethod(QGraphicsScene::NoIndex);
   setDragMode(QGraphicsView::ScrollHandDrag);
   setTransformationAnchor(QGraphicsView::AnchorUnderMouse);
   setBackgroundBrush(QColor(24, 24, 28));
@@ -89,7 +94,7 @@ void SectionView::rebuild() {
       continue;
     }
     auto* item = scene_->addPath(path);
-    QPen pen(selected ? QColor(Qt::white) : to_qcolor(c.border), selected ? 2.5 : 1.2);
+    QPen pen(selected ? QColor(Qt::white) : to_qcolor(c.border), selected ? 2.5 : kTracePen);
     pen.setCosmetic(true);
     item->setPen(pen);
     item->setData(kNameRole, QString::fromStdString(c.name));
@@ -100,7 +105,7 @@ void SectionView::rebuild() {
     path.setFillRule(Qt::OddEvenFill);
     auto* item = scene_->addPath(path);
     const bool selected = !selected_.empty() && name == selected_;
-    QPen pen(selected ? QColor(Qt::white) : to_qcolor(first->border), selected ? 2.5 : 1.2);
+    QPen pen(selected ? QColor(Qt::white) : to_qcolor(first->border), selected ? 2.5 : kTracePen);
     pen.setCosmetic(true);
     item->setPen(pen);
     item->setBrush(to_qcolor(first->fill, selected ? 110 : 60));

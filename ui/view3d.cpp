@@ -1,5 +1,9 @@
 #include "view3d.h"
 
+#include <QTimer>
+
+#include <chrono>
+
 #include <QColor>
 #include <algorithm>
 #include <cmath>
@@ -82,6 +86,7 @@ View3D::View3D(QWidget* parent) : QVTKOpenGLNativeWidget(parent) {
 
 void View3D::set_series(std::shared_ptr<const Series> series) {
   series_ = std::move(series);
+  series_bbox_ = series_ ? compute_stats(*series_).bbox : Box2{};
   current_ = series_ && !series_->sections.empty() ? 0 : -1;
   rebuild_stack();
   rebuild_current();
@@ -91,7 +96,14 @@ void View3D::set_series(std::shared_ptr<const Series> series) {
 void View3D::set_current_section(int section) {
   current_ = section;
   rebuild_current();
-  renderWindow()->Render();
+  // Paging through sections must not wait for a 3-D frame (tens of ms in software rendering):
+  // the view is drawn once the events are through, one frame for any number of changes.
+  if (render_scheduled_) return;
+  render_scheduled_ = true;
+  QTimer::singleShot(0, this, [this] {
+    render_scheduled_ = false;
+    renderWindow()->Render();
+  });
 }
 
 void View3D::set_hidden_objects(std::set<std::string> hidden) {
@@ -395,6 +407,21 @@ void View3D::set_path(const std::vector<Vec3>& path) {
   renderWindow()->Render();
 }
 
+std::vector<double> View3D::render_rotating(int frames) {
+  std::vector<double> ms;
+  vtkCamera* cam = renderer_->GetActiveCamera();
+  renderWindow()->Render();  // the first frame uploads the geometry: not a rotation frame
+  check_renderer();
+  for (int k = 0; k < frames; ++k) {
+    const auto t0 = std::chrono::steady_clock::now();
+    cam->Azimuth(360.0 / std::max(1, frames));
+    renderWindow()->Render();
+    renderWindow()->WaitForCompletion();
+    ms.push_back(std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - t0).count());
+  }
+  return ms;
+}
+
 void View3D::reset_camera() {
   renderer_->ResetCamera();
   vtkCamera* cam = renderer_->GetActiveCamera();
@@ -402,6 +429,29 @@ void View3D::reset_camera() {
   cam->OrthogonalizeViewUp();
   renderer_->ResetCamera();
   renderWindow()->Render();
+  check_renderer();
+}
+
+int View3D::multisamples() { return renderWindow()->GetMultiSamples(); }
+
+void View3D::check_renderer() {
+  if (!renderer_name_.empty()) return;
+  // Once a frame has been drawn the OpenGL context exists and names its renderer.
+  const std::string caps = renderWindow()->ReportCapabilities();
+  const std::string key = "OpenGL renderer string:";
+  const std::size_t at = caps.find(key);
+  if (at == std::string::npos) return;
+  const std::size_t end = caps.find('\n', at);
+  renderer_name_ = caps.substr(at + key.size(), end == std::string::npos ? std::string::npos : end - at - key.size());
+  renderer_name_.erase(0, renderer_name_.find_first_not_of(' '));
+  // Software rasterisers shade every sample: multisampling cost 35 % of a frame on llvmpipe
+  // (performance.md), so there edges stay unsmoothed.
+  for (const char* software : {"llvmpipe", "softpipe", "SWR", "Software"})
+    if (renderer_name_.find(software) != std::string::npos) {
+      renderWindow()->SetMultiSamples(0);
+      renderWindow()->Render();
+      break;
+    }
 }
 
 namespace {
@@ -457,13 +507,13 @@ void View3D::rebuild_current() {
   mapper->SetInputData(contour_lines(*series_, hidden_, contour_offsets_, current_, nullptr));
   current_actor_->SetMapper(mapper);
   current_actor_->GetProperty()->SetLineWidth(3.0);
-  const SeriesStats st = compute_stats(*series_);
-  if (st.bbox.empty()) return;
+  const Box2& bbox = series_bbox_;
+  if (bbox.empty()) return;
   const double z = series_->sections[static_cast<std::size_t>(current_)].z;
   auto plane = vtkSmartPointer<vtkPlaneSource>::New();
-  plane->SetOrigin(st.bbox.lo.x, st.bbox.lo.y, z);
-  plane->SetPoint1(st.bbox.hi.x, st.bbox.lo.y, z);
-  plane->SetPoint2(st.bbox.lo.x, st.bbox.hi.y, z);
+  plane->SetOrigin(bbox.lo.x, bbox.lo.y, z);
+  plane->SetPoint1(bbox.hi.x, bbox.lo.y, z);
+  plane->SetPoint2(bbox.lo.x, bbox.hi.y, z);
   auto pm = vtkSmartPointer<vtkPolyDataMapper>::New();
   pm->SetInputConnection(plane->GetOutputPort());
   plane_actor_->SetMapper(pm);

@@ -89,6 +89,15 @@ class View3D : public QVTKOpenGLNativeWidget {
   /// byte per triangle, or empty) in a bright magenta; null hides it.
   void set_isosurface(std::shared_ptr<const SurfaceMesh> mesh, Color color, const std::vector<std::uint8_t>& highlight = {});
   void reset_camera();
+  /// Renders `frames` frames, turning the camera 360/frames degrees about the view's up axis
+  /// before each, synchronously; the milliseconds each frame took, in order (for the UI
+  /// benchmark: what rotating by mouse costs).
+  std::vector<double> render_rotating(int frames);
+  /// The OpenGL renderer drawing the view (empty before the first frame), and its multisampling.
+  const std::string& renderer_name() const { return renderer_name_; }
+  int multisamples();
+  /// Triangles of the surfaces shown.
+  std::size_t surface_triangles() const { return surface_owner_.size(); }
 
  signals:
   /// A contour was clicked: its section position and object name.
@@ -121,6 +130,11 @@ class View3D : public QVTKOpenGLNativeWidget {
   QPoint press_pos_;
   std::map<std::string, Vec3> contour_offsets_;
   bool point_picking_ = false;
+  std::string renderer_name_;
+  bool render_scheduled_ = false;
+  Box2 series_bbox_;  ///< of the series' contours, for the current section's plane
+  /// Learns the renderer after the first frame; turns multisampling off for a software one.
+  void check_renderer();
 };
 
 }  // namespace um::ui

@@ -48,3 +48,7 @@ if(ULTRAMESH_BUILD_UI)
   add_executable(bench_volume bench_volume.cpp)
   target_link_libraries(bench_volume PRIVATE um_ops um_io um_algo ${VTK_LIBRARIES})
 endif()
+
+add_executable(bench_project bench_project.cpp)
+target_link_libraries(bench_project PRIVATE um_ops um_io um_algo)
+target_compile_definitions(bench_project PRIVATE ULTRAMESH_SHARED_DATA="${ULTRAMESH_SHARED_DATA}")
