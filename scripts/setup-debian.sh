@@ -3,7 +3,7 @@
 # Safe to run again: apt-get skips what is already there. Needs root (or sudo).
 set -eu
 PACKAGES="build-essential cmake ninja-build ccache pkg-config git
-  qtbase5-dev qttools5-dev libqt5svg5-dev
+  qtbase5-dev qttools5-dev libqt5svg5-dev qt5-image-formats-plugins
   libcgal-dev libgmp-dev libmpfr-dev libboost-dev libeigen3-dev
   libvtk9-dev libvtk9-qt-dev
   libhdf5-dev hdf5-tools libtiff-dev libpng-dev zlib1g-dev

@@ -40,3 +40,13 @@ gtest_discover_tests(um_tests DISCOVERY_TIMEOUT 60 PROPERTIES LABELS unit TIMEOU
 
 add_subdirectory(cli)
 add_subdirectory(bench)
+
+# Widget tests: QTest on the offscreen platform (no display needed).
+if(ULTRAMESH_BUILD_UI)
+  find_package(Qt5 5.15 REQUIRED COMPONENTS Test)
+  add_executable(um_ui_tests ui/test_section_view.cpp)
+  set_target_properties(um_ui_tests PROPERTIES AUTOMOC ON)
+  target_link_libraries(um_ui_tests PRIVATE um_ui Qt5::Test)
+  add_test(NAME ui.section_view COMMAND um_ui_tests)
+  set_tests_properties(ui.section_view PROPERTIES LABELS gui ENVIRONMENT "QT_QPA_PLATFORM=offscreen" TIMEOUT 120)
+endif()

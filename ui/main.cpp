@@ -89,6 +89,8 @@ int main(int argc, char** argv) {
   parser.addOption(autosave_opt);
   QCommandLineOption measure_opt("measure-ui", "After everything else: time paging through every section, the densest section and rotating the 3-D view (60 frames), with the time from start to the first painted section, and write them as JSON (docs/performance.md).", "file.json");
   parser.addOption(measure_opt);
+  QCommandLineOption no_images_opt("no-images", "Do not draw the sections' images under the traces (View > Section images off).");
+  parser.addOption(no_images_opt);
   QCommandLineOption recover_opt("recover", "Instead of opening a file: open the newest work autosaved by an Ultramesh that stopped without closing (as File > Recover autosaved work), then run the other options.");
   parser.addOption(recover_opt);
   QCommandLineOption aligned_opt("aligned-cells", "After --gvd: make the aligned cells of the surfaces and the diagram and write them (.vtu or .obj) with their report beside (as Surfaces > Aligned cells and File > Export aligned cells).", "file");
@@ -118,6 +120,7 @@ int main(int argc, char** argv) {
 
   um::ui::MainWindow window;
   window.set_autosave_interval(parser.value(autosave_opt).toInt());
+  if (parser.isSet(no_images_opt)) window.set_images_shown(false);
   window.show();
   const QStringList args = parser.positionalArguments();
   const bool recover = parser.isSet(recover_opt);
@@ -187,6 +190,7 @@ int main(int argc, char** argv) {
     auto opened = [&window, script, started] {
       window.go_to_section(script.first);
       window.paint_section_now();
+      if (window.images_drawn() > 0) std::fprintf(stderr, "Section images drawn: %d\n", window.images_drawn());
       const double first_paint_s = std::chrono::duration<double>(std::chrono::steady_clock::now() - started).count();
       auto write_text = [](const QString& path, const std::string& text) {
         std::FILE* f = std::fopen(qPrintable(path), "w");

@@ -367,6 +367,11 @@ MainWindow::MainWindow() : tasks_(new TaskRunner(this)) {
   });
   connect(view3d_, &View3D::surface_clicked, this, &MainWindow::pick_surface);
   connect(view3d_, &View3D::point_picked, this, &MainWindow::gvd_point_picked);
+  connect(section_view_, &SectionView::image_problem, this, [this](const QString& path, const QString& why) {
+    const QString text = tr("Cannot show the section image %1: %2 (the traces are shown without it)").arg(path, why);
+    std::fprintf(stderr, "%s\n", qPrintable(text));
+    status_->setText(text);
+  });
   connect(section_view_, &SectionView::object_clicked, this, [this](const QString& name) {
     select_object(name);
     status_->setText(tr("Selected %1").arg(name));
@@ -605,6 +610,11 @@ void MainWindow::build_menus() {
   QMenu* view = menuBar()->addMenu(tr("&View"));
   view->addAction(tr("&Fit section"), this, [this] { section_view_->fit_all(); }, QKeySequence(Qt::Key_F));
   view->addAction(tr("&Reset 3-D camera"), this, [this] { view3d_->reset_camera(); }, QKeySequence(Qt::Key_R));
+  images_action_ = view->addAction(tr("Section &images"), this, [this](bool on) { section_view_->set_images_shown(on); });
+  images_action_->setCheckable(true);
+  images_action_->setChecked(true);
+  images_action_->setShortcut(QKeySequence(Qt::Key_I));
+  images_action_->setToolTip(tr("The sections' EM images under the traces, placed by their transforms"));
 
   QMenu* help = menuBar()->addMenu(tr("&Help"));
   help->addAction(tr("&About Ultramesh"), this, [this] {
@@ -2377,6 +2387,13 @@ QJsonObject autosave_about(const QString& umproj) {
 }  // namespace
 
 void MainWindow::paint_section_now() { section_view_->viewport()->repaint(); }
+
+void MainWindow::set_images_shown(bool shown) {
+  images_action_->setChecked(shown);
+  section_view_->set_images_shown(shown);
+}
+
+int MainWindow::images_drawn() const { return section_view_->images_drawn(); }
 
 namespace {
 QJsonObject timing_json(std::vector<double> ms) {

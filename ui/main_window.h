@@ -64,6 +64,9 @@ class MainWindow : public QMainWindow {
   void offer_recovery();
   /// Edit > Undo.
   void undo();
+  /// View > Section images, and how many images the section shown has drawn.
+  void set_images_shown(bool shown);
+  int images_drawn() const;
   /// Paints the section view now (synchronously), for timing the first painted section.
   void paint_section_now();
   /// The UI benchmark (docs/performance.md): paging through every section (the time from a
@@ -281,6 +284,7 @@ class MainWindow : public QMainWindow {
   QLineEdit* gvd_to_ = nullptr;
   /// The panel's Pick: the next two points clicked in the 3-D view are the path's ends.
   QPushButton* gvd_pick_ = nullptr;
+  QAction* images_action_ = nullptr;
   bool gvd_picked_from_ = false;  ///< while picking: the start is in, the end is next
   bool gvd_path_found_ = false;   ///< the last path asked for was found
   void gvd_point_picked(Vec3 p);

@@ -1,6 +1,11 @@
 #include "section_view.h"
 
+#include <QDir>
+#include <QFileInfo>
 #include <QGraphicsPathItem>
+#include <QGraphicsPixmapItem>
+#include <QImageReader>
+#include <QPixmap>
 #include <QGraphicsScene>
 #include <QMouseEvent>
 #include <QWheelEvent>
@@ -36,6 +41,13 @@ SectionView::SectionView(QWidget* parent) : QGraphicsView(parent), scene_(new QG
 
 void SectionView::set_series(std::shared_ptr<const Series> series) {
   series_ = std::move(series);
+  image_cache_.clear();
+  image_failed_.clear();
+  image_folder_.clear();
+  if (series_ && !series_->source_path.empty()) {
+    const QFileInfo source(QString::fromStdString(series_->source_path));
+    image_folder_ = source.isDir() ? source.absoluteFilePath() : source.absolutePath();
+  }
   current_ = series_ && !series_->sections.empty() ? 0 : -1;
   fitted_ = false;
   rebuild();
@@ -60,7 +72,12 @@ void SectionView::set_selected_object(const std::string& name) {
 void SectionView::fit_all() {
   if (!series_) return;
   const SeriesStats st = compute_stats(*series_);
-  if (st.bbox.empty()) return;
+  if (st.bbox.empty()) {
+    // No traces (images only, say): fit what is drawn.
+    const QRectF drawn = scene_->itemsBoundingRect();
+    if (!drawn.isEmpty()) fitInView(drawn, Qt::KeepAspectRatio);
+    return;
+  }
   const double m = 0.05 * std::max(st.bbox.hi.x - st.bbox.lo.x, st.bbox.hi.y - st.bbox.lo.y);
   QRectF r(QPointF(st.bbox.lo.x - m, st.bbox.lo.y - m), QPointF(st.bbox.hi.x + m, st.bbox.hi.y + m));
   scene_->setSceneRect(r.adjusted(-r.width(), -r.height(), r.width(), r.height()));
@@ -73,10 +90,110 @@ void SectionView::set_bisectors(int section, std::vector<Bisector> bisectors) {
   rebuild();
 }
 
+void SectionView::set_images_shown(bool shown) {
+  images_shown_ = shown;
+  rebuild();
+}
+
+QImage SectionView::image_at(const QString& path) {
+  const auto it = image_cache_.find(path);
+  if (it != image_cache_.end()) {
+    it->second.used = ++image_clock_;
+    return it->second.image;
+  }
+  if (image_failed_.count(path)) return {};
+  QImageReader reader(path);
+  reader.setAutoTransform(false);  // the series' transform places the pixels, not EXIF
+  QImage image = reader.read();
+  if (image.isNull()) {
+    image_failed_.insert(path);
+    emit image_problem(path, QFileInfo::exists(path) ? reader.errorString() : tr("no such file"));
+    return {};
+  }
+  // A few sections' images stay in memory (paging back and forth); the oldest go first.
+  constexpr std::size_t kKept = 12;
+  while (image_cache_.size() >= kKept) {
+    auto oldest = image_cache_.begin();
+    for (auto i = image_cache_.begin(); i != image_cache_.end(); ++i)
+      if (i->second.used < oldest->second.used) oldest = i;
+    image_cache_.erase(oldest);
+  }
+  image_cache_[path] = {image, ++image_clock_};
+  return image;
+}
+
+void SectionView::add_section_images(const Section& sec) {
+  for (const SectionImage& im : sec.images) {
+    const QString src = QString::fromStdString(im.src);
+    const QString path = QFileInfo(src).isAbsolute() ? src : QDir(image_folder_).filePath(src);
+    const QImage image = image_at(path);
+    if (image.isNull()) continue;
+    QGraphicsPixmapItem* pixmap = nullptr;
+    const ImageFrame frame = image_frame(im, image.width(), image.height());
+    if (frame.affine) {
+      // (column, row) -> section: the affine map the three outer corners define.
+      const double w = image.width(), h = image.height();
+      const Vec2 ex = (1.0 / w) * (frame.top_right - frame.top_left);
+      const Vec2 ey = (1.0 / h) * (frame.bottom_left - frame.top_left);
+      pixmap = new QGraphicsPixmapItem(QPixmap::fromImage(image));
+      pixmap->setTransform(QTransform(ex.x, ex.y, ey.x, ey.y, frame.top_left.x, frame.top_left.y));
+    } else {
+      // A polynomial placement: the image resampled on a grid in section coordinates at its
+      // own pixel size, each sample taken from the pixel the stored transform maps it to.
+      double x0 = frame.top_left.x, x1 = x0, y0 = frame.top_left.y, y1 = y0;
+      const int steps = 32;
+      for (int k = 0; k <= steps; ++k)
+        for (const Vec2 p : {im.pixel_to_section({image.width() * k / double(steps), 0}),
+                             im.pixel_to_section({image.width() * k / double(steps), double(image.height())}),
+                             im.pixel_to_section({0, image.height() * k / double(steps)}),
+                             im.pixel_to_section({double(image.width()), image.height() * k / double(steps)})})
+          x0 = std::min(x0, p.x), x1 = std::max(x1, p.x), y0 = std::min(y0, p.y), y1 = std::max(y1, p.y);
+      const double step = im.mag;
+      const int nx = std::min(8192, static_cast<int>(std::ceil((x1 - x0) / step)));
+      const int ny = std::min(8192, static_cast<int>(std::ceil((y1 - y0) / step)));
+      if (nx <= 0 || ny <= 0) continue;
+      const QImage source = image.convertToFormat(QImage::Format_ARGB32);
+      QImage warped(nx, ny, QImage::Format_ARGB32);
+      warped.fill(Qt::transparent);
+      for (int j = 0; j < ny; ++j) {
+        auto* row = reinterpret_cast<QRgb*>(warped.scanLine(j));
+        const double y = y1 - (j + 0.5) * (y1 - y0) / ny;  // row 0 at the top (largest y)
+        for (int i = 0; i < nx; ++i) {
+          const Vec2 stored = im.transform.forward({x0 + (i + 0.5) * (x1 - x0) / nx, y});
+          const int col = static_cast<int>(std::floor(stored.x / im.mag));
+          const int from_top = source.height() - 1 - static_cast<int>(std::floor(stored.y / im.mag));
+          if (col >= 0 && col < source.width() && from_top >= 0 && from_top < source.height())
+            row[i] = reinterpret_cast<const QRgb*>(source.constScanLine(from_top))[col];
+        }
+      }
+      pixmap = new QGraphicsPixmapItem(QPixmap::fromImage(warped));
+      pixmap->setTransform(QTransform((x1 - x0) / nx, 0, 0, -(y1 - y0) / ny, x0, y1));
+    }
+    pixmap->setTransformationMode(Qt::SmoothTransformation);
+    if (im.domain.size() >= 3) {
+      // Only the image's domain shows (RECONSTRUCT's domain contour, in section coordinates).
+      QPainterPath domain;
+      domain.moveTo(im.domain[0].x, im.domain[0].y);
+      for (std::size_t i = 1; i < im.domain.size(); ++i) domain.lineTo(im.domain[i].x, im.domain[i].y);
+      domain.closeSubpath();
+      auto* clip = scene_->addPath(domain, Qt::NoPen, Qt::NoBrush);
+      clip->setFlag(QGraphicsItem::ItemClipsChildrenToShape);
+      clip->setZValue(-1);
+      pixmap->setParentItem(clip);
+    } else {
+      pixmap->setZValue(-1);
+      scene_->addItem(pixmap);
+    }
+    ++images_drawn_;
+  }
+}
+
 void SectionView::rebuild() {
   scene_->clear();
+  images_drawn_ = 0;
   if (!series_ || current_ < 0) return;
   const Section& sec = series_->sections[static_cast<std::size_t>(current_)];
+  if (images_shown_) add_section_images(sec);
   // One even-odd path per object, so that nested contours (holes) show as holes.
   std::map<std::string, std::pair<QPainterPath, const Contour*>> regions;
   std::vector<std::string> order;

@@ -3,6 +3,10 @@
 // zoom with the wheel, pan by dragging, click to select an object, and a scale bar in series
 // units. Coordinates are section coordinates, y up.
 #include <QGraphicsView>
+#include <QImage>
+#include <QString>
+#include <cstdint>
+#include <map>
 #include <memory>
 #include <set>
 #include <string>
@@ -32,10 +36,17 @@ class SectionView : public QGraphicsView {
     Color color;
   };
   void set_bisectors(int section, std::vector<Bisector> bisectors);
+  /// Whether the sections' images are drawn under the contours (View > Section images).
+  void set_images_shown(bool shown);
+  bool images_shown() const { return images_shown_; }
+  /// Images drawn on the section shown, and images that could not be read (paths), so far.
+  int images_drawn() const { return images_drawn_; }
   void fit_all();
 
  signals:
   void object_clicked(QString name);
+  /// An image of a section could not be read: its path and why (said once per path).
+  void image_problem(QString path, QString why);
 
  protected:
   void wheelEvent(QWheelEvent* e) override;
@@ -51,6 +62,21 @@ class SectionView : public QGraphicsView {
   std::string selected_;
   bool fitted_ = false;
   int bisector_section_ = -1;
+  /// Section images: shown or not, read images by full path (the most recent few kept), the
+  /// paths already reported unreadable, and the folder relative paths start from.
+  bool images_shown_ = true;
+  int images_drawn_ = 0;
+  struct CachedImage {
+    QImage image;
+    std::uint64_t used = 0;
+  };
+  std::map<QString, CachedImage> image_cache_;
+  std::uint64_t image_clock_ = 0;
+  std::set<QString> image_failed_;
+  QString image_folder_;
+  /// The image at `path` (null when unreadable, said once through image_problem).
+  QImage image_at(const QString& path);
+  void add_section_images(const Section& section);
   std::vector<Bisector> bisectors_;
 };
 

@@ -57,4 +57,14 @@ void apply_reconstruct_z_rule(Series& series) {
                       : "RECONSTRUCT: z = sum of thicknesses of the sections below + its own (top of section)";
 }
 
+ImageFrame image_frame(const SectionImage& image, int width, int height) {
+  ImageFrame f;
+  const double w = width, h = height;
+  f.top_left = image.pixel_to_section({0, h});
+  f.top_right = image.pixel_to_section({w, h});
+  f.bottom_left = image.pixel_to_section({0, 0});
+  f.affine = image.transform.is_affine();
+  return f;
+}
+
 }  // namespace um

@@ -53,6 +53,18 @@ struct SectionImage {
   Vec2 pixel_to_section(Vec2 pixel) const { return transform.inverse({pixel.x * mag, pixel.y * mag}); }
 };
 
+/// Where an image of `width` x `height` pixels lies on its section: the section coordinates of
+/// the outer corners of its top-left, top-right and bottom-left pixels as a file stores them (row
+/// 0 at the top; RECONSTRUCT counts pixel rows up from the bottom, so row 0 is pixel row
+/// `height`). When `affine`, the map from (column, row) to section coordinates is the affine one
+/// these three corners define; otherwise (a polynomial transform, dim 4-6 with non-affine terms)
+/// place each pixel by SectionImage::transform.forward, as the section view does.
+struct ImageFrame {
+  Vec2 top_left, top_right, bottom_left;
+  bool affine = true;
+};
+ImageFrame image_frame(const SectionImage& image, int width, int height);
+
 struct Section {
   int index = 0;            ///< the section number of the source (file suffix for RECONSTRUCT)
   double z = 0;             ///< z of the section plane, series units (see Series::z_rule)

@@ -187,6 +187,12 @@ if(TARGET ultramesh AND XVFB_RUN AND SYSTEM_SH)
            COMMAND ${SYSTEM_SH} ${CMAKE_CURRENT_SOURCE_DIR}/gui_gvd.sh ${XVFB_RUN} $<TARGET_FILE:ultramesh> ${CLI}
                    ${PROJECT_SOURCE_DIR}/sample_data/phantom/phantom.ser ${CMAKE_CURRENT_BINARY_DIR}/gui_gvd)
   set_tests_properties(gui.gvd_matches_cli PROPERTIES LABELS gui RESOURCE_LOCK xvfb TIMEOUT 400 PASS_REGULAR_EXPRESSION "gvd in the app matches")
+  add_test(NAME gui.section_images_real
+           COMMAND ${SYSTEM_SH} ${CMAKE_CURRENT_SOURCE_DIR}/gui_images.sh ${XVFB_RUN} $<TARGET_FILE:ultramesh>
+                   ${ULTRAMESH_SHARED_DATA}/reconstruct/synapseweb_small/Reconstruct-experiments/Transforms/Cube_Ideal.ser
+                   ${CMAKE_CURRENT_BINARY_DIR}/gui_images)
+  set_tests_properties(gui.section_images_real PROPERTIES LABELS gui RESOURCE_LOCK xvfb TIMEOUT 120
+                       PASS_REGULAR_EXPRESSION "section images drawn|SKIP")
   add_test(NAME gui.project_round_trip
            COMMAND ${SYSTEM_SH} ${CMAKE_CURRENT_SOURCE_DIR}/gui_project.sh ${XVFB_RUN} $<TARGET_FILE:ultramesh>
                    ${PROJECT_SOURCE_DIR}/sample_data/phantom/phantom.ser ${CMAKE_CURRENT_BINARY_DIR}/gui_project)
