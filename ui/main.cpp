@@ -89,6 +89,10 @@ int main(int argc, char** argv) {
   parser.addOption(autosave_opt);
   QCommandLineOption measure_opt("measure-ui", "After everything else: time paging through every section, the densest section and rotating the 3-D view (60 frames), with the time from start to the first painted section, and write them as JSON (docs/performance.md).", "file.json");
   parser.addOption(measure_opt);
+  QCommandLineOption size_opt("size", "The window's size in pixels for --screenshot (default 1600x1000).", "WxH", "1600x1000");
+  parser.addOption(size_opt);
+  QCommandLineOption log_file_opt("log-file", "At the end: write the Log panel (every status message, warning and error, timed) to this file.", "file");
+  parser.addOption(log_file_opt);
   QCommandLineOption no_images_opt("no-images", "Do not draw the sections' images under the traces (View > Section images off).");
   parser.addOption(no_images_opt);
   QCommandLineOption recover_opt("recover", "Instead of opening a file: open the newest work autosaved by an Ultramesh that stopped without closing (as File > Recover autosaved work), then run the other options.");
@@ -121,6 +125,15 @@ int main(int argc, char** argv) {
   um::ui::MainWindow window;
   window.set_autosave_interval(parser.value(autosave_opt).toInt());
   if (parser.isSet(no_images_opt)) window.set_images_shown(false);
+  if (parser.isSet(size_opt) || parser.isSet(screenshot)) {
+    const QStringList wh = parser.value(size_opt).split('x');
+    const int w = wh.value(0).toInt(), h = wh.value(1).toInt();
+    if (wh.size() != 2 || w < 320 || h < 240) {
+      std::fprintf(stderr, "--size: give WIDTHxHEIGHT in pixels, at least 320x240 (e.g. 1600x1000)\n");
+      return 2;
+    }
+    window.resize(w, h);
+  }
   window.show();
   const QStringList args = parser.positionalArguments();
   const bool recover = parser.isSet(recover_opt);
@@ -132,7 +145,7 @@ int main(int argc, char** argv) {
       int first = 0;
       QString shot, chosen, csv_path, quality_path, exp_dir, exp_format, cab_dir, picked, improve_text;
       QString ecs_box, ecs_path, tet_dir, quality_shot, remesh_text, remesh_shot, remesh_json, gvd_path;
-      QString gvd_route, gvd_pick, section_gvd_path, project_out, measure_out, volume_in, volume_out, iso_out, isovalue, aligned_path;
+      QString gvd_route, gvd_pick, section_gvd_path, project_out, measure_out, log_out, volume_in, volume_out, iso_out, isovalue, aligned_path;
       double sdf_spacing = 0;
       bool volume_render = false, no_isosurface = false;
       int branch = -1;
@@ -174,6 +187,7 @@ int main(int argc, char** argv) {
     script.aligned_path = parser.value(aligned_opt);
     script.project_out = parser.value(save_project_opt);
     script.measure_out = parser.value(measure_opt);
+    script.log_out = parser.value(log_file_opt);
     script.undo = parser.value(undo_opt).toInt();
     script.sdf_spacing = parser.isSet(sdf_opt) ? parser.value(sdf_opt).toDouble() : 0.0;
     script.volume_in = parser.value(volume_opt);
@@ -204,6 +218,7 @@ int main(int argc, char** argv) {
           write_text(script.measure_out, figures);
           std::fprintf(stderr, "%s", figures.c_str());
         }
+        if (!script.log_out.isEmpty()) write_text(script.log_out, window.log_text().toStdString() + "\n");
         if (!script.chosen.isEmpty()) window.select_object(script.chosen);
         const int colon = script.picked.lastIndexOf(':');
         if (colon > 0) window.pick_surface(script.picked.left(colon), 0, script.picked.mid(colon + 1).toLong());

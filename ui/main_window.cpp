@@ -33,6 +33,7 @@
 #include <QSplitter>
 #include <QStatusBar>
 #include <QToolBar>
+#include <QTime>
 #include <QTimer>
 #include <QTreeWidget>
 #include <QCloseEvent>
@@ -220,7 +221,7 @@ MainWindow::MainWindow() : tasks_(new TaskRunner(this)) {
   addDockWidget(Qt::LeftDockWidgetArea, measure_dock);
   connect(copy_button, &QPushButton::clicked, this, [this] {
     QApplication::clipboard()->setText(QString::fromStdString(measurements_table('\t')));
-    status_->setText(tr("Measurements copied (tab-separated)"));
+    say(tr("Measurements copied (tab-separated)"));
   });
   connect(csv_button, &QPushButton::clicked, this, [this] {
     const QString path = QFileDialog::getSaveFileName(this, tr("Export measurements"), "measurements.csv",
@@ -232,7 +233,7 @@ MainWindow::MainWindow() : tasks_(new TaskRunner(this)) {
       return;
     }
     f.write(QByteArray::fromStdString(measurements_table(',')));
-    status_->setText(tr("Measurements written to %1").arg(path));
+    say(tr("Measurements written to %1").arg(path));
   });
 
   info_ = new QPlainTextEdit;
@@ -279,7 +280,7 @@ MainWindow::MainWindow() : tasks_(new TaskRunner(this)) {
   connect(gvd_pick_, &QPushButton::toggled, this, [this](bool on) {
     gvd_picked_from_ = false;
     view3d_->set_point_picking(on);
-    if (on) status_->setText(tr("Click the path's start on a surface in the 3-D view"));
+    if (on) say(tr("Click the path's start on a surface in the 3-D view"));
   });
   aligned_shown_ = new QCheckBox(tr("Aligned cells"));
   aligned_shown_->setChecked(true);
@@ -313,6 +314,7 @@ MainWindow::MainWindow() : tasks_(new TaskRunner(this)) {
   volume_dock->setObjectName("volume");
   volume_dock->setWidget(volume_panel_);
   addDockWidget(Qt::RightDockWidgetArea, volume_dock);
+  volume_dock_ = volume_dock;
   iso_timer_ = new QTimer(this);
   iso_timer_->setSingleShot(true);
   iso_timer_->setInterval(40);
@@ -355,6 +357,19 @@ MainWindow::MainWindow() : tasks_(new TaskRunner(this)) {
 
   status_ = new QLabel;
   statusBar()->addWidget(status_, 1);
+  // The log: every status message, warning and error of the session, with its time.
+  log_ = new QPlainTextEdit;
+  log_->setReadOnly(true);
+  log_->setMaximumBlockCount(20000);
+  log_->setFont(QFontDatabase::systemFont(QFontDatabase::FixedFont));
+  log_dock_ = new QDockWidget(tr("Log"), this);
+  log_dock_->setObjectName("log");
+  log_dock_->setWidget(log_);
+  addDockWidget(Qt::RightDockWidgetArea, log_dock_);
+  if (volume_dock_) {
+    tabifyDockWidget(volume_dock_, log_dock_);
+    volume_dock_->raise();
+  }
 
   connect(filter_, &QLineEdit::textChanged, this, [this] { refresh_object_list(); });
   connect(objects_, &QTreeWidget::itemSelectionChanged, this, [this] {
@@ -370,16 +385,16 @@ MainWindow::MainWindow() : tasks_(new TaskRunner(this)) {
   connect(section_view_, &SectionView::image_problem, this, [this](const QString& path, const QString& why) {
     const QString text = tr("Cannot show the section image %1: %2 (the traces are shown without it)").arg(path, why);
     std::fprintf(stderr, "%s\n", qPrintable(text));
-    status_->setText(text);
+    say(text);
   });
   connect(section_view_, &SectionView::object_clicked, this, [this](const QString& name) {
     select_object(name);
-    status_->setText(tr("Selected %1").arg(name));
+    say(tr("Selected %1").arg(name));
   });
   connect(view3d_, &View3D::contour_clicked, this, [this](int section, const QString& name) {
     go_to_section(section);
     section_view_->set_selected_object(name.toStdString());
-    status_->setText(tr("Picked %1 on section %2").arg(name).arg(doc_.series().sections[section].index));
+    say(tr("Picked %1 on section %2").arg(name).arg(doc_.series().sections[section].index));
   });
 
   doc_.add_listener([this](std::uint32_t mask) { on_document_changed(mask); });
@@ -610,6 +625,7 @@ void MainWindow::build_menus() {
   QMenu* view = menuBar()->addMenu(tr("&View"));
   view->addAction(tr("&Fit section"), this, [this] { section_view_->fit_all(); }, QKeySequence(Qt::Key_F));
   view->addAction(tr("&Reset 3-D camera"), this, [this] { view3d_->reset_camera(); }, QKeySequence(Qt::Key_R));
+  view->addAction(log_dock_->toggleViewAction());
   images_action_ = view->addAction(tr("Section &images"), this, [this](bool on) { section_view_->set_images_shown(on); });
   images_action_->setCheckable(true);
   images_action_->setChecked(true);
@@ -670,10 +686,10 @@ void MainWindow::open_path(const QString& path, std::function<void()> then) {
                 if (mesh_file) {
                   std::size_t certified = 0;
                   for (const auto& [id, o] : doc_.state().objects) certified += o->figures.certified ? 1 : 0;
-                  status_->setText(tr("Opened %1: %2 surfaces, %3 certified (Surfaces > Repair surfaces fixes the others)")
+                  say(tr("Opened %1: %2 surfaces, %3 certified (Surfaces > Repair surfaces fixes the others)")
                                        .arg(path).arg(doc_.state().objects.size()).arg(certified));
                 } else {
-                  status_->setText(tr("Opened %1: %2 sections, %3 skipped items (see Series panel)")
+                  say(tr("Opened %1: %2 sections, %3 skipped items (see Series panel)")
                                        .arg(path).arg(s.sections.size()).arg(s.skipped.size()));
                 }
                 if (then) then();
@@ -706,7 +722,7 @@ void MainWindow::reconstruct_surfaces(std::function<void()> then) {
                   obj = copy;
                 }
                 doc_.commit(std::move(next), kChangeMeshes, "reconstruct surfaces");
-                status_->setText(tr("Reconstructed %1 objects: %2 certified, %3 not certified (Edit > Undo removes them)")
+                say(tr("Reconstructed %1 objects: %2 certified, %3 not certified (Edit > Undo removes them)")
                                      .arg(result->objects.size()).arg(certified).arg(failed));
                 if (then) then();
               });
@@ -727,7 +743,7 @@ void MainWindow::curate_contours(double delta, std::function<void()> then) {
                 doc_.commit(std::move(next), kChangeAll, "curate contours");
                 const std::string summary = ops::curation_summary(*result, delta);
                 std::fprintf(stderr, "%s\n", summary.c_str());
-                status_->setText(QString::fromStdString(summary) + tr(" (Edit > Undo restores the contours)"));
+                say(QString::fromStdString(summary) + tr(" (Edit > Undo restores the contours)"));
                 if (then) then();
               });
 }
@@ -802,7 +818,7 @@ void MainWindow::export_surfaces(const QString& dir, const QString& format, doub
                 if (!result->renamed.empty()) text += tr("; %1 names changed for the format").arg(result->renamed.size());
                 for (const std::string& r : result->renamed) std::fprintf(stderr, "note: renamed: %s\n", r.c_str());
                 std::fprintf(stderr, "%s\n", qPrintable(text));
-                status_->setText(text);
+                say(text);
                 if (then) then();
               });
 }
@@ -921,12 +937,24 @@ void MainWindow::reconstruct_forest(double delta, std::function<void()> then) {
                 const std::string summary = ops::forest_summary(out->forest.certificate);
                 std::fprintf(stderr, "%s\n", ops::curation_summary(*out->result.curation, delta).c_str());
                 std::fprintf(stderr, "%s\n", summary.c_str());
-                status_->setText(QString::fromStdString(summary) + tr(" (Edit > Undo restores the contours)"));
+                say(QString::fromStdString(summary) + tr(" (Edit > Undo restores the contours)"));
                 if (then) then();
               });
 }
 
+void MainWindow::say(const QString& text) {
+  status_->setText(text);
+  log(text);
+}
+
+void MainWindow::log(const QString& text) {
+  log_->appendPlainText(QTime::currentTime().toString("HH:mm:ss  ") + text);
+}
+
+QString MainWindow::log_text() const { return log_->toPlainText(); }
+
 void MainWindow::stop_with(const QString& title, const QString& text) {
+  log(tr("Error: %1: %2").arg(title, text));
   if (scripted_) {
     std::fprintf(stderr, "%s: %s\n", qPrintable(title), qPrintable(text));
     QApplication::exit(1);
@@ -937,10 +965,12 @@ void MainWindow::stop_with(const QString& title, const QString& text) {
 
 void MainWindow::stop_with_notice(const QString& title, const QString& text) {
   if (scripted_) return stop_with(title, text);
+  log(tr("%1: %2").arg(title, text));
   QMessageBox::information(this, title, text);
 }
 
 void MainWindow::note_problem(const QString& title, const QString& text) {
+  log(tr("Warning: %1: %2").arg(title, text));
   if (scripted_) {
     std::fprintf(stderr, "%s: %s\n", qPrintable(title), qPrintable(text));
     return;
@@ -951,7 +981,7 @@ void MainWindow::note_problem(const QString& title, const QString& text) {
 bool MainWindow::ended_without_result(const QString& error, const QString& when_cancelled,
                                       const QString& failure_title) {
   if (error == "cancelled") {
-    status_->setText(when_cancelled);
+    say(when_cancelled);
     return true;
   }
   if (!error.isEmpty()) {
@@ -1256,7 +1286,7 @@ void MainWindow::reduce_to_cables(std::function<void()> then) {
                 const QString text = tr("%1 cable models, %2 sections; click a surface for its section "
                                         "(Edit > Undo removes them)").arg(reduced).arg(sections);
                 std::fprintf(stderr, "%s\n", qPrintable(text));
-                status_->setText(text);
+                say(text);
                 if (!failed.isEmpty())
                   note_problem(tr("Cable models"),
                                        tr("%1 object(s) could not be reduced:\n%2").arg(failed.size()).arg(failed.join("\n")));
@@ -1310,7 +1340,7 @@ void MainWindow::improve_surfaces(double delta, double keep, std::function<void(
                   text += run->forest.ok() ? tr("; forest kept %1 apart").arg(delta) : tr("; forest NOT certified");
                 text += tr(" (Edit > Undo restores them)");
                 std::fprintf(stderr, "%s\n", qPrintable(text));
-                status_->setText(text);
+                say(text);
                 if (then) then();
               });
 }
@@ -1350,7 +1380,7 @@ void MainWindow::remesh_surfaces(const RemeshOptions& options, std::function<voi
                                          .arg(out->size()).arg(remesh_method_name(run->options.method)).arg(triangles)
                                          .arg(certified).arg(errors);
                 std::fprintf(stderr, "%s\n", qPrintable(text));
-                status_->setText(text);
+                say(text);
                 if (then) then();
               });
 }
@@ -1386,7 +1416,7 @@ void MainWindow::repair_surfaces(std::function<void()> then) {
                 if (changed) doc_.commit(std::move(next), kChangeMeshes, "repair surfaces");
                 const QString text = tr("Repaired %1 of %2 surfaces; %3 certified").arg(changed).arg(out->size()).arg(certified);
                 std::fprintf(stderr, "%s\n", qPrintable(text));
-                status_->setText(text);
+                say(text);
                 if (then) then();
               });
 }
@@ -1416,7 +1446,7 @@ void MainWindow::export_cables(const QString& dir, std::function<void()> then) {
   }
   const QString text = tr("Exported %1 cable models to %2").arg(models.size()).arg(dir);
   std::fprintf(stderr, "%s\n", qPrintable(text));
-  status_->setText(text);
+  say(text);
   if (then) then();
 }
 
@@ -1540,7 +1570,7 @@ void MainWindow::build_extracellular_space(const EcsBox& box, std::function<void
               [this, snapshot, run, then](const QString& error) {
                 if (ended_without_result(error, tr("Extracellular space cancelled"), tr("Extracellular space failed"))) return;
                 if (doc_.snapshot() != snapshot) {
-                  status_->setText(tr("The surfaces changed while the extracellular space was built; build it again"));
+                  say(tr("The surfaces changed while the extracellular space was built; build it again"));
                   return;
                 }
                 ecs_ = run;
@@ -1555,7 +1585,7 @@ void MainWindow::build_extracellular_space(const EcsBox& box, std::function<void
                         .arg(r.clipped.size())
                         .arg(r.outside.size());
                 std::fprintf(stderr, "%s\n", qPrintable(text));
-                status_->setText(text);
+                say(text);
                 if (!run->ok())
                   note_problem(tr("Extracellular space"), QString::fromStdString(ops::ecs_summary(*run)));
                 if (then) then();
@@ -1609,7 +1639,7 @@ void MainWindow::compute_gvd(int max_depth, std::function<void()> then) {
                                          tr("Generalized Voronoi diagram failed")))
                   return;
                 if (doc_.snapshot() != snapshot) {
-                  status_->setText(tr("The surfaces changed while the diagram was computed; compute it again"));
+                  say(tr("The surfaces changed while the diagram was computed; compute it again"));
                   return;
                 }
                 gvd_ = result;
@@ -1621,7 +1651,7 @@ void MainWindow::compute_gvd(int max_depth, std::function<void()> then) {
                 const GvdStatistics& st = result->statistics();
                 const QString text = diagram_summary(*result, tr("Generalized Voronoi diagram"));
                 std::fprintf(stderr, "%s\n", qPrintable(text));
-                status_->setText(text);
+                say(text);
                 gvd_summary_->setText(text);
                 refresh_gvd_view();
                 if (!st.separated())
@@ -1726,7 +1756,7 @@ void MainWindow::gvd_point_picked(Vec3 p) {
     gvd_from_->setText(text);
     gvd_to_->clear();
     gvd_picked_from_ = true;
-    status_->setText(tr("Path start %1: now click its end").arg(text));
+    say(tr("Path start %1: now click its end").arg(text));
     return;
   }
   gvd_to_->setText(text);
@@ -1766,7 +1796,7 @@ bool MainWindow::find_gvd_path(Vec3 from, Vec3 to) {
                            .arg(path.snap_from, 0, 'g', 4)
                            .arg(path.snap_to, 0, 'g', 4);
   std::fprintf(stderr, "%s\n", qPrintable(text));
-  status_->setText(text);
+  say(text);
   return true;
 }
 
@@ -1785,7 +1815,7 @@ bool MainWindow::write_diagram(const GvdDiagram& gvd, int max_depth, const QStri
     GvdOptions options;
     options.max_depth = max_depth;
     io::write_file(report, ops::gvd_report_json(gvd, options, "the Ultramesh app", doc_.series().name, 0));
-    status_->setText(tr("Generalized Voronoi diagram written to %1 (report in %2)")
+    say(tr("Generalized Voronoi diagram written to %1 (report in %2)")
                          .arg(path, QString::fromStdString(report.string())));
     return true;
   } catch (const Error& e) {
@@ -1824,7 +1854,7 @@ void MainWindow::compute_section_gvd(int max_depth, std::function<void()> then) 
                                          tr("Voronoi diagram of the section failed")))
                   return;
                 if (doc_.snapshot() != snapshot) {
-                  status_->setText(tr("The contours changed while the diagram was computed; compute it again"));
+                  say(tr("The contours changed while the diagram was computed; compute it again"));
                   return;
                 }
                 section_gvd_ = result;
@@ -1847,7 +1877,7 @@ void MainWindow::compute_section_gvd(int max_depth, std::function<void()> then) 
                 const GvdStatistics& st = result->statistics();
                 const QString text = diagram_summary(*result, tr("Voronoi diagram of section %1").arg(number));
                 std::fprintf(stderr, "%s\n", qPrintable(text));
-                status_->setText(text);
+                say(text);
                 if (!st.separated())
                   note_problem(tr("Voronoi diagram of this section"),
                                tr("%1 finest leaves still meet or touch two objects: their contours touch, overlap or "
@@ -1881,7 +1911,7 @@ void MainWindow::compute_aligned_cells(std::function<void()> then) {
               [this, gvd, result, then](const QString& error) {
                 if (ended_without_result(error, tr("Aligned cells cancelled"), tr("Aligned cells failed"))) return;
                 if (gvd_ != gvd) {
-                  status_->setText(tr("The diagram changed while the cells were made; make them again"));
+                  say(tr("The diagram changed while the cells were made; make them again"));
                   return;
                 }
                 aligned_ = result;
@@ -1897,7 +1927,7 @@ void MainWindow::compute_aligned_cells(std::function<void()> then) {
                                                 .arg(st.cells_with_several_pieces)
                                                 .arg(st.cells_meeting_other_objects));
                 std::fprintf(stderr, "%s\n", qPrintable(text));
-                status_->setText(text);
+                say(text);
                 gvd_summary_->setText(gvd_summary_->text().section('\n', 0, 0) + "\n" + text);
                 aligned_shown_->setEnabled(true);
                 refresh_aligned_view();
@@ -1947,7 +1977,7 @@ void MainWindow::export_aligned_cells(const QString& path, std::function<void()>
     const std::filesystem::path report = ops::report_path_for(path.toStdString(), "cells");
     io::write_file(report, ops::aligned_cells_json(*aligned_, *gvd_, AlignedCellOptions{}, {}, "the Ultramesh app",
                                                    doc_.series().name, 0));
-    status_->setText(tr("Aligned cells written to %1 (report in %2)").arg(path, QString::fromStdString(report.string())));
+    say(tr("Aligned cells written to %1 (report in %2)").arg(path, QString::fromStdString(report.string())));
   } catch (const Error& e) {
     stop_with(tr("Export aligned cells"), QString::fromStdString(e.what()));
     return;
@@ -1968,7 +1998,7 @@ void MainWindow::export_extracellular_space(const QString& path, std::function<v
   }
   const QString text = tr("Exported the extracellular space to %1").arg(path);
   std::fprintf(stderr, "%s\n", qPrintable(text));
-  status_->setText(text);
+  say(text);
   if (then) then();
 }
 
@@ -2076,7 +2106,7 @@ void MainWindow::tetrahedralize(const QString& dir, bool with_ecs, const ops::Te
                                          .arg(mesh->tets.size()).arg(mesh->regions.size()).arg(mesh->faces.size())
                                          .arg(mesh->seconds, 0, 'f', 1).arg(dir);
                 std::fprintf(stderr, "%s\n", qPrintable(text));
-                status_->setText(text);
+                say(text);
                 if (then) then();
               });
 }
@@ -2098,7 +2128,7 @@ void MainWindow::pick_surface(const QString& name, double z, long triangle) {
       best = static_cast<int>(i);
   if (best >= 0) go_to_section(best);
   section_view_->set_selected_object(name.toStdString());
-  status_->setText(tr("Picked the surface of %1 near section %2")
+  say(tr("Picked the surface of %1 near section %2")
                        .arg(name)
                        .arg(best >= 0 ? s.sections[static_cast<std::size_t>(best)].index : 0));
 }
@@ -2188,7 +2218,7 @@ void MainWindow::save_volume(const QString& path, std::function<void()> then) {
   }
   const QString text = tr("Volume written to %1").arg(path);
   std::fprintf(stderr, "%s\n", qPrintable(text));
-  status_->setText(text);
+  say(text);
   if (then) then();
 }
 
@@ -2239,7 +2269,7 @@ void MainWindow::simplify_tree(double fraction) {
     simple_tree_ = nullptr;
     volume_panel_->tree_view()->set_tree(nullptr, volume_lo_, volume_hi_);
     if (volume_ && volume_->num_samples() > kTreeSamples)
-      status_->setText(tr("The contour tree is not computed in the app past %1 M samples (ultramesh-cli contour-tree "
+      say(tr("The contour tree is not computed in the app past %1 M samples (ultramesh-cli contour-tree "
                           "computes it)").arg(kTreeSamples >> 20));
     return;
   }
@@ -2341,7 +2371,7 @@ void MainWindow::save_isosurface(const QString& path, std::function<void()> then
                                         "self-intersections)")
                                          .arg(path, run->certificate.ok() ? tr("PASS") : tr("FAIL"));
                 std::fprintf(stderr, "%s\n", qPrintable(text));
-                status_->setText(text);
+                say(text);
                 if (!run->certificate.ok() && !run->certificate.problems.empty())
                   note_problem(tr("Save isosurface"), QString::fromStdString(run->certificate.problems.front()));
                 if (then) then();
@@ -2476,7 +2506,7 @@ void MainWindow::undo() {
   if (!doc_.can_undo()) return;
   const QString what = QString::fromStdString(doc_.undo_text());
   doc_.undo();
-  status_->setText(tr("Undid %1").arg(what));
+  say(tr("Undid %1").arg(what));
   std::fprintf(stderr, "Undid %s\n", qPrintable(what));
 }
 
@@ -2539,7 +2569,7 @@ void MainWindow::open_project(const QString& file, const QString& shown_as, std:
                 if (!shown_as.isEmpty()) add_recent(shown_as);
                 apply_project_settings(result->settings);
                 refresh_title();
-                status_->setText(tr("Opened %1: %2 sections, %3 objects, %4 with surfaces")
+                say(tr("Opened %1: %2 sections, %3 objects, %4 with surfaces")
                                      .arg(file)
                                      .arg(doc_.series().sections.size())
                                      .arg(doc_.state().objects.size())
@@ -2576,7 +2606,7 @@ void MainWindow::save_project(const QString& path, std::function<void()> then) {
                 refresh_title();
                 const QString text = tr("Saved the project to %1").arg(target);
                 std::fprintf(stderr, "%s\n", qPrintable(text));
-                status_->setText(text);
+                say(text);
                 if (then) then();
               });
 }
@@ -2635,7 +2665,7 @@ void MainWindow::autosave() {
         [this, snapshot, error, file] {
           autosaving_ = false;
           if (!error.isEmpty()) {
-            status_->setText(tr("Autosave failed: %1").arg(error));
+            say(tr("Autosave failed: %1").arg(error));
             return;
           }
           autosaved_state_ = snapshot;
@@ -2676,7 +2706,7 @@ bool MainWindow::recover_autosave(const QString& file, std::function<void()> the
     const QString text = tr("Recovered the work on %1 autosaved at %2; save it (File > Save project)")
                              .arg(about["name"].toString(), about["saved_at"].toString());
     std::fprintf(stderr, "%s\n", qPrintable(text));
-    status_->setText(text);
+    say(text);
     if (then) then();
   });
   return true;

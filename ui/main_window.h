@@ -26,6 +26,7 @@ class QDialog;
 class QLineEdit;
 class QPushButton;
 class QPlainTextEdit;
+class QDockWidget;
 class QSlider;
 class QSpinBox;
 class QTreeWidget;
@@ -64,6 +65,8 @@ class MainWindow : public QMainWindow {
   void offer_recovery();
   /// Edit > Undo.
   void undo();
+  /// The Log panel's text (for scripts: --log-file).
+  QString log_text() const;
   /// View > Section images, and how many images the section shown has drawn.
   void set_images_shown(bool shown);
   int images_drawn() const;
@@ -257,6 +260,13 @@ class MainWindow : public QMainWindow {
   QAction* undo_;
   QAction* redo_;
   QLabel* status_;
+  /// The Log panel: every status message, warning and error, with its time.
+  QPlainTextEdit* log_ = nullptr;
+  QDockWidget* log_dock_ = nullptr;
+  QDockWidget* volume_dock_ = nullptr;
+  /// Shows `text` in the status bar and adds it to the log.
+  void say(const QString& text);
+  void log(const QString& text);
   /// The extracellular space last built, of the surfaces as they were then (null when none or
   /// when a surface has changed since), and the box last asked for.
   std::shared_ptr<const ops::EcsRun> ecs_;

@@ -17,7 +17,11 @@ run "$SERIES" --reconstruct --select d01 --measurements-csv "$OUT/reconstructed.
 grep -q "^d01,.*,certified" "$OUT/reconstructed.csv" || fail "no figures for d01" "$OUT/reconstructed.csv"
 
 run "$SERIES" --reconstruct --improve 0.5:0.01 --undo 1 --save-project "$OUT/p.umproj" --select d01 \
-  --measurements-csv "$OUT/undone.csv" --screenshot "$OUT/b.png" >"$OUT/b.log" 2>&1 || fail "improve, undo, save failed" "$OUT/b.log"
+  --measurements-csv "$OUT/undone.csv" --log-file "$OUT/b.panel.log" --screenshot "$OUT/b.png" >"$OUT/b.log" 2>&1 ||
+  fail "improve, undo, save failed" "$OUT/b.log"
+for said in "Reconstructed 10 objects" "Improved 10 surfaces" "Undid improve surfaces" "Saved the project to"; do
+  grep -q "^[0-9:]*  $said" "$OUT/b.panel.log" || fail "the Log panel misses \"$said\"" "$OUT/b.panel.log"
+done
 grep -q "^Improved 10 surfaces" "$OUT/b.log" && grep -q "^Undid improve surfaces" "$OUT/b.log" ||
   fail "the improvement was not made and undone" "$OUT/b.log"
 cmp -s "$OUT/reconstructed.csv" "$OUT/undone.csv" || fail "undo did not restore the reconstructed figures" "$OUT/undone.csv"
