@@ -54,6 +54,7 @@ add_library(um_algo STATIC
   algo/mesh_repair.cpp
   algo/mesh_improve.cpp
   algo/ecs.cpp
+  algo/geodesic_patch.cpp
   algo/curvature.cpp
   algo/cvt.cpp
   algo/remesh.cpp

@@ -27,6 +27,7 @@ add_executable(um_tests
   unit/test_volume.cpp
   unit/test_aligned_cells.cpp
   unit/test_project.cpp
+  unit/test_geodesic_patch.cpp
 )
 target_link_libraries(um_tests PRIVATE um_ops um_io um_algo GTest::gtest PNG::PNG)
 target_include_directories(um_tests PRIVATE ${CMAKE_CURRENT_SOURCE_DIR}/unit)

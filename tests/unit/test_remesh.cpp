@@ -23,42 +23,10 @@
 #include "test_support.h"
 
 using namespace um;
+using um::test::icosphere;
 
 namespace {
 
-/// An icosahedron subdivided `levels` times, its vertices on the sphere of radius r.
-SurfaceMesh icosphere(int levels, double r) {
-  const double t = (1 + std::sqrt(5.0)) / 2;
-  std::vector<Vec3> v{{-1, t, 0}, {1, t, 0}, {-1, -t, 0}, {1, -t, 0}, {0, -1, t}, {0, 1, t},
-                      {0, -1, -t}, {0, 1, -t}, {t, 0, -1}, {t, 0, 1}, {-t, 0, -1}, {-t, 0, 1}};
-  std::vector<std::array<std::uint32_t, 3>> f{{0, 11, 5}, {0, 5, 1}, {0, 1, 7}, {0, 7, 10}, {0, 10, 11},
-                                              {1, 5, 9}, {5, 11, 4}, {11, 10, 2}, {10, 7, 6}, {7, 1, 8},
-                                              {3, 9, 4}, {3, 4, 2}, {3, 2, 6}, {3, 6, 8}, {3, 8, 9},
-                                              {4, 9, 5}, {2, 4, 11}, {6, 2, 10}, {8, 6, 7}, {9, 8, 1}};
-  for (int l = 0; l < levels; ++l) {
-    std::map<std::pair<std::uint32_t, std::uint32_t>, std::uint32_t> mid;
-    auto middle = [&](std::uint32_t a, std::uint32_t b) {
-      const auto key = std::make_pair(std::min(a, b), std::max(a, b));
-      const auto it = mid.find(key);
-      if (it != mid.end()) return it->second;
-      v.push_back(0.5 * (v[a] + v[b]));
-      return mid[key] = static_cast<std::uint32_t>(v.size() - 1);
-    };
-    std::vector<std::array<std::uint32_t, 3>> g;
-    for (const auto& c : f) {
-      const std::uint32_t ab = middle(c[0], c[1]), bc = middle(c[1], c[2]), ca = middle(c[2], c[0]);
-      g.push_back({c[0], ab, ca});
-      g.push_back({c[1], bc, ab});
-      g.push_back({c[2], ca, bc});
-      g.push_back({ab, bc, ca});
-    }
-    f = std::move(g);
-  }
-  SurfaceMesh m;
-  for (const Vec3& p : v) m.add_vertex((r / norm(p)) * p);
-  for (const auto& c : f) m.add_triangle(c[0], c[1], c[2]);
-  return m;
-}
 
 /// A box split into a grid of (2n x 2n) triangles per face... as two triangles per face:
 /// box_mesh; refined by midpoint subdivision so that cells see many triangles.
