@@ -93,6 +93,8 @@ int main(int argc, char** argv) {
   parser.addOption(size_opt);
   QCommandLineOption log_file_opt("log-file", "At the end: write the Log panel (every status message, warning and error, timed) to this file.", "file");
   parser.addOption(log_file_opt);
+  QCommandLineOption patch_opt("patch", "At the end (after --undo, before --save-project): the geodesic patch of NAME's surface within R of the surface point nearest X,Y,Z (as a click with the Measurements panel's patch radius); its area and volume join the measurements.", "NAME:X,Y,Z:R");
+  parser.addOption(patch_opt);
   QCommandLineOption no_images_opt("no-images", "Do not draw the sections' images under the traces (View > Section images off).");
   parser.addOption(no_images_opt);
   QCommandLineOption recover_opt("recover", "Instead of opening a file: open the newest work autosaved by an Ultramesh that stopped without closing (as File > Recover autosaved work), then run the other options.");
@@ -145,7 +147,7 @@ int main(int argc, char** argv) {
       int first = 0;
       QString shot, chosen, csv_path, quality_path, exp_dir, exp_format, cab_dir, picked, improve_text;
       QString ecs_box, ecs_path, tet_dir, quality_shot, remesh_text, remesh_shot, remesh_json, gvd_path;
-      QString gvd_route, gvd_pick, section_gvd_path, project_out, measure_out, log_out, volume_in, volume_out, iso_out, isovalue, aligned_path;
+      QString gvd_route, gvd_pick, section_gvd_path, project_out, measure_out, log_out, patch, volume_in, volume_out, iso_out, isovalue, aligned_path;
       double sdf_spacing = 0;
       bool volume_render = false, no_isosurface = false;
       int branch = -1;
@@ -188,6 +190,7 @@ int main(int argc, char** argv) {
     script.project_out = parser.value(save_project_opt);
     script.measure_out = parser.value(measure_opt);
     script.log_out = parser.value(log_file_opt);
+    script.patch = parser.value(patch_opt);
     script.undo = parser.value(undo_opt).toInt();
     script.sdf_spacing = parser.isSet(sdf_opt) ? parser.value(sdf_opt).toDouble() : 0.0;
     script.volume_in = parser.value(volume_opt);
@@ -250,8 +253,20 @@ int main(int argc, char** argv) {
           }
           window.undo();
         }
-        if (script.project_out.isEmpty()) return finish_view();
-        window.save_project(script.project_out, finish_view);
+        auto save_then_view = [&window, finish_view, script] {
+          if (script.project_out.isEmpty()) return finish_view();
+          window.save_project(script.project_out, finish_view);
+        };
+        if (script.patch.isEmpty()) return save_then_view();
+        const QStringList parts = script.patch.split(':');
+        const QStringList xyz = parts.value(1).split(',');
+        const double radius = parts.value(2).toDouble();
+        if (parts.size() != 3 || xyz.size() != 3 || !(radius > 0) ||
+            !window.pick_patch(parts[0], um::Vec3{xyz[0].toDouble(), xyz[1].toDouble(), xyz[2].toDouble()}, radius,
+                               save_then_view)) {
+          std::fprintf(stderr, "--patch: give NAME:X,Y,Z:R of an object with a surface and a radius > 0\n");
+          QApplication::exit(1);
+        }
       };
       auto after_export = [&window, finish, script] {
         if (script.cab_dir.isEmpty()) return finish();

@@ -57,6 +57,7 @@
 #include <set>
 
 #include "algo/forest_certificate.h"
+#include "algo/geodesic_patch.h"
 #include "io/readers.h"
 #include "io/mdl_io.h"
 #include "io/project_io.h"
@@ -213,6 +214,21 @@ MainWindow::MainWindow() : tasks_(new TaskRunner(this)) {
   buttons->addWidget(copy_button);
   buttons->addWidget(csv_button);
   buttons->addStretch(1);
+  patch_radius_ = new QDoubleSpinBox;
+  patch_radius_->setRange(0, 1e6);
+  patch_radius_->setDecimals(4);
+  patch_radius_->setSingleStep(0.1);
+  patch_radius_->setSpecialValueText(tr("off"));
+  patch_radius_->setToolTip(tr("With a radius, a click on a surface measures the patch of it within that distance of the "
+                               "click, along the surface (series units): its area and the volume it closes"));
+  buttons->addWidget(new QLabel(tr("Patch radius")));
+  buttons->addWidget(patch_radius_);
+  connect(patch_radius_, qOverload<double>(&QDoubleSpinBox::valueChanged), this, [this](double r) {
+    if (r > 0) return;
+    picked_patch_.reset();
+    view3d_->set_patch(nullptr, {});
+    refresh_measurements();
+  });
   measure_layout->addWidget(measurements_);
   measure_layout->addLayout(buttons);
   auto* measure_dock = new QDockWidget(tr("Measurements"), this);
@@ -382,6 +398,10 @@ MainWindow::MainWindow() : tasks_(new TaskRunner(this)) {
   });
   connect(view3d_, &View3D::surface_clicked, this, &MainWindow::pick_surface);
   connect(view3d_, &View3D::point_picked, this, &MainWindow::gvd_point_picked);
+  connect(view3d_, &View3D::surface_point_clicked, this, [this](const QString& name, long triangle, Vec3 at) {
+    if (patch_radius_->value() > 0 && triangle >= 0)
+      grow_patch(name, static_cast<std::uint32_t>(triangle), at, patch_radius_->value());
+  });
   connect(section_view_, &SectionView::image_problem, this, [this](const QString& path, const QString& why) {
     const QString text = tr("Cannot show the section image %1: %2 (the traces are shown without it)").arg(path, why);
     std::fprintf(stderr, "%s\n", qPrintable(text));
@@ -1201,6 +1221,31 @@ void MainWindow::refresh_measurements() {
     it->setText(5, tr("length %1, diameter %2 (cylinder of this area and volume); axis %3")
                        .arg(cs.length, 0, 'g', 4).arg(cs.diameter, 0, 'g', 4).arg(cs.axis_length, 0, 'g', 4));
     measurements_->addTopLevelItem(it);
+  }
+  // The geodesic patch clicked last, while its surface is the one it was grown on.
+  if (picked_patch_) {
+    const auto o = doc_.state().objects.find(picked_patch_->id);
+    if (o == doc_.state().objects.end() || o->second->mesh != picked_patch_->mesh) {
+      picked_patch_.reset();
+      view3d_->set_patch(nullptr, {});
+    } else {
+      const GeodesicPatch& p = picked_patch_->patch;
+      auto* it = new QTreeWidgetItem;
+      it->setText(0, tr("%1 patch r=%2 at (%3, %4, %5)")
+                         .arg(QString::fromStdString(o->second->name))
+                         .arg(picked_patch_->radius)
+                         .arg(picked_patch_->at.x, 0, 'g', 5)
+                         .arg(picked_patch_->at.y, 0, 'g', 5)
+                         .arg(picked_patch_->at.z, 0, 'g', 5));
+      it->setData(1, Qt::DisplayRole, p.area);
+      it->setData(2, Qt::DisplayRole, p.volume);
+      it->setData(4, Qt::DisplayRole, static_cast<qulonglong>(p.triangles.size()));
+      it->setText(5, p.whole_component ? tr("the whole surface (the radius reaches all of it)")
+                                       : tr("geodesic patch; %1 boundary loop(s), length %2; volume closed by a fan per loop")
+                                             .arg(p.boundary_loops)
+                                             .arg(p.boundary_length, 0, 'g', 5));
+      measurements_->addTopLevelItem(it);
+    }
   }
   if (rows > 1) {
     auto* total = new QTreeWidgetItem;
@@ -2109,6 +2154,53 @@ void MainWindow::tetrahedralize(const QString& dir, bool with_ecs, const ops::Te
                 say(text);
                 if (then) then();
               });
+}
+
+void MainWindow::grow_patch(const QString& name, std::uint32_t triangle, Vec3 at, double radius, std::function<void()> then) {
+  std::shared_ptr<const SurfaceMesh> mesh;
+  ObjectId id = 0;
+  for (const auto& [oid, o] : doc_.state().objects)
+    if (o->name == name.toStdString() && o->mesh) mesh = o->mesh, id = oid;
+  if (!mesh || triangle >= mesh->num_triangles()) {
+    stop_with_notice(tr("Geodesic patch"), tr("%1 has no surface to measure a patch on.").arg(name));
+    return;
+  }
+  auto result = std::make_shared<GeodesicPatch>();
+  tasks_->run(tr("Geodesic patch of %1").arg(name),
+              [mesh, triangle, at, radius, result](Progress&) { *result = geodesic_patch(*mesh, triangle, at, radius); },
+              [this, mesh, id, at, radius, result, name, then](const QString& error) {
+                if (ended_without_result(error, tr("Patch cancelled"), tr("Geodesic patch failed"))) return;
+                picked_patch_ = PickedPatch{id, mesh, at, radius, std::move(*result)};
+                view3d_->set_patch(mesh, picked_patch_->patch.triangles);
+                refresh_measurements();
+                const GeodesicPatch& p = picked_patch_->patch;
+                const QString text = tr("Patch of %1 within %2 of (%3, %4, %5): area %6, volume %7, %8 triangles, "
+                                        "%9 boundary loop(s)")
+                                         .arg(name)
+                                         .arg(radius)
+                                         .arg(at.x, 0, 'g', 6)
+                                         .arg(at.y, 0, 'g', 6)
+                                         .arg(at.z, 0, 'g', 6)
+                                         .arg(p.area, 0, 'g', 8)
+                                         .arg(p.volume, 0, 'g', 8)
+                                         .arg(p.triangles.size())
+                                         .arg(p.boundary_loops);
+                std::fprintf(stderr, "%s\n", qPrintable(text));
+                say(text);
+                if (then) then();
+              });
+}
+
+bool MainWindow::pick_patch(const QString& name, Vec3 near, double radius, std::function<void()> then) {
+  for (const auto& [id, o] : doc_.state().objects)
+    if (o->name == name.toStdString() && o->mesh) {
+      const auto [triangle, on_surface] = nearest_triangle(*o->mesh, near);
+      patch_radius_->setValue(radius);
+      select_object(name);
+      grow_patch(name, triangle, on_surface, radius, std::move(then));
+      return true;
+    }
+  return false;
 }
 
 void MainWindow::pick_surface(const QString& name, double z, long triangle) {

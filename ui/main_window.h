@@ -12,6 +12,7 @@
 
 #include "algo/curation.h"
 #include "algo/aligned_cells.h"
+#include "algo/geodesic_patch.h"
 #include "algo/gvd.h"
 #include "io/mesh_io.h"
 #include "model/document.h"
@@ -22,6 +23,7 @@
 #include "ops/volume.h"
 
 class QCheckBox;
+class QDoubleSpinBox;
 class QDialog;
 class QLineEdit;
 class QPushButton;
@@ -99,6 +101,13 @@ class MainWindow : public QMainWindow {
   /// reports it): selects the object, goes to the nearest section and, when the object has a
   /// cable model, shows the clicked triangle's cable section in the measurements.
   void pick_surface(const QString& name, double z, long triangle);
+  /// A click on a surface with a patch radius (the Measurements panel's): the geodesic patch of
+  /// `name`'s surface within `radius` of `at` on `triangle` (algo/geodesic_patch), in the
+  /// background; drawn over the surface and measured in the panel. `then` runs after success.
+  void grow_patch(const QString& name, std::uint32_t triangle, Vec3 at, double radius, std::function<void()> then = {});
+  /// The same from coordinates, as a script gives them: the surface point of `name` nearest to
+  /// `near`. False when `name` has no surface.
+  bool pick_patch(const QString& name, Vec3 near, double radius, std::function<void()> then = {});
   /// Surfaces > Reduce to cable models: every object with a surface, in the background, one
   /// undo step; objects that cannot be reduced are listed.
   void reduce_to_cables(std::function<void()> then = {});
@@ -294,6 +303,16 @@ class MainWindow : public QMainWindow {
   QLineEdit* gvd_to_ = nullptr;
   /// The panel's Pick: the next two points clicked in the 3-D view are the path's ends.
   QPushButton* gvd_pick_ = nullptr;
+  QDoubleSpinBox* patch_radius_ = nullptr;
+  /// The geodesic patch picked last, on the object's surface as it was then.
+  struct PickedPatch {
+    ObjectId id = 0;
+    std::shared_ptr<const SurfaceMesh> mesh;
+    Vec3 at;
+    double radius = 0;
+    GeodesicPatch patch;
+  };
+  std::optional<PickedPatch> picked_patch_;
   QAction* images_action_ = nullptr;
   bool gvd_picked_from_ = false;  ///< while picking: the start is in, the end is next
   bool gvd_path_found_ = false;   ///< the last path asked for was found

@@ -1,6 +1,7 @@
 #include "view3d.h"
 
 #include <QTimer>
+#include <unordered_map>
 
 #include <chrono>
 
@@ -67,16 +68,17 @@ View3D::View3D(QWidget* parent) : QVTKOpenGLNativeWidget(parent) {
   gvd_actor_ = vtkSmartPointer<vtkActor>::New();
   aligned_actor_ = vtkSmartPointer<vtkActor>::New();
   path_actor_ = vtkSmartPointer<vtkActor>::New();
+  patch_actor_ = vtkSmartPointer<vtkActor>::New();
   iso_actor_ = vtkSmartPointer<vtkActor>::New();
   for (auto& a : {stack_actor_, current_actor_, plane_actor_, surface_actor_, ecs_actor_, ecs_outline_actor_, gvd_actor_,
-                  aligned_actor_, path_actor_, iso_actor_})
+                  aligned_actor_, path_actor_, patch_actor_, iso_actor_})
     renderer_->AddActor(a);
   volume_actor_ = vtkSmartPointer<vtkVolume>::New();
   volume_actor_->VisibilityOff();
   volume_actor_->SetPickable(false);
   renderer_->AddVolume(volume_actor_);
   surface_actor_->VisibilityOff();
-  for (auto& a : {ecs_actor_, ecs_outline_actor_, gvd_actor_, aligned_actor_, path_actor_, iso_actor_}) {
+  for (auto& a : {ecs_actor_, ecs_outline_actor_, gvd_actor_, aligned_actor_, path_actor_, patch_actor_, iso_actor_}) {
     a->VisibilityOff();
     a->SetPickable(false);
   }
@@ -384,6 +386,43 @@ void View3D::set_isosurface(std::shared_ptr<const SurfaceMesh> mesh, Color color
   renderWindow()->Render();
 }
 
+void View3D::set_patch(std::shared_ptr<const SurfaceMesh> mesh, const std::vector<std::uint32_t>& triangles) {
+  if (!mesh || triangles.empty()) {
+    patch_actor_->VisibilityOff();
+    renderWindow()->Render();
+    return;
+  }
+  auto points = vtkSmartPointer<vtkPoints>::New();
+  points->SetDataTypeToDouble();
+  auto polys = vtkSmartPointer<vtkCellArray>::New();
+  std::unordered_map<std::uint32_t, vtkIdType> id;
+  for (std::uint32_t t : triangles) {
+    vtkIdType c[3];
+    for (int k = 0; k < 3; ++k) {
+      const std::uint32_t v = mesh->triangles()[t][k];
+      auto [it, fresh] = id.emplace(v, 0);
+      if (fresh) {
+        const Vec3 p = mesh->positions()[v];
+        it->second = points->InsertNextPoint(p.x, p.y, p.z);
+      }
+      c[k] = it->second;
+    }
+    polys->InsertNextCell(3, c);
+  }
+  auto poly = vtkSmartPointer<vtkPolyData>::New();
+  poly->SetPoints(points);
+  poly->SetPolys(polys);
+  auto mapper = vtkSmartPointer<vtkPolyDataMapper>::New();
+  mapper->SetInputData(poly);
+  // Drawn on the surface it covers: pulled towards the viewer so that it wins the depth test.
+  mapper->SetResolveCoincidentTopologyToPolygonOffset();
+  mapper->SetRelativeCoincidentTopologyPolygonOffsetParameters(-2, -2);
+  patch_actor_->SetMapper(mapper);
+  patch_actor_->GetProperty()->SetColor(1.0, 0.15, 0.85);
+  patch_actor_->VisibilityOn();
+  renderWindow()->Render();
+}
+
 void View3D::set_path(const std::vector<Vec3>& path) {
   if (path.size() < 2) {
     path_actor_->VisibilityOff();
@@ -549,8 +588,9 @@ void View3D::pick_at(int x, int y) {
       double p[3];
       picker->GetPickPosition(p);
       const std::uint32_t owner = surface_owner_[static_cast<std::size_t>(cell)];
-      emit surface_clicked(QString::fromStdString(surface_names_[owner]), p[2],
-                           static_cast<long>(static_cast<std::size_t>(cell) - surface_first_cell_[owner]));
+      const long triangle = static_cast<long>(static_cast<std::size_t>(cell) - surface_first_cell_[owner]);
+      emit surface_clicked(QString::fromStdString(surface_names_[owner]), p[2], triangle);
+      emit surface_point_clicked(QString::fromStdString(surface_names_[owner]), triangle, Vec3{p[0], p[1], p[2]});
     }
     return;
   }

@@ -76,6 +76,9 @@ class View3D : public QVTKOpenGLNativeWidget {
   /// neighbouring cells stay apart. Null or none shown hides them.
   void set_aligned_cells(std::shared_ptr<const AlignedCells> cells, const std::vector<std::uint32_t>& shown,
                          const std::vector<Color>& colors, double shrink);
+  /// A region of a surface drawn over it in a bright colour (a geodesic patch): the triangles
+  /// `triangles` of `mesh`; none hides it.
+  void set_patch(std::shared_ptr<const SurfaceMesh> mesh, const std::vector<std::uint32_t>& triangles);
   /// A path (a polyline, drawn thick and bright over everything); empty hides it.
   void set_path(const std::vector<Vec3>& path);
   /// A scalar volume drawn by volume rendering (VTK's smart mapper: the GPU ray caster where
@@ -104,6 +107,8 @@ class View3D : public QVTKOpenGLNativeWidget {
   void contour_clicked(int section, QString name);
   /// A surface was clicked: its object's name and the z of the picked point.
   void surface_clicked(QString name, double z, long triangle);
+  /// A surface was clicked at `position` (series units) on its object's triangle `triangle`.
+  void surface_point_clicked(QString name, long triangle, Vec3 position);
   /// In point picking (set_point_picking): the picked point, on whatever was hit.
   void point_picked(Vec3 position);
 
@@ -118,7 +123,7 @@ class View3D : public QVTKOpenGLNativeWidget {
   std::set<std::string> hidden_;
   int current_ = -1;
   vtkSmartPointer<vtkRenderer> renderer_;
-  vtkSmartPointer<vtkActor> stack_actor_, current_actor_, plane_actor_, surface_actor_, ecs_actor_, ecs_outline_actor_, gvd_actor_, aligned_actor_, path_actor_,
+  vtkSmartPointer<vtkActor> stack_actor_, current_actor_, plane_actor_, surface_actor_, ecs_actor_, ecs_outline_actor_, gvd_actor_, aligned_actor_, path_actor_, patch_actor_,
       iso_actor_;
   vtkSmartPointer<vtkVolume> volume_actor_;
   vtkSmartPointer<vtkImageData> volume_image_;

@@ -54,6 +54,20 @@ struct CornerKey {
 
 }  // namespace
 
+std::pair<std::uint32_t, Vec3> nearest_triangle(const SurfaceMesh& mesh, Vec3 point) {
+  if (mesh.num_triangles() == 0) throw std::invalid_argument("nearest_triangle: the mesh has no triangles");
+  const auto& P = mesh.positions();
+  std::pair<std::uint32_t, Vec3> best{0, {}};
+  double best_d = std::numeric_limits<double>::infinity();
+  for (std::uint32_t t = 0; t < mesh.num_triangles(); ++t) {
+    const auto& c = mesh.triangles()[t];
+    const Vec3 q = closest_point_on_triangle(point, P[c[0]], P[c[1]], P[c[2]]);
+    const double d = norm(q - point);
+    if (d < best_d) best_d = d, best = {t, q};
+  }
+  return best;
+}
+
 GeodesicPatch geodesic_patch(const SurfaceMesh& mesh, std::uint32_t triangle, Vec3 point, double radius) {
   if (triangle >= mesh.num_triangles()) throw std::invalid_argument("geodesic_patch: no such triangle");
   if (!(radius > 0)) throw std::invalid_argument("geodesic_patch: the radius must be positive");

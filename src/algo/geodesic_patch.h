@@ -11,6 +11,7 @@
 // too large.
 #include <cstddef>
 #include <cstdint>
+#include <utility>
 #include <vector>
 
 #include "core/geometry.h"
@@ -34,6 +35,10 @@ struct GeodesicPatch {
   double boundary_length = 0;
   bool whole_component = false;  ///< the radius reaches every vertex of the component
 };
+
+/// The triangle of `mesh` nearest to `point` (ties: the lowest index), and the nearest point on
+/// it; for placing a patch at a point given by coordinates. Precondition: the mesh has triangles.
+std::pair<std::uint32_t, Vec3> nearest_triangle(const SurfaceMesh& mesh, Vec3 point);
 
 /// The patch of `mesh` within geodesic `radius` of `point` on triangle `triangle`.
 /// Preconditions: `triangle` < mesh.num_triangles(); `radius` > 0; the component of `triangle`

@@ -13,6 +13,7 @@
 #include <set>
 #include <sstream>
 
+#include "algo/geodesic_patch.h"
 #include "algo/contour_validity.h"
 #include "algo/curation.h"
 #include "algo/phantom.h"
@@ -666,6 +667,21 @@ int main(int argc, char** argv) {
   quality_cmd->add_option("--objects", qual_objects, "Only objects whose name matches this regular expression");
   add_input_options(quality_cmd, common);
 
+  // patch
+  std::vector<std::string> patch_in;
+  std::string patch_object, patch_at;
+  double patch_radius = 0;
+  auto* patch_cmd = app.add_subcommand(
+      "patch", "A geodesic patch (as a click in the app with a patch radius): the surface of OBJECT within RADIUS, "
+               "measured along the surface (exact geodesics), of the point AT (the nearest point of the surface to "
+               "it); prints its area, the volume it encloses with each boundary loop closed by a fan, its triangles "
+               "and its boundary");
+  patch_cmd->add_option("MESH", patch_in, "Mesh files or one series (reconstructed first)")->required();
+  patch_cmd->add_option("--object", patch_object, "The object's name")->required();
+  patch_cmd->add_option("--at", patch_at, "X,Y,Z (mesh units): the patch grows from the surface point nearest it")->required();
+  patch_cmd->add_option("--radius", patch_radius, "Geodesic radius (mesh units, > 0)")->required()->check(CLI::PositiveNumber);
+  add_input_options(patch_cmd, common);
+
   // verify
   std::vector<std::string> verify_paths;
   bool verify_json = false;
@@ -875,6 +891,26 @@ int main(int argc, char** argv) {
       const ops::TetMesh m = ops::tetrahedralize(meshes, ecs ? &*ecs : nullptr, tet, tet_out, command_line(argc, argv), progress);
       std::cout << ops::tetmesh_summary(m) << "wrote " << (fs::path(tet_out) / "mesh.vtu").string() << " and mesh.node/.ele/.face; report in "
                 << (fs::path(tet_out) / "report.json").string() << "\n";
+      return 0;
+    });
+  }
+  if (*patch_cmd) {
+    return guarded([&]() -> int {
+      const std::vector<NamedMesh> all =
+          read_mesh_inputs(patch_in, "^" + std::regex_replace(patch_object, std::regex(R"([.^$|()\[\]{}*+?\\])"), R"(\$&)") + "$",
+                           common, progress);
+      if (all.empty())
+        throw InvalidInput(patch_in.front(), 0, "no object named '" + patch_object + "' with a surface",
+                           "give --object with one of the names `ultramesh-cli info` lists");
+      const Vec3 at = parse_point(patch_at, "--at");
+      const auto [triangle, on_surface] = nearest_triangle(all.front().mesh, at);
+      const GeodesicPatch p = geodesic_patch(all.front().mesh, triangle, on_surface, patch_radius);
+      std::cout.precision(10);
+      std::cout << "patch of " << patch_object << " within " << patch_radius << " of (" << on_surface.x << ", "
+                << on_surface.y << ", " << on_surface.z << ") on triangle " << triangle << ": area " << p.area
+                << ", volume " << p.volume << ", " << p.triangles.size() << " triangles, " << p.boundary_loops
+                << " boundary loop(s) of length " << p.boundary_length << (p.whole_component ? " (the whole surface)" : "")
+                << "\n";
       return 0;
     });
   }

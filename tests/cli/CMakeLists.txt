@@ -193,6 +193,11 @@ if(TARGET ultramesh AND XVFB_RUN AND SYSTEM_SH)
                    ${CMAKE_CURRENT_BINARY_DIR}/gui_images)
   set_tests_properties(gui.section_images_real PROPERTIES LABELS gui RESOURCE_LOCK xvfb TIMEOUT 120
                        PASS_REGULAR_EXPRESSION "section images drawn|SKIP")
+  add_test(NAME gui.patch_matches_cli
+           COMMAND ${SYSTEM_SH} ${CMAKE_CURRENT_SOURCE_DIR}/gui_patch.sh ${XVFB_RUN} $<TARGET_FILE:ultramesh> ${CLI}
+                   ${PROJECT_SOURCE_DIR}/sample_data/phantom/phantom.ser ${CMAKE_CURRENT_BINARY_DIR}/gui_patch)
+  set_tests_properties(gui.patch_matches_cli PROPERTIES LABELS gui RESOURCE_LOCK xvfb TIMEOUT 300
+                       PASS_REGULAR_EXPRESSION "patch in the app matches the CLI")
   add_test(NAME gui.project_round_trip
            COMMAND ${SYSTEM_SH} ${CMAKE_CURRENT_SOURCE_DIR}/gui_project.sh ${XVFB_RUN} $<TARGET_FILE:ultramesh>
                    ${PROJECT_SOURCE_DIR}/sample_data/phantom/phantom.ser ${CMAKE_CURRENT_BINARY_DIR}/gui_project)
