@@ -3,7 +3,7 @@ set(CMAKE_AUTORCC ON)
 find_package(Qt5 5.15 REQUIRED COMPONENTS Widgets Concurrent)
 find_package(VTK 9.1 REQUIRED COMPONENTS GUISupportQt RenderingOpenGL2 RenderingCore
              InteractionStyle InteractionWidgets CommonCore CommonDataModel FiltersSources
-             RenderingFreeType RenderingVolume RenderingVolumeOpenGL2)
+             RenderingFreeType RenderingVolume RenderingVolumeOpenGL2 IOImage)
 
 add_library(um_ui STATIC
   main_window.cpp

@@ -95,6 +95,8 @@ int main(int argc, char** argv) {
   parser.addOption(log_file_opt);
   QCommandLineOption patch_opt("patch", "At the end (after --undo, before --save-project): the geodesic patch of NAME's surface within R of the surface point nearest X,Y,Z (as a click with the Measurements panel's patch radius); its area and volume join the measurements.", "NAME:X,Y,Z:R");
   parser.addOption(patch_opt);
+  QCommandLineOption view3d_shot_opt("view3d-screenshot", "With --screenshot: also write the 3-D view alone as PNG (its own pixels, as VTK rendered them).", "png");
+  parser.addOption(view3d_shot_opt);
   QCommandLineOption no_images_opt("no-images", "Do not draw the sections' images under the traces (View > Section images off).");
   parser.addOption(no_images_opt);
   QCommandLineOption recover_opt("recover", "Instead of opening a file: open the newest work autosaved by an Ultramesh that stopped without closing (as File > Recover autosaved work), then run the other options.");
@@ -147,7 +149,7 @@ int main(int argc, char** argv) {
       int first = 0;
       QString shot, chosen, csv_path, quality_path, exp_dir, exp_format, cab_dir, picked, improve_text;
       QString ecs_box, ecs_path, tet_dir, quality_shot, remesh_text, remesh_shot, remesh_json, gvd_path;
-      QString gvd_route, gvd_pick, section_gvd_path, project_out, measure_out, log_out, patch, volume_in, volume_out, iso_out, isovalue, aligned_path;
+      QString gvd_route, gvd_pick, section_gvd_path, project_out, measure_out, log_out, patch, view3d_shot, volume_in, volume_out, iso_out, isovalue, aligned_path;
       double sdf_spacing = 0;
       bool volume_render = false, no_isosurface = false;
       int branch = -1;
@@ -191,6 +193,7 @@ int main(int argc, char** argv) {
     script.measure_out = parser.value(measure_opt);
     script.log_out = parser.value(log_file_opt);
     script.patch = parser.value(patch_opt);
+    script.view3d_shot = parser.value(view3d_shot_opt);
     script.undo = parser.value(undo_opt).toInt();
     script.sdf_spacing = parser.isSet(sdf_opt) ? parser.value(sdf_opt).toDouble() : 0.0;
     script.volume_in = parser.value(volume_opt);
@@ -238,6 +241,10 @@ int main(int argc, char** argv) {
             if (report) {
               const bool saved = report->grab().save(script.remesh_shot);
               std::fprintf(stderr, saved ? "saved %s\n" : "cannot save %s\n", qPrintable(script.remesh_shot));
+            }
+            if (!script.view3d_shot.isEmpty()) {
+              const bool saved = window.save_view3d_png(script.view3d_shot);
+              std::fprintf(stderr, saved ? "saved %s\n" : "cannot save %s\n", qPrintable(script.view3d_shot));
             }
             const bool ok = window.grab().save(shot);
             std::fprintf(stderr, ok ? "saved %s\n" : "cannot save %s\n", qPrintable(shot));

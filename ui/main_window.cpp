@@ -973,6 +973,8 @@ void MainWindow::log(const QString& text) {
 
 QString MainWindow::log_text() const { return log_->toPlainText(); }
 
+bool MainWindow::save_view3d_png(const QString& path) { return view3d_->save_png(path); }
+
 void MainWindow::stop_with(const QString& title, const QString& text) {
   log(tr("Error: %1: %2").arg(title, text));
   if (scripted_) {

@@ -67,6 +67,8 @@ class MainWindow : public QMainWindow {
   void offer_recovery();
   /// Edit > Undo.
   void undo();
+  /// Writes the 3-D view alone as PNG (for the baseline-image test).
+  bool save_view3d_png(const QString& path);
   /// The Log panel's text (for scripts: --log-file).
   QString log_text() const;
   /// View > Section images, and how many images the section shown has drawn.

@@ -1,5 +1,6 @@
 #include "view3d.h"
 
+#include <QFileInfo>
 #include <QTimer>
 #include <unordered_map>
 
@@ -17,7 +18,9 @@
 #include <vtkGenericOpenGLRenderWindow.h>
 #include <vtkOutlineSource.h>
 #include <vtkPlaneSource.h>
+#include <vtkPNGWriter.h>
 #include <vtkPoints.h>
+#include <vtkWindowToImageFilter.h>
 #include <vtkPolyData.h>
 #include <vtkPolyDataMapper.h>
 #include <vtkProperty.h>
@@ -472,6 +475,19 @@ void View3D::reset_camera() {
 }
 
 int View3D::multisamples() { return renderWindow()->GetMultiSamples(); }
+
+bool View3D::save_png(const QString& path) {
+  renderWindow()->Render();
+  auto grab = vtkSmartPointer<vtkWindowToImageFilter>::New();
+  grab->SetInput(renderWindow());
+  grab->ReadFrontBufferOff();
+  grab->Update();
+  auto writer = vtkSmartPointer<vtkPNGWriter>::New();
+  writer->SetFileName(path.toStdString().c_str());
+  writer->SetInputConnection(grab->GetOutputPort());
+  writer->Write();
+  return writer->GetErrorCode() == 0 && QFileInfo(path).size() > 0;
+}
 
 void View3D::check_renderer() {
   if (!renderer_name_.empty()) return;

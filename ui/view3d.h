@@ -99,6 +99,8 @@ class View3D : public QVTKOpenGLNativeWidget {
   /// The OpenGL renderer drawing the view (empty before the first frame), and its multisampling.
   const std::string& renderer_name() const { return renderer_name_; }
   int multisamples();
+  /// Renders a frame and writes the view's pixels (only the 3-D view) as PNG; false on failure.
+  bool save_png(const QString& path);
   /// Triangles of the surfaces shown.
   std::size_t surface_triangles() const { return surface_owner_.size(); }
 

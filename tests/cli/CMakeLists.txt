@@ -198,6 +198,12 @@ if(TARGET ultramesh AND XVFB_RUN AND SYSTEM_SH)
                    ${PROJECT_SOURCE_DIR}/sample_data/phantom/phantom.ser ${CMAKE_CURRENT_BINARY_DIR}/gui_patch)
   set_tests_properties(gui.patch_matches_cli PROPERTIES LABELS gui RESOURCE_LOCK xvfb TIMEOUT 300
                        PASS_REGULAR_EXPRESSION "patch in the app matches the CLI")
+  add_test(NAME gui.view3d_baseline
+           COMMAND ${SYSTEM_SH} ${CMAKE_CURRENT_SOURCE_DIR}/gui_view3d_baseline.sh ${XVFB_RUN} $<TARGET_FILE:ultramesh>
+                   ${PROJECT_SOURCE_DIR}/sample_data/phantom/phantom.ser
+                   ${PROJECT_SOURCE_DIR}/tests/data/baselines/phantom_surfaces_view3d.png ${CMAKE_CURRENT_BINARY_DIR}/gui_view3d)
+  set_tests_properties(gui.view3d_baseline PROPERTIES LABELS gui RESOURCE_LOCK xvfb TIMEOUT 300
+                       PASS_REGULAR_EXPRESSION "3-D view matches its baseline")
   add_test(NAME gui.project_round_trip
            COMMAND ${SYSTEM_SH} ${CMAKE_CURRENT_SOURCE_DIR}/gui_project.sh ${XVFB_RUN} $<TARGET_FILE:ultramesh>
                    ${PROJECT_SOURCE_DIR}/sample_data/phantom/phantom.ser ${CMAKE_CURRENT_BINARY_DIR}/gui_project)

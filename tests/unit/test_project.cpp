@@ -367,3 +367,36 @@ TEST(Project, AFailedOrCancelledSaveLeavesThePreviousFile) {
 
 }  // namespace
 }  // namespace um
+
+namespace um {
+namespace {
+
+// The shared real series of every kind the app opens, saved as projects and read back: every
+// section, contour, point, image placement and skipped item as read.
+TEST(ProjectReal, EveryKindOfSharedSeriesRoundTrips) {
+  const fs::path data = test::shared_data();
+  const fs::path dir = test::temp_dir("real");
+  NullProgress p;
+  int done = 0;
+  for (const char* rel : {"reconstruct/pyrecon_test_series/excelTool/excel.ser",
+                          "reconstruct/synapseweb_small/Reconstruct-experiments/Transforms/Cube_Ideal.ser",
+                          "pyreconstruct_jser/class_series.jser", "trakem2_rhizotrak/rhizoTrak_t23.xml"}) {
+    const fs::path path = data / rel;
+    if (!fs::exists(path)) continue;
+    const Series s = read_any(path, p, {});
+    std::vector<std::shared_ptr<const Object>> objects;
+    for (Object& o : collect_objects(s)) objects.push_back(std::make_shared<const Object>(std::move(o)));
+    const fs::path file = dir / (path.stem().string() + ".umproj");
+    write_project(s, objects, "", file, p);
+    const ProjectData back = read_project(file, p);
+    expect_same_series(s, back.series);
+    ASSERT_EQ(back.objects.size(), objects.size()) << rel;
+    for (std::size_t i = 0; i < objects.size(); ++i) expect_same_object(*objects[i], back.objects[i]);
+    ++done;
+  }
+  if (done == 0) GTEST_SKIP() << "shared data not found at " << data << "; skipping";
+  EXPECT_EQ(done, 4);
+}
+
+}  // namespace
+}  // namespace um
