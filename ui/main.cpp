@@ -95,6 +95,8 @@ int main(int argc, char** argv) {
   parser.addOption(log_file_opt);
   QCommandLineOption patch_opt("patch", "At the end (after --undo, before --save-project): the geodesic patch of NAME's surface within R of the surface point nearest X,Y,Z (as a click with the Measurements panel's patch radius); its area and volume join the measurements.", "NAME:X,Y,Z:R");
   parser.addOption(patch_opt);
+  QCommandLineOption click_opt("click-section", "At the end, before --measurements-csv: click the section view at section coordinates X,Y (selects the object and the trace there; the trace's area and perimeter join the measurements).", "X,Y");
+  parser.addOption(click_opt);
   QCommandLineOption view3d_shot_opt("view3d-screenshot", "With --screenshot: also write the 3-D view alone as PNG (its own pixels, as VTK rendered them).", "png");
   parser.addOption(view3d_shot_opt);
   QCommandLineOption no_images_opt("no-images", "Do not draw the sections' images under the traces (View > Section images off).");
@@ -149,7 +151,7 @@ int main(int argc, char** argv) {
       int first = 0;
       QString shot, chosen, csv_path, quality_path, exp_dir, exp_format, cab_dir, picked, improve_text;
       QString ecs_box, ecs_path, tet_dir, quality_shot, remesh_text, remesh_shot, remesh_json, gvd_path;
-      QString gvd_route, gvd_pick, section_gvd_path, project_out, measure_out, log_out, patch, view3d_shot, volume_in, volume_out, iso_out, isovalue, aligned_path;
+      QString gvd_route, gvd_pick, section_gvd_path, project_out, measure_out, log_out, patch, view3d_shot, click, volume_in, volume_out, iso_out, isovalue, aligned_path;
       double sdf_spacing = 0;
       bool volume_render = false, no_isosurface = false;
       int branch = -1;
@@ -194,6 +196,7 @@ int main(int argc, char** argv) {
     script.log_out = parser.value(log_file_opt);
     script.patch = parser.value(patch_opt);
     script.view3d_shot = parser.value(view3d_shot_opt);
+    script.click = parser.value(click_opt);
     script.undo = parser.value(undo_opt).toInt();
     script.sdf_spacing = parser.isSet(sdf_opt) ? parser.value(sdf_opt).toDouble() : 0.0;
     script.volume_in = parser.value(volume_opt);
@@ -226,6 +229,10 @@ int main(int argc, char** argv) {
         }
         if (!script.log_out.isEmpty()) write_text(script.log_out, window.log_text().toStdString() + "\n");
         if (!script.chosen.isEmpty()) window.select_object(script.chosen);
+        if (!script.click.isEmpty()) {
+          const QStringList xy = script.click.split(',');
+          window.click_section(xy.value(0).toDouble(), xy.value(1).toDouble());
+        }
         const int colon = script.picked.lastIndexOf(':');
         if (colon > 0) window.pick_surface(script.picked.left(colon), 0, script.picked.mid(colon + 1).toLong());
         if (!script.csv_path.isEmpty()) write_text(script.csv_path, window.measurements_csv());

@@ -398,6 +398,10 @@ MainWindow::MainWindow() : tasks_(new TaskRunner(this)) {
   });
   connect(view3d_, &View3D::surface_clicked, this, &MainWindow::pick_surface);
   connect(view3d_, &View3D::point_picked, this, &MainWindow::gvd_point_picked);
+  connect(section_view_, &SectionView::contour_clicked, this, [this](int section, int contour) {
+    picked_contour_ = {section, contour};
+    refresh_measurements();
+  });
   connect(view3d_, &View3D::surface_point_clicked, this, [this](const QString& name, long triangle, Vec3 at) {
     if (patch_radius_->value() > 0 && triangle >= 0)
       grow_patch(name, static_cast<std::uint32_t>(triangle), at, patch_radius_->value());
@@ -975,6 +979,8 @@ QString MainWindow::log_text() const { return log_->toPlainText(); }
 
 bool MainWindow::save_view3d_png(const QString& path) { return view3d_->save_png(path); }
 
+void MainWindow::click_section(double x, double y) { section_view_->click_at(QPointF(x, y)); }
+
 void MainWindow::stop_with(const QString& title, const QString& text) {
   log(tr("Error: %1: %2").arg(title, text));
   if (scripted_) {
@@ -1089,6 +1095,7 @@ void MainWindow::on_document_changed(std::uint32_t mask) {
     view3d_->set_aligned_cells(nullptr, {}, {}, 0);
     view3d_->set_path({});
   }
+  if (mask & kChangeSeries) picked_contour_ = {-1, -1};
   if ((mask & kChangeSeries) && section_gvd_) {
     // The section's diagram was computed from its contours before this change.
     section_gvd_ = nullptr;
@@ -1224,6 +1231,27 @@ void MainWindow::refresh_measurements() {
                        .arg(cs.length, 0, 'g', 4).arg(cs.diameter, 0, 'g', 4).arg(cs.axis_length, 0, 'g', 4));
     measurements_->addTopLevelItem(it);
   }
+  // The trace clicked last in the section view: its own area and perimeter.
+  const Series& series = doc_.series();
+  if (picked_contour_.first >= 0 && static_cast<std::size_t>(picked_contour_.first) < series.sections.size() &&
+      picked_contour_.second >= 0 &&
+      static_cast<std::size_t>(picked_contour_.second) < series.sections[static_cast<std::size_t>(picked_contour_.first)].contours.size()) {
+    const Section& sec = series.sections[static_cast<std::size_t>(picked_contour_.first)];
+    const Contour& c = sec.contours[static_cast<std::size_t>(picked_contour_.second)];
+    double perimeter = 0;
+    auto length = [](Vec2 d) { return std::hypot(d.x, d.y); };
+    for (std::size_t i = 0; i + 1 < c.points.size(); ++i) perimeter += length(c.points[i + 1] - c.points[i]);
+    if (c.closed && c.points.size() > 2) perimeter += length(c.points.front() - c.points.back());
+    auto* it = new QTreeWidgetItem;
+    it->setText(0, tr("%1 trace %2 on section %3").arg(QString::fromStdString(c.name)).arg(picked_contour_.second).arg(sec.index));
+    if (c.closed) it->setData(1, Qt::DisplayRole, std::abs(c.signed_area()));
+    it->setText(5, tr("%1 trace: perimeter %2, %3 points%4")
+                       .arg(c.closed ? tr("closed") : tr("open"))
+                       .arg(perimeter, 0, 'g', 6)
+                       .arg(c.points.size())
+                       .arg(c.is_clockwise() ? tr(", clockwise") : QString()));
+    measurements_->addTopLevelItem(it);
+  }
   // The geodesic patch clicked last, while its surface is the one it was grown on.
   if (picked_patch_) {
     const auto o = doc_.state().objects.find(picked_patch_->id);
@@ -1283,6 +1311,10 @@ std::string MainWindow::measurements_table(char sep) const {
 void MainWindow::go_to_section(int position) {
   const Series& s = doc_.series();
   if (position < 0 || position >= static_cast<int>(s.sections.size())) return;
+  if (picked_contour_.first >= 0 && picked_contour_.first != position) {
+    picked_contour_ = {-1, -1};  // the view's selection goes with its section
+    refresh_measurements();
+  }
   section_view_->show_section(position);
   view3d_->set_current_section(position);
   slider_->blockSignals(true);

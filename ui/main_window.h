@@ -67,6 +67,8 @@ class MainWindow : public QMainWindow {
   void offer_recovery();
   /// Edit > Undo.
   void undo();
+  /// A click in the section view at section coordinates (x, y), as the mouse gives it.
+  void click_section(double x, double y);
   /// Writes the 3-D view alone as PNG (for the baseline-image test).
   bool save_view3d_png(const QString& path);
   /// The Log panel's text (for scripts: --log-file).
@@ -306,6 +308,8 @@ class MainWindow : public QMainWindow {
   /// The panel's Pick: the next two points clicked in the 3-D view are the path's ends.
   QPushButton* gvd_pick_ = nullptr;
   QDoubleSpinBox* patch_radius_ = nullptr;
+  /// The trace clicked last in the section view (section position, contour index; -1: none).
+  std::pair<int, int> picked_contour_{-1, -1};
   /// The geodesic patch picked last, on the object's surface as it was then.
   struct PickedPatch {
     ObjectId id = 0;

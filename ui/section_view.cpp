@@ -9,8 +9,10 @@
 #include <QGraphicsScene>
 #include <QMouseEvent>
 #include <QWheelEvent>
+#include <algorithm>
 #include <array>
 #include <cmath>
+#include <limits>
 #include <map>
 #include <vector>
 
@@ -41,6 +43,7 @@ SectionView::SectionView(QWidget* parent) : QGraphicsView(parent), scene_(new QG
 
 void SectionView::set_series(std::shared_ptr<const Series> series) {
   series_ = std::move(series);
+  selected_contour_ = -1;
   image_cache_.clear();
   image_failed_.clear();
   image_folder_.clear();
@@ -55,6 +58,7 @@ void SectionView::set_series(std::shared_ptr<const Series> series) {
 
 void SectionView::show_section(int section) {
   if (!series_ || section < 0 || section >= static_cast<int>(series_->sections.size())) return;
+  if (section != current_) selected_contour_ = -1;
   current_ = section;
   rebuild();
 }
@@ -229,6 +233,20 @@ void SectionView::rebuild() {
     item->setData(kNameRole, QString::fromStdString(name));
     item->setToolTip(QString::fromStdString(name));
   }
+  if (selected_contour_ >= 0 && static_cast<std::size_t>(selected_contour_) < sec.contours.size()) {
+    const Contour& c = sec.contours[static_cast<std::size_t>(selected_contour_)];
+    if (c.points.size() >= 2) {
+      QPainterPath path;
+      path.moveTo(c.points[0].x, c.points[0].y);
+      for (std::size_t i = 1; i < c.points.size(); ++i) path.lineTo(c.points[i].x, c.points[i].y);
+      if (c.closed) path.closeSubpath();
+      auto* item = scene_->addPath(path);
+      QPen pen(QColor(255, 255, 255), 2.0, Qt::DashLine);
+      pen.setCosmetic(true);
+      item->setPen(pen);
+      item->setZValue(2);  // over the traces and the diagram; no name, so clicks pass through
+    }
+  }
   if (current_ == bisector_section_) {
     // One path per colour: a diagram has thousands of segments.
     std::map<std::array<int, 3>, QPainterPath> by_colour;
@@ -259,23 +277,54 @@ void SectionView::wheelEvent(QWheelEvent* e) {
   viewport()->update();
 }
 
-void SectionView::mousePressEvent(QMouseEvent* e) {
-  if (e->button() == Qt::LeftButton) {
-    const QPointF p = mapToScene(e->pos());
-    // Innermost (smallest) closed contour under the cursor wins.
-    QString best;
-    double best_area = 0;
-    for (QGraphicsItem* it : scene_->items(p)) {
-      auto* path = dynamic_cast<QGraphicsPathItem*>(it);
-      if (!path || path->data(kNameRole).toString().isEmpty() || !path->path().contains(p)) continue;
-      const QRectF b = path->path().boundingRect();
-      const double area = b.width() * b.height();
-      if (best.isEmpty() || area < best_area) {
-        best = path->data(kNameRole).toString();
-        best_area = area;
+void SectionView::set_selected_contour(int contour) {
+  selected_contour_ = contour;
+  rebuild();
+}
+
+void SectionView::click_at(QPointF p) {
+  if (!series_ || current_ < 0) return;
+  // The innermost closed trace under the point (of any object: a hole's trace too), else the
+  // nearest open trace within a few pixels; its object is selected with it.
+  const Section& sec = series_->sections[static_cast<std::size_t>(current_)];
+  const Vec2 q{p.x(), p.y()};
+  int chosen = -1;
+  double chosen_area = 0;
+  for (std::size_t i = 0; i < sec.contours.size(); ++i) {
+    const Contour& c = sec.contours[i];
+    if (hidden_.count(c.name) || !c.closed || c.points.size() < 3) continue;
+    bool inside = false;  // even-odd crossing test
+    for (std::size_t a = 0, b = c.points.size() - 1; a < c.points.size(); b = a++)
+      if ((c.points[a].y > q.y) != (c.points[b].y > q.y) &&
+          q.x < (c.points[b].x - c.points[a].x) * (q.y - c.points[a].y) / (c.points[b].y - c.points[a].y) + c.points[a].x)
+        inside = !inside;
+    const double area = std::abs(c.signed_area());
+    if (inside && (chosen < 0 || area < chosen_area)) chosen = static_cast<int>(i), chosen_area = area;
+  }
+  if (chosen < 0) {
+    const double tolerance = 4.0 / std::max(1e-300, std::abs(transform().m11()));  // 4 pixels
+    double chosen_gap = std::numeric_limits<double>::infinity();
+    for (std::size_t i = 0; i < sec.contours.size(); ++i) {
+      const Contour& c = sec.contours[i];
+      if (hidden_.count(c.name) || c.closed) continue;
+      for (std::size_t a = 0; a + 1 < c.points.size(); ++a) {
+        const Vec2 u = c.points[a], d = c.points[a + 1] - c.points[a];
+        const double l2 = d.x * d.x + d.y * d.y;
+        const double t = l2 > 0 ? std::clamp(((q.x - u.x) * d.x + (q.y - u.y) * d.y) / l2, 0.0, 1.0) : 0.0;
+        const double gap = std::hypot(u.x + t * d.x - q.x, u.y + t * d.y - q.y);
+        if (gap <= tolerance && gap < chosen_gap) chosen = static_cast<int>(i), chosen_gap = gap;
       }
     }
-    if (!best.isEmpty()) emit object_clicked(best);
+  }
+  if (chosen < 0) return;
+  emit object_clicked(QString::fromStdString(sec.contours[static_cast<std::size_t>(chosen)].name));
+  set_selected_contour(chosen);
+  emit contour_clicked(current_, chosen);
+}
+
+void SectionView::mousePressEvent(QMouseEvent* e) {
+  if (e->button() == Qt::LeftButton) {
+    click_at(mapToScene(e->pos()));
   }
   QGraphicsView::mousePressEvent(e);
 }

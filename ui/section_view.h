@@ -43,8 +43,18 @@ class SectionView : public QGraphicsView {
   int images_drawn() const { return images_drawn_; }
   void fit_all();
 
+  /// The contour selected in the section shown (index into its contours; -1 none): drawn dashed
+  /// over the others.
+  void set_selected_contour(int contour);
+  int selected_contour() const { return selected_contour_; }
+  /// A click at a point in section coordinates, as the mouse gives it (for scripts and tests).
+  void click_at(QPointF section_point);
+
  signals:
   void object_clicked(QString name);
+  /// A contour was clicked: the innermost closed contour of the clicked object under the
+  /// cursor, or the nearest open trace within a few pixels (index into the section's contours).
+  void contour_clicked(int section, int contour);
   /// An image of a section could not be read: its path and why (said once per path).
   void image_problem(QString path, QString why);
 
@@ -62,6 +72,7 @@ class SectionView : public QGraphicsView {
   std::string selected_;
   bool fitted_ = false;
   int bisector_section_ = -1;
+  int selected_contour_ = -1;
   /// Section images: shown or not, read images by full path (the most recent few kept), the
   /// paths already reported unreadable, and the folder relative paths start from.
   bool images_shown_ = true;

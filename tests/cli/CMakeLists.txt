@@ -197,7 +197,7 @@ if(TARGET ultramesh AND XVFB_RUN AND SYSTEM_SH)
            COMMAND ${SYSTEM_SH} ${CMAKE_CURRENT_SOURCE_DIR}/gui_patch.sh ${XVFB_RUN} $<TARGET_FILE:ultramesh> ${CLI}
                    ${PROJECT_SOURCE_DIR}/sample_data/phantom/phantom.ser ${CMAKE_CURRENT_BINARY_DIR}/gui_patch)
   set_tests_properties(gui.patch_matches_cli PROPERTIES LABELS gui RESOURCE_LOCK xvfb TIMEOUT 300
-                       PASS_REGULAR_EXPRESSION "patch in the app matches the CLI")
+                       PASS_REGULAR_EXPRESSION "patch and trace in the app match")
   add_test(NAME gui.view3d_baseline
            COMMAND ${SYSTEM_SH} ${CMAKE_CURRENT_SOURCE_DIR}/gui_view3d_baseline.sh ${XVFB_RUN} $<TARGET_FILE:ultramesh>
                    ${PROJECT_SOURCE_DIR}/sample_data/phantom/phantom.ser

@@ -122,6 +122,46 @@ class SectionViewTest : public QObject {
     QVERIFY(!view.scene()->items().isEmpty());  // the trace
   }
 
+  void aClickSelectsTheInnermostTraceOrTheNearestOpenOne() {
+    auto series = std::make_shared<Series>();
+    Section sec;
+    sec.index = 7;
+    auto square = [](double lo, double hi) { return std::vector<Vec2>{{lo, lo}, {hi, lo}, {hi, hi}, {lo, hi}}; };
+    Contour outer, inner, other, line;
+    outer.name = inner.name = "cell";
+    outer.points = square(0, 10);
+    inner.points = square(4, 6);  // an island of the same object inside it
+    other.name = "neighbour";
+    other.points = square(12, 14);
+    line.name = "axon";
+    line.closed = false;
+    line.points = {{0, 16}, {14, 16}};
+    sec.contours = {outer, inner, other, line};
+    series->sections.push_back(sec);
+    ui::SectionView view;
+    view.resize(400, 400);
+    view.show();
+    QVERIFY(QTest::qWaitForWindowExposed(&view));
+    view.set_series(series);
+    view.show_section(0);
+    view.fit_all();
+    QSignalSpy objects(&view, &ui::SectionView::object_clicked);
+    QSignalSpy contours(&view, &ui::SectionView::contour_clicked);
+    view.click_at({5, 5});
+    QCOMPARE(view.selected_contour(), 1);  // the inner square, not the outer
+    view.click_at({2, 2});
+    QCOMPARE(view.selected_contour(), 0);
+    view.click_at({13, 13});
+    QCOMPARE(view.selected_contour(), 2);
+    QCOMPARE(objects.back().at(0).toString(), QString("neighbour"));
+    view.click_at({7, 16.01});  // within a few pixels of the open trace
+    QCOMPARE(view.selected_contour(), 3);
+    QCOMPARE(objects.back().at(0).toString(), QString("axon"));
+    QCOMPARE(contours.count(), 4);
+    view.show_section(0);  // the same section: the selection stays
+    QCOMPARE(view.selected_contour(), 3);
+  }
+
   void relativeImagePathsStartFromTheSeriesFolder() {
     QTemporaryDir dir;
     QVERIFY(dir.isValid());
