@@ -1270,7 +1270,7 @@ void MainWindow::refresh_measurements() {
       it->setData(1, Qt::DisplayRole, p.area);
       it->setData(2, Qt::DisplayRole, p.volume);
       it->setData(4, Qt::DisplayRole, static_cast<qulonglong>(p.triangles.size()));
-      it->setText(5, p.whole_component ? tr("the whole surface (the radius reaches all of it)")
+      it->setText(5, p.whole_component ? tr("all of its connected piece of the surface (the radius reaches every point of it)")
                                        : tr("geodesic patch; %1 boundary loop(s), length %2; volume closed by a fan per loop")
                                              .arg(p.boundary_loops)
                                              .arg(p.boundary_length, 0, 'g', 5));

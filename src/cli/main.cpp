@@ -909,7 +909,7 @@ int main(int argc, char** argv) {
       std::cout << "patch of " << patch_object << " within " << patch_radius << " of (" << on_surface.x << ", "
                 << on_surface.y << ", " << on_surface.z << ") on triangle " << triangle << ": area " << p.area
                 << ", volume " << p.volume << ", " << p.triangles.size() << " triangles, " << p.boundary_loops
-                << " boundary loop(s) of length " << p.boundary_length << (p.whole_component ? " (the whole surface)" : "")
+                << " boundary loop(s) of length " << p.boundary_length << (p.whole_component ? " (all of its connected piece of the surface)" : "")
                 << "\n";
       return 0;
     });
