@@ -1099,7 +1099,6 @@ void MainWindow::on_document_changed(std::uint32_t mask) {
   if ((mask & kChangeSeries) && section_gvd_) {
     // The section's diagram was computed from its contours before this change.
     section_gvd_ = nullptr;
-    section_gvd_position_ = -1;
     section_view_->set_bisectors(-1, {});
   }
   if ((mask & (kChangeMeshes | kChangeSeries)) && ecs_) {
@@ -1937,7 +1936,6 @@ void MainWindow::compute_section_gvd(int max_depth, std::function<void()> then) 
                   return;
                 }
                 section_gvd_ = result;
-                section_gvd_position_ = position;
                 // Each segment in the colour of one of its two cells (the object's trace colour).
                 std::map<std::string, Color> colour_of;
                 for (const Contour& c : snapshot->series->sections[static_cast<std::size_t>(position)].contours)
@@ -2753,7 +2751,11 @@ QString MainWindow::autosave_file() const {
 void MainWindow::drop_autosave() {
   remove_autosave_pair(autosave_file());
   autosaved_state_ = nullptr;
-  // Recovered work now lives on in this session's own save.
+  drop_recovered();
+}
+
+void MainWindow::drop_recovered() {
+  // Recovered work now lives on in this session's own save or autosave.
   if (!recovered_from_.isEmpty()) remove_autosave_pair(recovered_from_);
   recovered_from_.clear();
 }
@@ -2795,9 +2797,7 @@ void MainWindow::autosave() {
             return;
           }
           autosaved_state_ = snapshot;
-          // Recovered work now lives on in this session's own autosave.
-          if (!recovered_from_.isEmpty()) remove_autosave_pair(recovered_from_);
-          recovered_from_.clear();
+          drop_recovered();
           std::fprintf(stderr, "Autosaved to %s\n", qPrintable(file));
         },
         Qt::QueuedConnection);

@@ -291,9 +291,10 @@ class MainWindow : public QMainWindow {
   std::vector<ObjectId> gvd_ids_;
   std::shared_ptr<const std::vector<NamedMesh>> gvd_meshes_;  ///< the surfaces it was computed from
   int gvd_depth_ = 12;
-  /// The 2-D diagram of one section (null: none), the section's position and the depth asked.
+  /// The 2-D diagram of the section it was computed on (null: none; the section view knows
+  /// which) and the depth last asked for.
   std::shared_ptr<const GvdDiagram> section_gvd_;
-  int section_gvd_position_ = -1, section_gvd_depth_ = 16;
+  int section_gvd_depth_ = 16;
   /// Writes a diagram with its report.json beside; false (said) on failure.
   bool write_diagram(const GvdDiagram& gvd, int max_depth, const QString& path, const QString& title);
   /// The aligned cells of gvd_ (null when none or stale) and whether they are drawn.
@@ -344,6 +345,8 @@ class MainWindow : public QMainWindow {
   static QString autosave_dir();
   QString autosave_file() const;
   void drop_autosave();
+  /// Removes the stale autosave this session recovered, once its work is saved again.
+  void drop_recovered();
   QString recovered_from_;  ///< a stale autosave recovered: dropped once this work is saved or autosaved
   /// Opens a project file in the background; `shown_as` is the path the title and Save use
   /// ("" for a recovered autosave, which has to be saved somewhere new).

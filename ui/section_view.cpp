@@ -1,5 +1,7 @@
 #include "section_view.h"
 
+#include "algo/predicates.h"
+
 #include <QDir>
 #include <QFileInfo>
 #include <QGraphicsPathItem>
@@ -293,13 +295,8 @@ void SectionView::click_at(QPointF p) {
   for (std::size_t i = 0; i < sec.contours.size(); ++i) {
     const Contour& c = sec.contours[i];
     if (hidden_.count(c.name) || !c.closed || c.points.size() < 3) continue;
-    bool inside = false;  // even-odd crossing test
-    for (std::size_t a = 0, b = c.points.size() - 1; a < c.points.size(); b = a++)
-      if ((c.points[a].y > q.y) != (c.points[b].y > q.y) &&
-          q.x < (c.points[b].x - c.points[a].x) * (q.y - c.points[a].y) / (c.points[b].y - c.points[a].y) + c.points[a].x)
-        inside = !inside;
     const double area = std::abs(c.signed_area());
-    if (inside && (chosen < 0 || area < chosen_area)) chosen = static_cast<int>(i), chosen_area = area;
+    if (point_in_ring(q, c.points) && (chosen < 0 || area < chosen_area)) chosen = static_cast<int>(i), chosen_area = area;
   }
   if (chosen < 0) {
     const double tolerance = 4.0 / std::max(1e-300, std::abs(transform().m11()));  // 4 pixels
