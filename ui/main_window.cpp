@@ -959,7 +959,7 @@ void MainWindow::reconstruct_forest(double delta, std::function<void()> then) {
                 }
                 doc_.commit(std::move(next), kChangeAll, "reconstruct forest");
                 const std::string summary = ops::forest_summary(out->forest.certificate);
-                std::fprintf(stderr, "%s\n", ops::curation_summary(*out->result.curation, delta).c_str());
+                std::fprintf(stderr, "%s\n", ops::curation_summary(*out->result.curation, out->result.curation->delta).c_str());
                 std::fprintf(stderr, "%s\n", summary.c_str());
                 say(QString::fromStdString(summary) + tr(" (Edit > Undo restores the contours)"));
                 if (then) then();

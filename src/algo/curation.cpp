@@ -159,9 +159,17 @@ struct Frame {
                 // 62-bit fast range (beyond 2^30 it multiplies in 128 bits)
   std::unordered_map<std::pair<cl::cInt, cl::cInt>, Vec2, PointHash> originals;
 
+  // The origin rounded to the grid of units: every frame of a series shares one grid, so a point
+  // made on two sections (a trim of the same pixel corner) gets the same doubles on both, not
+  // two a unit in the last place apart, which the tiler cannot place a vertex between.
+  cl::IntPoint grid_origin() const {
+    return cl::IntPoint(static_cast<cl::cInt>(std::llround(origin.x * scale)),
+                        static_cast<cl::cInt>(std::llround(origin.y * scale)));
+  }
   cl::IntPoint to_int(Vec2 p) const {
-    return cl::IntPoint(static_cast<cl::cInt>(std::llround((p.x - origin.x) * scale)),
-                        static_cast<cl::cInt>(std::llround((p.y - origin.y) * scale)));
+    const cl::IntPoint o = grid_origin();
+    return cl::IntPoint(static_cast<cl::cInt>(std::llround(p.x * scale)) - o.X,
+                        static_cast<cl::cInt>(std::llround(p.y * scale)) - o.Y);
   }
   cl::IntPoint remember(Vec2 p) {
     const cl::IntPoint q = to_int(p);
@@ -171,7 +179,8 @@ struct Frame {
   Vec2 to_world(const cl::IntPoint& q) const {
     const auto it = originals.find({q.X, q.Y});
     if (it != originals.end()) return it->second;
-    return {origin.x + static_cast<double>(q.X) / scale, origin.y + static_cast<double>(q.Y) / scale};
+    const cl::IntPoint o = grid_origin();
+    return {static_cast<double>(q.X + o.X) / scale, static_cast<double>(q.Y + o.Y) / scale};
   }
 };
 
@@ -410,10 +419,115 @@ std::vector<Ring> rings_of(const cl::PolyTree& tree, const Frame& frame, double 
   return out;
 }
 
+// Exact orientation of integer points (128-bit products: Clipper's coordinates reach 2^62).
+int orient(const cl::IntPoint& a, const cl::IntPoint& b, const cl::IntPoint& c) {
+  const __int128 d = static_cast<__int128>(b.X - a.X) * (c.Y - a.Y) - static_cast<__int128>(b.Y - a.Y) * (c.X - a.X);
+  return d > 0 ? 1 : (d < 0 ? -1 : 0);
+}
+bool on_segment(const cl::IntPoint& a, const cl::IntPoint& b, const cl::IntPoint& p) {  // p collinear with ab
+  return std::min(a.X, b.X) <= p.X && p.X <= std::max(a.X, b.X) && std::min(a.Y, b.Y) <= p.Y && p.Y <= std::max(a.Y, b.Y);
+}
+bool segments_touch(const cl::IntPoint& a, const cl::IntPoint& b, const cl::IntPoint& c, const cl::IntPoint& d) {
+  const int o1 = orient(a, b, c), o2 = orient(a, b, d), o3 = orient(c, d, a), o4 = orient(c, d, b);
+  if (o1 * o2 < 0 && o3 * o4 < 0) return true;
+  return (o1 == 0 && on_segment(a, b, c)) || (o2 == 0 && on_segment(a, b, d)) || (o3 == 0 && on_segment(c, d, a)) ||
+         (o4 == 0 && on_segment(c, d, b));
+}
+bool inside_path(const cl::IntPoint& p, const cl::Path& ring) {  // p not on the ring (rings do not meet)
+  bool in = false;
+  for (std::size_t i = 0, j = ring.size() - 1; i < ring.size(); j = i++) {
+    const cl::IntPoint& a = ring[j];
+    const cl::IntPoint& b = ring[i];
+    if ((a.Y > p.Y) != (b.Y > p.Y) && (orient(a, b, p) > 0) == (b.Y > a.Y)) in = !in;
+  }
+  return in;
+}
+
+// Whether the rings are simple, pairwise disjoint, and none of them crosses into or out of
+// another compared with `before` (the same rings unsimplified): each ring's first vertex lies
+// inside the same rings before and after. Exact, in integer coordinates.
+bool valid_simplification(const std::vector<cl::Path>& before, const std::vector<cl::Path>& after) {
+  using IBoxD = CGAL::Box_intersection_d::Box_with_info_d<double, 2, std::size_t>;
+  std::vector<std::pair<std::size_t, std::size_t>> edge;  // (ring, first vertex)
+  std::vector<IBoxD> boxes;
+  for (std::size_t r = 0; r < after.size(); ++r) {
+    if (after[r].size() < 3) return false;
+    for (std::size_t i = 0; i < after[r].size(); ++i) {
+      const cl::IntPoint& a = after[r][i];
+      const cl::IntPoint& b = after[r][(i + 1) % after[r].size()];
+      double lo[2] = {double(std::min(a.X, b.X)), double(std::min(a.Y, b.Y))};
+      double hi[2] = {double(std::max(a.X, b.X)), double(std::max(a.Y, b.Y))};
+      boxes.emplace_back(lo, hi, edge.size());
+      edge.push_back({r, i});
+    }
+  }
+  bool ok = true;
+  CGAL::box_self_intersection_d(boxes.begin(), boxes.end(), [&](const IBoxD& x, const IBoxD& y) {
+    if (!ok) return;
+    const auto [r, i] = edge[x.info()];
+    const auto [q, j] = edge[y.info()];
+    const cl::Path& P = after[r];
+    const cl::Path& Q = after[q];
+    const std::size_t n = P.size();
+    const cl::IntPoint &a = P[i], &b = P[(i + 1) % n], &c = Q[j], &d = Q[(j + 1) % Q.size()];
+    if (r == q && (j == (i + 1) % n || i == (j + 1) % n)) {
+      // Neighbours share one vertex; they may not fold back over each other.
+      const bool ij = j == (i + 1) % n;
+      const cl::IntPoint &s = ij ? a : c, &m = ij ? b : a, &e = ij ? d : b;  // s -> m -> e
+      if (orient(s, m, e) == 0 && static_cast<__int128>(e.X - m.X) * (s.X - m.X) + static_cast<__int128>(e.Y - m.Y) * (s.Y - m.Y) > 0) ok = false;
+      return;
+    }
+    if (segments_touch(a, b, c, d)) ok = false;
+  });
+  if (!ok) return false;
+  for (std::size_t r = 0; r < after.size(); ++r)
+    for (std::size_t q = 0; q < after.size(); ++q)
+      if (r != q && inside_path(after[q][0], before[r]) != inside_path(after[q][0], after[r])) return false;
+  return true;
+}
+
+// Douglas-Peucker within `tolerance` units on the runs of vertices that are not the input's
+// (curation made them; input vertices stay); the object's rings are left as they were unless
+// the simplified ones pass valid_simplification.
+void simplify_new_vertices(cl::PolyTree& tree, const Frame& frame, double tolerance) {
+  if (tolerance <= 0) return;
+  std::vector<cl::PolyNode*> nodes;
+  for (cl::PolyNode* n = tree.GetFirst(); n; n = n->GetNext()) nodes.push_back(n);
+  std::vector<cl::Path> before, after;
+  bool changed = false;
+  for (cl::PolyNode* node : nodes) {
+    const cl::Path& p = node->Contour;
+    before.push_back(p);
+    const std::size_t n = p.size();
+    std::vector<bool> keep(n, false);
+    std::vector<std::size_t> fixed;
+    for (std::size_t k = 0; k < n; ++k)
+      if (frame.originals.count({p[k].X, p[k].Y})) { keep[k] = true; fixed.push_back(k); }
+    if (fixed.empty()) {
+      const cl::Path q = simplified(p, tolerance);
+      changed = changed || q.size() != n;
+      after.push_back(q);
+      continue;
+    }
+    for (std::size_t f = 0; f < fixed.size(); ++f) {
+      const std::size_t i = fixed[f], j = f + 1 < fixed.size() ? fixed[f + 1] : fixed[0] + n;
+      if (j > i + 1) simplify_chain(p, i, j, tolerance, keep);
+    }
+    cl::Path q;
+    for (std::size_t k = 0; k < n; ++k)
+      if (keep[k]) q.push_back(p[k]);
+    changed = changed || q.size() != n;
+    after.push_back(std::move(q));
+  }
+  if (!changed || !valid_simplification(before, after)) return;
+  for (std::size_t k = 0; k < nodes.size(); ++k) nodes[k]->Contour = std::move(after[k]);
+}
+
 // The strictly simple rings of `subject` minus `cut` (of `subject` alone when `cut` is empty),
-// pieces smaller than min_area dropped (counted in `dropped`).
+// pieces smaller than min_area dropped (counted in `dropped`); the vertices curation made are
+// simplified within `simplify` units (see simplify_new_vertices).
 std::vector<Ring> simple_rings(const cl::Paths& subject, const cl::Paths& cut, const Frame& frame,
-                               double min_area_units, std::size_t& dropped) {
+                               double min_area_units, std::size_t& dropped, double simplify = 0) {
   cl::Clipper c;
   c.PreserveCollinear(true);
   c.StrictlySimple(true);
@@ -421,6 +535,7 @@ std::vector<Ring> simple_rings(const cl::Paths& subject, const cl::Paths& cut, c
   if (!cut.empty()) c.AddPaths(cut, cl::ptClip, true);
   cl::PolyTree tree;
   c.Execute(cut.empty() ? cl::ctUnion : cl::ctDifference, tree, cl::pftNonZero, cl::pftNonZero);
+  if (!cut.empty()) simplify_new_vertices(tree, frame, simplify);
   return rings_of(tree, frame, min_area_units, dropped);
 }
 
@@ -443,11 +558,17 @@ SectionOutcome curate_section(const Section& section, const std::vector<std::str
   SectionOutcome out;
   const double delta = options.delta;
   const std::string where = "section " + std::to_string(section.index);
-  const double dunits = 1e6;              // δ in integer units
+  // About 10^6 units to δ, a power of two of them to a series unit: coordinates that are
+  // binary fractions (pixel corners, whole microns) sit on the grid exactly, and so do trims
+  // that go halfway between them; a grid that divides the unit unevenly placed a trim point a
+  // fraction of a unit beside a pixel corner of the next section (gala label_70).
   Frame section_frame;
-  section_frame.scale = dunits / delta;
+  section_frame.scale = std::exp2(std::round(std::log2(1e6 / delta)));
+  const double dunits = delta * section_frame.scale;  // δ in integer units
   const double arc = dunits / 256;        // boundary simplification before dilating, units (δ/256)
   const double margin = 4;                // units beyond rounding and arcs
+  // The trims reach τ further so that the new vertices may then be simplified within τ.
+  const double simplify = std::clamp(options.simplify, 0.0, 0.25) * dunits;
   const double min_piece = (options.min_piece_area >= 0 ? options.min_piece_area : delta * delta) *
                            section_frame.scale * section_frame.scale;
   auto name_of = [&](std::size_t i) { return names[static_cast<std::size_t>(cleaned_objs[i].object)]; };
@@ -525,10 +646,10 @@ SectionOutcome curate_section(const Section& section, const std::vector<std::str
       const cl::Paths Rb = region_of(objs[big].rings, frame);
       std::vector<cl::Paths> holes;
       std::vector<const cl::Paths*> hp;
-      for (const NestedPiece& np : smalls) holes.push_back(dilate(np.piece, dunits + margin + 2, true, arc, nullptr, 32));
+      for (const NestedPiece& np : smalls) holes.push_back(dilate(np.piece, dunits + simplify + margin + 2, true, arc, nullptr, 32));
       for (const cl::Paths& h : holes) hp.push_back(&h);
       std::size_t dropped = 0;
-      objs[big].rings = simple_rings(Rb, unite(hp), frame, min_piece, dropped);
+      objs[big].rings = simple_rings(Rb, unite(hp), frame, min_piece, dropped, simplify);
       if (dropped)
         out.warnings.push_back(where + ": '" + name_of(big) + "' lost " + std::to_string(dropped) +
                                " piece(s) smaller than the minimum piece area around the objects nested in it");
@@ -727,12 +848,12 @@ SectionOutcome curate_section(const Section& section, const std::vector<std::str
       for (std::size_t m = 0; m < M; ++m) {
         std::vector<const cl::Paths*> ps;
         for (const cl::Paths& p : pieces[m]) ps.push_back(&p);
-        Z[m] = dilate(unite(ps), dunits / 2 + margin, true, arc, nullptr, 32);
+        Z[m] = dilate(unite(ps), dunits / 2 + simplify + margin, true, arc, nullptr, 32);
       }
     } else {
       // Fronts did not cover the window (should not happen): fall back to removing from every
       // object all within δ of the others, which keeps the guarantee at a larger loss.
-      for (std::size_t m = 0; m < M; ++m) Z[m] = dilate(R[m], dunits + margin, true, arc);
+      for (std::size_t m = 0; m < M; ++m) Z[m] = dilate(R[m], dunits + 2 * simplify + margin, true, arc);
       std::vector<std::string> who;
       for (std::size_t m = 0; m < M; ++m) who.push_back(names[static_cast<std::size_t>(objs[members[m]].object)]);
       out.warnings.push_back(where + ": the equal-speed split did not settle for " + join_names(who) +
@@ -749,7 +870,7 @@ SectionOutcome curate_section(const Section& section, const std::vector<std::str
       const std::size_t i = members[m];
       if (!trimmed && !holed[i] && same_rings(cleaned_objs[i].rings, originals[i])) continue;
       std::size_t dropped = 0;
-      std::vector<Ring> rings = simple_rings(R[m], trimmed ? cut : cl::Paths{}, frame, min_piece, dropped);
+      std::vector<Ring> rings = simple_rings(R[m], trimmed ? cut : cl::Paths{}, frame, min_piece, dropped, simplify);
       record(i, std::move(rings), trimmed, dropped);
     }
   }
@@ -775,6 +896,7 @@ CurationResult curate(const Series& series, const CurationOptions& options, Prog
                        std::to_string(options.delta) + ")", "e.g. --delta 0.01 for 10 nm in microns");
   const auto start = std::chrono::steady_clock::now();
   CurationResult result;
+  result.delta = options.delta;
   result.series = series;
 
   std::set<std::string> name_set;

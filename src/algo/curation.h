@@ -18,6 +18,8 @@
 // gets a hole at least δ around it (on equal areas the name that sorts first keeps it); this is
 // reported. Smaller overlaps are split between the two by the equal-speed growth.
 //
+// The new vertices are simplified within `simplify` δ (see CurationOptions).
+//
 // Same-object contours that cross are merged into their union, as the tiler reads them
 // (clean_outlines). Contours of objects that need no change keep their points exactly.
 //
@@ -37,6 +39,13 @@ struct CurationOptions {
   /// are dropped and reported.
   double min_piece_area = -1;
   std::size_t threads = 0;        ///< sections curated at once (0: one per core); same output
+  /// The vertices curation makes (along trims and around holes) are simplified within this
+  /// fraction of δ (Douglas-Peucker; the input's vertices stay), and the trims reach that much
+  /// further so that the gap stays at least δ. Curved trims of traced or pixel outlines otherwise
+  /// multiply the points several times, and the surfaces' triangles with them. An object's
+  /// simplified contours are used only if they stay simple, apart and nested as before
+  /// (checked exactly). 0: off; at most 0.25.
+  double simplify = 0.125;
 };
 
 /// A pair of objects on one section whose closed contours are closer than δ in xy.
@@ -60,6 +69,7 @@ struct CurationChange {
 };
 
 struct CurationResult {
+  double delta = 0;                ///< the gap the contours were curated to (CurationOptions::delta)
   Series series;                   ///< the curated series (unchanged contours kept exactly)
   std::vector<CurationChange> changes;   ///< sorted by section, then object
   std::vector<std::string> warnings;     ///< every dropped piece, fallback and nesting

@@ -312,6 +312,17 @@ int main(int argc, char** argv) {
   reconstruct->add_flag("--curate", rec_curate,
                         "Curate the contours first (needs --delta): on every section, contours of different objects "
                         "end at least D apart; curation.json and curation.csv list every change");
+  double rec_margin = ops::kForestCurationMargin;
+  reconstruct->add_option("--curation-margin", rec_margin,
+                          "With --curate: contours are curated (1 + F)·D apart, so that the z separation can keep "
+                          "every pair D apart without walls of vertical collars (0: exactly D; slower, less area "
+                          "trimmed)")
+      ->capture_default_str();
+  double rec_simplify = CurationOptions{}.simplify;
+  reconstruct->add_option("--curation-simplify", rec_simplify,
+                          "With --curate: the vertices curation makes are simplified within this fraction of the "
+                          "curated gap (0 to 0.25; 0: keep them all)")
+      ->capture_default_str();
   bool rec_separate = false;
   reconstruct->add_flag("--separate", rec_separate,
                         "After tiling, move the objects apart along z where one's region on a section overlaps "
@@ -335,6 +346,10 @@ int main(int argc, char** argv) {
   std::string cur_objects, cur_sections;
   curate_cmd->add_option("--objects", cur_objects, "Only objects whose name matches this regular expression (the others are left out of the output)");
   curate_cmd->add_option("--sections", cur_sections, "Only section numbers FIRST:LAST (inclusive)");
+  curate_cmd->add_option("--simplify", cur_opts.simplify,
+                         "The vertices curation makes are simplified within this fraction of DELTA (0 to 0.25; the "
+                         "trims reach that much further, so the gap stays DELTA; 0: keep them all)")
+      ->capture_default_str();
   curate_cmd->add_option("--threads", cur_opts.threads, "Sections curated at once (0: one per core; same output)")
       ->capture_default_str();
   add_input_options(curate_cmd, common);
@@ -716,6 +731,8 @@ int main(int argc, char** argv) {
         s = ops::select(s, sel);
       }
       cur_opts.delta = cur_delta;
+      if (!(cur_opts.simplify >= 0 && cur_opts.simplify <= 0.25))
+        throw InvalidInput("", 0, "--simplify must be between 0 and 0.25", "e.g. 0.125");
       const CurationResult r = curate(s, cur_opts, progress);
       fs::path dir = cur_out, name = s.name.empty() ? "curated" : s.name;
       if (fs::path(cur_out).extension() == ".ser") {
@@ -736,8 +753,12 @@ int main(int argc, char** argv) {
     return guarded([&]() -> int {
       if (rec_curate) {
         if (rec_delta <= 0) throw InvalidInput("", 0, "--curate needs --delta D", "e.g. --curate --delta 0.01");
+        if (!(rec_margin >= 0)) throw InvalidInput("", 0, "--curation-margin must be zero or positive", "e.g. 0.5");
+        if (!(rec_simplify >= 0 && rec_simplify <= 0.25))
+          throw InvalidInput("", 0, "--curation-simplify must be between 0 and 0.25", "e.g. 0.125");
         CurationOptions co;
-        co.delta = rec_delta;
+        co.delta = rec_delta * (1 + rec_margin);
+        co.simplify = rec_simplify;
         ro.curation = co;
       }
       if (rec_separate) {
@@ -769,9 +790,9 @@ int main(int argc, char** argv) {
       io::write_file(fs::path(rec_out) / "report.json", ops::report_json(s, r));
       io::write_file(fs::path(rec_out) / "report.csv", ops::report_csv(r));
       if (r.curation) {
-        io::write_file(fs::path(rec_out) / "curation.json", ops::curation_json(*r.curation, rec_delta));
+        io::write_file(fs::path(rec_out) / "curation.json", ops::curation_json(*r.curation, ro.curation->delta));
         io::write_file(fs::path(rec_out) / "curation.csv", ops::curation_csv(*r.curation));
-        std::cout << ops::curation_summary(*r.curation, rec_delta) << "\n";
+        std::cout << ops::curation_summary(*r.curation, ro.curation->delta) << "\n";
       }
       if (r.separation) {
         const SeparationReport& sp = *r.separation;

@@ -22,10 +22,13 @@ double seconds_since(std::chrono::steady_clock::time_point t0) {
 }
 }  // namespace
 
-ReconstructOptions forest_options(double delta) {
+ReconstructOptions forest_options(double delta, double margin) {
+  if (!(margin >= 0) || !std::isfinite(margin))
+    throw InvalidInput("", 0, "the curation margin must be zero or positive (got " + std::to_string(margin) + ")",
+                       "e.g. 0.5: contours curated 1.5 delta apart");
   ReconstructOptions o;
   CurationOptions c;
-  c.delta = delta;
+  c.delta = delta * (1 + margin);
   o.curation = c;
   o.separation_delta = delta;
   return o;
@@ -172,7 +175,7 @@ std::string report_json(const Series& series, const ReconstructResult& result) {
   j["sections"] = result.sections_used;
   if (result.curation) {
     const CurationResult& c = *result.curation;
-    j["curation"] = {{"close_pairs_before", c.close_pairs},
+    j["curation"] = {{"delta", c.delta}, {"close_pairs_before", c.close_pairs},
                      {"overlapping_pairs_before", c.overlapping_pairs},
                      {"nested_pairs", c.nested_pairs},
                      {"objects_changed_on_sections", c.changes.size()},

@@ -64,9 +64,18 @@ struct ReconstructResult {
   std::optional<SeparationReport> separation;  ///< when ReconstructOptions::separation_delta > 0
 };
 
+/// How much further than the forest's gap δ the contours are curated apart, as a fraction of δ.
+/// Contours exactly δ apart leave the z separation no room: a surface leaving one of them toward
+/// the other keeps the gap only as a vertical wall, which the separation approaches by splitting
+/// edges down to δ/32 along every such stretch (every shared boundary of a label volume). With
+/// the margin a collar of finite slope keeps δ: on the pinky40 labels (8 sections) the separation
+/// takes 27 s instead of 109 s at 0.5 (and 0.3 GB instead of 5.8), excel's 24 s instead of 96 s.
+constexpr double kForestCurationMargin = 0.5;
+
 /// The options of a forest with gap `delta`: every section curated (contours of different
-/// objects at least delta apart), the objects tiled, then moved apart along z by delta.
-ReconstructOptions forest_options(double delta);
+/// objects at least (1 + margin)·delta apart), the objects tiled, then moved apart along z so
+/// that every pair is at least delta apart.
+ReconstructOptions forest_options(double delta, double margin = kForestCurationMargin);
 
 /// Restricts the series to the selected sections (their contours only) and objects.
 Series select(const Series& series, const ReconstructOptions& options);

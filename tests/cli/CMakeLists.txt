@@ -271,6 +271,30 @@ if(SYSTEM_SH)
   endforeach()
 endif()
 
+# The label volumes as forests: every label touches its neighbours along whole boundaries. The
+# pinky40 window holds the labels whose curated contours the tiler could not use before the
+# curation grid was made global (label_43, label_405, label_1065: "a constraint was split during
+# triangulation"; label_135 self-intersecting); gala train is the whole volume (11 of its 87
+# labels failed on a grid of 10^6 units to delta).
+if(SYSTEM_SH)
+  foreach(case
+      "pinky40_window|labels/pinky40_cutout/connectomics_cutout_z0-63_y128-383_x128-383_u16_zyx.nhdr|--window 5.5,7.9,6.0,8.2|13"
+      "gala_train|labels/gala_fibsem/train-gt.gzip.h5||87")
+    string(REPLACE "|" ";" case "${case}")
+    list(GET case 0 label)
+    list(GET case 1 file)
+    list(GET case 2 extra)
+    list(GET case 3 objects)
+    if(EXISTS ${DATA}/${file})
+      add_test(NAME cli.forest_real.${label}
+               COMMAND ${SYSTEM_SH} -c "\"$0\" -q reconstruct \"$1\" -o \"$2\" --curate --separate --delta 0.01 --single-file ${extra}; echo \"exit status $?\""
+                       ${CLI} ${DATA}/${file} ${CMAKE_CURRENT_BINARY_DIR}/forest_${label})
+      set_tests_properties(cli.forest_real.${label} PROPERTIES LABELS cli TIMEOUT 900
+        PASS_REGULAR_EXPRESSION "${objects} objects: ${objects} ok, 0 failed;.*forest \\(delta 0.01\\): PASS.*exit status 0")
+    endif()
+  endforeach()
+endif()
+
 # Cable models (issue 6): the healed neuropil axon of the shared meshes and every dendrite of the
 # calibration series (reconstructed first) reduced to cables, each loaded, measured and simulated
 # in NEURON; an open mesh is refused with its object named.

@@ -6,11 +6,14 @@
 #include <algorithm>
 #include <cmath>
 #include <map>
+#include <random>
 
 #include "algo/contour_validity.h"
 #include "algo/curation.h"
 #include "algo/phantom.h"
+#include "io/label_polygons.h"
 #include "io/readers.h"
+#include "ops/reconstruct.h"
 #include "test_support.h"
 
 using namespace um;
@@ -95,12 +98,53 @@ void expect_separated(const CurationResult& r, const std::string& label) {
   EXPECT_EQ(v.zero_area, 0u) << label;
 }
 
-CurationResult run(const Series& s, std::size_t threads = 1) {
+CurationResult run(const Series& s, std::size_t threads = 1, double simplify = CurationOptions{}.simplify) {
   Progress p;
   CurationOptions o;
   o.delta = kDelta;
   o.threads = threads;
+  o.simplify = simplify;
   return curate(s, o, p);
+}
+
+std::size_t point_count(const Series& s) {
+  std::size_t n = 0;
+  for (const Section& sec : s.sections)
+    for (const Contour& c : sec.contours) n += c.points.size();
+  return n;
+}
+
+// One section of a label image (Voronoi cells of random seeds, with random pixels flipped to a
+// neighbour's label: staircases, saddles, one-pixel necks and islands) traced as exact
+// pixel-boundary rings, pixels `pixel` wide.
+Series label_image_section(unsigned seed, int n, int labels, double pixel, unsigned flip_seed = 0) {
+  std::mt19937 rng(seed);
+  std::uniform_real_distribution<double> u(0, n);
+  std::vector<Vec2> seeds;
+  for (int k = 0; k < labels; ++k) seeds.push_back({u(rng), u(rng)});
+  std::vector<std::uint64_t> img(static_cast<std::size_t>(n * n));
+  for (int j = 0; j < n; ++j)
+    for (int i = 0; i < n; ++i) {
+      int best = 0;
+      for (int k = 1; k < labels; ++k)
+        if (std::hypot(seeds[k].x - i - 0.5, seeds[k].y - j - 0.5) < std::hypot(seeds[best].x - i - 0.5, seeds[best].y - j - 0.5)) best = k;
+      img[static_cast<std::size_t>(j * n + i)] = static_cast<std::uint64_t>(best + 1);
+    }
+  if (flip_seed) rng.seed(flip_seed);  // the same cells, other flips: the next slice of a volume
+  std::uniform_int_distribution<int> pick(1, n - 2);
+  for (int flips = 0; flips < n * n / 12; ++flips) {
+    const int i = pick(rng), j = pick(rng);
+    img[static_cast<std::size_t>(j * n + i)] = img[static_cast<std::size_t>(j * n + i + 1)];
+  }
+  std::vector<io::LabelRing> rings;
+  io::trace_label_boundaries(img.data(), n, n, true, rings);
+  OneSection in;
+  for (const io::LabelRing& r : rings) {
+    std::vector<Vec2> pts;
+    for (const Vec2& v : r.ring) pts.push_back({pixel * v.x, pixel * v.y});
+    in.contours.push_back({"label_" + std::to_string(r.label), pts});
+  }
+  return in.series();
 }
 
 // The object's contours as a canonical set of point lists (start at the smallest point).
@@ -136,7 +180,7 @@ TEST(Curation, ApartObjectsKeepTheirPointsExactly) {
 TEST(Curation, NearMissIsSplitInTheMiddle) {
   OneSection in;
   in.contours = {{"a", rect(0, 0, 1, 1)}, {"b", rect(1 + 0.4 * kDelta, 0, 2, 1)}};
-  const CurationResult r = run(in.series());
+  const CurationResult r = run(in.series(), 1, 0);  // no simplification: the trims are exactly as needed
   expect_separated(r, "near");
   ASSERT_EQ(r.changes.size(), 2u);
   const double la = 1 - object_area(r.series, "a"), lb = (1 - 0.4 * kDelta) - object_area(r.series, "b");
@@ -152,7 +196,7 @@ TEST(Curation, SharedEdgeIsSplitSymmetrically) {
   // label-volume outlines share edges exactly
   OneSection in;
   in.contours = {{"a", rect(0, 0, 1, 1)}, {"b", rect(1, 0, 2, 1)}};
-  const CurationResult r = run(in.series());
+  const CurationResult r = run(in.series(), 1, 0);
   expect_separated(r, "shared edge");
   const double la = 1 - object_area(r.series, "a"), lb = 1 - object_area(r.series, "b");
   EXPECT_NEAR(la, 0.5 * kDelta, 0.1 * kDelta);
@@ -328,4 +372,95 @@ TEST(Curation, EveryPieceOfAManyPieceObjectIsCheckedForNesting) {
       inside = inside != in_ring;
     }
   EXPECT_FALSE(inside);
+}
+
+TEST(Curation, SimplifiedTrimsOfPixelOutlinesKeepTheGapWithFewerPoints) {
+  // Label images share every boundary, pixel staircases included; the trims' rounded corners
+  // multiplied the points of the pinky40 labels 7.6 times. Simplified within δ/8 (the trims
+  // reaching δ/8 further), the contours must stay simple, apart and nested, lose at most about
+  // δ/8 more of their sides, and keep fewer points. Over seeds: saddles, necks, islands.
+  for (unsigned seed = 1; seed <= 12; ++seed) {
+    const Series s = label_image_section(seed, 24, 5, 0.032);
+    const std::string label = "seed " + std::to_string(seed);
+    const CurationResult exact = run(s, 1, 0), simple = run(s, 1, 0.125);
+    expect_separated(exact, label + " (not simplified)");
+    expect_separated(simple, label + " (simplified)");
+    EXPECT_GE(simple.min_gap_after, kDelta) << label;
+    EXPECT_LT(point_count(simple.series), 0.7 * point_count(exact.series)) << label;
+    // The extra loss is at most a strip of δ/8 (and the rounding of the polygonal discs) along
+    // the boundary: bounded by the perimeter of everything traced.
+    double perimeter = 0;
+    for (const Contour& c : s.sections.front().contours)
+      for (std::size_t i = 0; i < c.points.size(); ++i) {
+        const Vec2 d = c.points[(i + 1) % c.points.size()] - c.points[i];
+        perimeter += std::hypot(d.x, d.y);
+      }
+    EXPECT_LE(simple.area_removed - exact.area_removed, 0.2 * kDelta * perimeter) << label;
+    EXPECT_GE(simple.area_removed, exact.area_removed * 0.999) << label;
+    // Same result whatever the thread count.
+    const CurationResult again = run(s, 2, 0.125);
+    for (const auto& [name, unused] : std::map<std::string, int>{{"label_1", 0}, {"label_3", 0}})
+      EXPECT_EQ(canonical(again.series, name), canonical(simple.series, name)) << label;
+  }
+}
+
+TEST(Curation, APointTrimmedAlikeOnTwoSectionsGetsTheSameCoordinates) {
+  // Each cluster of objects is curated in coordinates relative to its own centre. The same trim
+  // point on two sections (a shared label boundary, with the clusters' boxes differing) came back
+  // as two doubles a unit in the last place apart; the tiler then found a vertex of one section
+  // exactly on the other's edge next to a vertex of its own it could not separate ("a constraint
+  // was split during triangulation": pinky40 label_43, sections 5-6).
+  Series s;
+  for (int k = 0; k < 2; ++k) {
+    const double right = k == 0 ? 2.0 : 2.7;  // different cluster boxes, hence centres
+    const double x = 5.344;                    // a pixel boundary of pinky40 (32 nm pixels)
+    OneSection in;
+    in.contours = {{"a", rect(x - 1.3, 7.1, x, 7.343384675)}, {"b", rect(x, 7.2, x + right, 7.39)}};
+    s.sections.push_back(in.series().sections.front());
+    s.sections.back().index = k + 1;
+  }
+  apply_reconstruct_z_rule(s);
+  for (double simplify : {0.0, 0.125}) {
+    const CurationResult r = run(s, 1, simplify);
+    ASSERT_TRUE(r.remaining.empty());
+    // The trimmed corner of a near (x - δ/2, 7.2 - δ/2) is made on both sections the same way.
+    std::vector<std::vector<Vec2>> made(2);
+    for (int k = 0; k < 2; ++k)
+      for (const Contour& c : r.series.sections[static_cast<std::size_t>(k)].contours)
+        if (c.name == "a")
+          for (const Vec2& p : c.points)
+            if (p.x > 5.344 - kDelta && p.x < 5.344) made[static_cast<std::size_t>(k)].push_back(p);
+    ASSERT_FALSE(made[0].empty());
+    auto less = [](const Vec2& p, const Vec2& q) { return p.x < q.x || (p.x == q.x && p.y < q.y); };
+    for (auto& m : made) std::sort(m.begin(), m.end(), less);
+    EXPECT_EQ(made[0], made[1]) << "simplify " << simplify;
+  }
+}
+
+TEST(Curation, RandomLabelVolumesComeOutACertifiedForest) {
+  // Label volumes as forests: a few slices of random label images (the same cells, the flipped
+  // pixels changing from slice to slice), with pixels of 1 (gala: voxel
+  // units) and 0.032 (pinky40: microns), curated 1.5 δ apart, tiled, separated along z and
+  // certified. (The failures of gala's labels on the old curation grid need its own geometry:
+  // cli.forest_real.gala_train has them; this corpus passed on the old grid too.)
+  for (double pixel : {1.0, 0.032})
+    for (unsigned seed = 1; seed <= 6; ++seed) {
+      Series s;
+      for (int k = 0; k < 5; ++k) {
+        Series one = label_image_section(seed, 24, 5, pixel, 1000 * seed + static_cast<unsigned>(k) + 1);
+        Section sec = one.sections.front();
+        sec.index = k;
+        sec.thickness = 1.25 * pixel;
+        s.sections.push_back(sec);
+      }
+      apply_reconstruct_z_rule(s);
+      Progress p;
+      const ops::ReconstructResult r = ops::reconstruct(s, ops::forest_options(kDelta), p);
+      const std::string label = "pixel " + std::to_string(pixel) + " seed " + std::to_string(seed);
+      ASSERT_FALSE(r.objects.empty()) << label;
+      for (const ops::ObjectReport& o : r.objects)
+        EXPECT_TRUE(o.certified()) << label << ": " << o.name << ": " << o.first_problem();
+      const ops::ReconstructedForest f = ops::certify_reconstructed_forest(r, kDelta, p);
+      EXPECT_TRUE(f.certificate.ok()) << label << ": " << f.certificate.failing.size() << " pairs fail";
+    }
 }
