@@ -129,12 +129,16 @@ SeparationReport separate_forest(std::vector<SurfaceMesh>& meshes, const Separat
                               "no gap of delta fits between sections that close; use a smaller delta");
 
   std::vector<Work> work(meshes.size());
-  for (std::size_t m = 0; m < meshes.size(); ++m) {
-    Work& w = work[m];
-    w.pos = meshes[m].positions();
-    w.tri.assign(meshes[m].triangles().begin(), meshes[m].triangles().end());
-    for (const Vec3& p : w.pos) w.on_plane.push_back(std::binary_search(planes.begin(), planes.end(), p.z));
-    w.build_edges();
+  {
+    Progress quiet;
+    quiet.follow_cancellation_of(&progress);
+    parallel_for(meshes.size(), options.threads, [&](std::size_t m) {
+      Work& w = work[m];
+      w.pos = meshes[m].positions();
+      w.tri.assign(meshes[m].triangles().begin(), meshes[m].triangles().end());
+      for (const Vec3& p : w.pos) w.on_plane.push_back(std::binary_search(planes.begin(), planes.end(), p.z));
+      w.build_edges();
+    }, quiet);
   }
 
   struct Tri {
@@ -324,8 +328,16 @@ SeparationReport separate_forest(std::vector<SurfaceMesh>& meshes, const Separat
     // A pair that asked for no split cannot ask later unless one of its triangles is split
     // (the positions do not move before the clamps, and a split replaces the pair by its
     // pieces): it is settled and not looked at again.
-    std::vector<std::set<std::pair<std::uint32_t, std::uint32_t>>> cut(work.size());
-    for (std::size_t i = 0; i < zone.size(); ++i) {
+    // The decisions only read the meshes: chunks of the zone on every core, each listing its
+    // edges; the sets merge them in one order whatever the number of threads.
+    const std::size_t chunks = std::max<std::size_t>(1, 4 * parallel_threads(zone.size(), options.threads));
+    const std::size_t per_chunk = (zone.size() + chunks - 1) / std::max<std::size_t>(chunks, 1);
+    std::vector<std::vector<std::array<std::uint32_t, 3>>> asked_edges(chunks);  // mesh, a, b
+    Progress quiet;
+    quiet.follow_cancellation_of(&progress);
+    parallel_for(chunks, options.threads, [&](std::size_t chunk) {
+      const std::size_t end = std::min(zone.size(), (chunk + 1) * per_chunk);
+      for (std::size_t i = chunk * per_chunk; i < end; ++i) {
       if (settled[i]) continue;
       const auto& [u, d] = zone[i];
       bool asked = false;
@@ -358,12 +370,16 @@ SeparationReport separate_forest(std::vector<SurfaceMesh>& meshes, const Separat
           const std::uint32_t o = w.tri[q->t][static_cast<std::size_t>((h + k) % 3)];
           if (w.on_plane[o] && w.pos[o].z == w.pos[hv].z) continue;  // a contour edge: never split
           if (norm(w.pos[o] - w.pos[hv]) < min_edge) continue;
-          cut[q->mesh].insert({std::min(hv, o), std::max(hv, o)});
+          asked_edges[chunk].push_back({q->mesh, std::min(hv, o), std::max(hv, o)});
           asked = true;
         }
       }
       if (!asked) settled[i] = 1;
-    }
+      }
+    }, quiet);
+    std::vector<std::set<std::pair<std::uint32_t, std::uint32_t>>> cut(work.size());
+    for (const auto& list : asked_edges)
+      for (const auto& [m, a, b] : list) cut[m].insert({a, b});
     std::size_t splits = 0;
     for (std::size_t m = 0; m < work.size(); ++m)
       for (const auto& [a, b] : cut[m]) {
@@ -392,25 +408,33 @@ SeparationReport separate_forest(std::vector<SurfaceMesh>& meshes, const Separat
       }
     }
     auto split_now = [&](const Tri& q) { return !was_split[q.mesh].empty() && was_split[q.mesh][q.t]; };
+    // The pieces of split pairs, chunk by chunk on every core (reads only), appended in chunk
+    // order: the zone's order does not depend on the number of threads.
+    std::vector<std::vector<std::pair<Tri, Tri>>> chunk_pieces(chunks);
+    parallel_for(chunks, options.threads, [&](std::size_t chunk) {
+      const std::size_t end = std::min(zone.size(), (chunk + 1) * per_chunk);
+      for (std::size_t i = chunk * per_chunk; i < end; ++i) {
+        const auto [u, d] = zone[i];
+        const bool su = split_now(u), sd = split_now(d);
+        if (!su && !sd) continue;
+        const std::vector<std::uint32_t> us = su ? family[u.mesh].find(u.t)->second : std::vector<std::uint32_t>{u.t};
+        const std::vector<std::uint32_t> ds = sd ? family[d.mesh].find(d.t)->second : std::vector<std::uint32_t>{d.t};
+        for (std::uint32_t a : us)
+          for (std::uint32_t b : ds) {
+            const Tri x{u.mesh, a, u.slab, u.facing}, y{d.mesh, b, d.slab, d.facing};
+            const bool close = u.slab == d.slab ? footprint_distance(footprint_of(x), footprint_of(y)) < delta
+                                                : current_distance(x, y) < kSplitUntil * delta;
+            if (close) chunk_pieces[chunk].push_back({x, y});
+          }
+      }
+    }, quiet);
     std::vector<std::pair<Tri, Tri>> pieces;
+    for (auto& c : chunk_pieces) pieces.insert(pieces.end(), c.begin(), c.end());
     std::size_t kept = 0;
     for (std::size_t i = 0; i < zone.size(); ++i) {
-      const auto [u, d] = zone[i];
-      const bool su = split_now(u), sd = split_now(d);
-      if (!su && !sd) {
-        settled[kept] = settled[i];
-        zone[kept++] = zone[i];
-        continue;
-      }
-      const std::vector<std::uint32_t> us = su ? family[u.mesh][u.t] : std::vector<std::uint32_t>{u.t};
-      const std::vector<std::uint32_t> ds = sd ? family[d.mesh][d.t] : std::vector<std::uint32_t>{d.t};
-      for (std::uint32_t a : us)
-        for (std::uint32_t b : ds) {
-          const Tri x{u.mesh, a, u.slab, u.facing}, y{d.mesh, b, d.slab, d.facing};
-          const bool close = u.slab == d.slab ? footprint_distance(footprint_of(x), footprint_of(y)) < delta
-                                              : current_distance(x, y) < kSplitUntil * delta;
-          if (close) pieces.push_back({x, y});
-        }
+      if (split_now(zone[i].first) || split_now(zone[i].second)) continue;
+      settled[kept] = settled[i];
+      zone[kept++] = zone[i];
     }
     zone.resize(kept);
     if (zone.size() + pieces.size() > max_zone) throw_zone_too_large();
@@ -438,8 +462,17 @@ SeparationReport separate_forest(std::vector<SurfaceMesh>& meshes, const Separat
       }
     }
   report.held_triangles = held.size();
-  for (std::size_t m = 0; m < work.size(); ++m) {
+  // Each mesh is clamped on its own (every core; counts summed in mesh order afterwards).
+  struct Moved {
+    std::size_t undone = 0, lowered = 0, raised = 0;
+    double largest = 0;
+  };
+  std::vector<Moved> moved_counts(work.size());
+  Progress quiet;
+  quiet.follow_cancellation_of(&progress);
+  parallel_for(work.size(), options.threads, [&](std::size_t m) {
     Work& w = work[m];
+    Moved& count = moved_counts[m];
     const std::vector<Vec3> before = w.pos;
     std::vector<char> moved(w.pos.size(), 0);
     for (std::size_t v = 0; v < w.pos.size(); ++v) {
@@ -469,7 +502,7 @@ SeparationReport separate_forest(std::vector<SurfaceMesh>& meshes, const Separat
           if (moved[v]) {
             w.pos[v] = before[v];
             moved[v] = 0;
-            ++report.moves_undone;
+            ++count.undone;
             undone = true;
           }
       }
@@ -478,13 +511,20 @@ SeparationReport separate_forest(std::vector<SurfaceMesh>& meshes, const Separat
     for (std::size_t v = 0; v < w.pos.size(); ++v) {
       if (!moved[v]) continue;
       const double dz = w.pos[v].z - before[v].z;
-      report.largest_move = std::max(report.largest_move, std::abs(dz));
-      ++(dz < 0 ? report.vertices_lowered : report.vertices_raised);
+      count.largest = std::max(count.largest, std::abs(dz));
+      ++(dz < 0 ? count.lowered : count.raised);
     }
     SurfaceMesh out;
     for (const Vec3& p : w.pos) out.add_vertex(p);
     for (const auto& t : w.tri) out.add_triangle(t[0], t[1], t[2]);
     meshes[m] = std::move(out);
+    w = Work{};
+  }, quiet);
+  for (const Moved& c : moved_counts) {
+    report.moves_undone += c.undone;
+    report.vertices_lowered += c.lowered;
+    report.vertices_raised += c.raised;
+    report.largest_move = std::max(report.largest_move, c.largest);
   }
   if (report.held_triangles)
     report.warnings.push_back(std::to_string(report.held_triangles) +

@@ -45,6 +45,7 @@ struct SeparationOptions {
   /// Beyond this many triangle pairs the separation stops with um::Error (memory: about 32 bytes
   /// a pair, several times that while refining). 100 M pairs fit the 24 GiB machines.
   std::size_t max_zone_pairs = 100'000'000;
+  std::size_t threads = 0;       ///< 0: one per core; the result does not depend on it
 };
 
 struct SeparationReport {

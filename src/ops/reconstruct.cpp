@@ -146,6 +146,7 @@ ReconstructResult reconstruct(const Series& series, const ReconstructOptions& op
       }
     SeparationOptions so;
     so.delta = options.separation_delta;
+    so.threads = options.threads;
     for (const Section& s : chosen.sections) so.planes.push_back(s.z);
     Progress inner;
     inner.follow_cancellation_of(&progress);

@@ -164,3 +164,37 @@ TEST(Separation, ApartObjectsAreLeftAlone) {
   EXPECT_EQ(r.zone_pairs, 0u);
   EXPECT_EQ(meshes[0].positions(), before);
 }
+
+TEST(Separation, SameMeshesOnOneAndTwoThreads) {
+  // The split decisions, the pieces of split pairs and the clamps run on every core; the zone's
+  // order, hence every split and vertex, must not depend on the number of threads. A staircase
+  // pair plus a second pair beside it across the slabs.
+  const double delta = 0.01;
+  const Series s = five_sections([&](int k, const AddContour& add) {
+    if (k <= 3) add("g", rect(0, 0, 1, 1));
+    if (k == 3) add("y", rect(1 + 2 * delta, 0, 2, 1));
+    if (k >= 4) add("y", rect(0.05, 0.1, 1.5, 0.9));
+    if (k >= 2) add("h", rect(2.1 + 0.2 * (k % 2), 0, 3, 1));
+    if (k <= 4) add("i", rect(3 + 2 * delta, 0.1 * (k % 3), 4, 1));
+  });
+  std::vector<std::vector<SurfaceMesh>> runs;
+  std::vector<SeparationReport> reports;
+  for (std::size_t threads : {1u, 2u}) {
+    Progress p;
+    std::vector<SurfaceMesh> meshes;
+    for (const char* name : {"g", "y", "h", "i"}) meshes.push_back(tile_object(s, name, {}, p).mesh);
+    SeparationOptions o;
+    o.delta = delta;
+    o.threads = threads;
+    for (const Section& sec : s.sections) o.planes.push_back(sec.z);
+    reports.push_back(separate_forest(meshes, o, p));
+    runs.push_back(std::move(meshes));
+  }
+  ASSERT_GT(reports[0].edges_split, 0u) << "the corpus must make the separation split";
+  EXPECT_EQ(reports[0].edges_split, reports[1].edges_split);
+  EXPECT_EQ(reports[0].vertices_lowered, reports[1].vertices_lowered);
+  for (std::size_t m = 0; m < runs[0].size(); ++m) {
+    EXPECT_EQ(runs[0][m].positions(), runs[1][m].positions()) << "mesh " << m;
+    EXPECT_EQ(runs[0][m].triangles(), runs[1][m].triangles()) << "mesh " << m;
+  }
+}
