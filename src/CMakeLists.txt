@@ -2,6 +2,7 @@
 # dependency but the system's threads: everything above links it.
 add_library(um_core STATIC
   core/color.cpp
+  core/memory.cpp
   core/parallel.cpp
   core/progress.cpp
   core/transform.cpp

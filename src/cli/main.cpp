@@ -787,7 +787,6 @@ int main(int argc, char** argv) {
       const ops::ExportOptions eo =
           export_options(rec_format, rec_single, rec_contact, s.units, rec_scale, command_line(argc, argv));
       print_export(ops::export_meshes(meshes, rec_out, s.name.empty() ? "series" : s.name, eo, progress), eo, rec_out);
-      io::write_file(fs::path(rec_out) / "report.json", ops::report_json(s, r));
       io::write_file(fs::path(rec_out) / "report.csv", ops::report_csv(r));
       if (r.curation) {
         io::write_file(fs::path(rec_out) / "curation.json", ops::curation_json(*r.curation, ro.curation->delta));
@@ -819,16 +818,21 @@ int main(int argc, char** argv) {
                 << " s (summed over objects); " << r.wall_seconds << " s on " << r.threads << " thread(s); report in "
                 << (fs::path(rec_out) / "report.json").string() << "\n";
       bool forest_ok = true;
+      std::optional<ops::ReconstructedForest> forest;
+      double forest_seconds = 0;
       if (rec_delta >= 0) {
         const auto t0 = std::chrono::steady_clock::now();
-        const ops::ReconstructedForest forest = ops::certify_reconstructed_forest(r, rec_delta, progress);
-        const ForestCertificate& fc = forest.certificate;
-        io::write_file(fs::path(rec_out) / "certificate.json", ops::forest_json(fc, forest.names));
-        std::cout << ops::forest_summary(fc) << " ("
-                  << std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count()
-                  << " s); pairs in " << (fs::path(rec_out) / "certificate.json").string() << "\n";
+        forest = ops::certify_reconstructed_forest(r, rec_delta, progress);
+        const ForestCertificate& fc = forest->certificate;
+        forest_seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
+        io::write_file(fs::path(rec_out) / "certificate.json", ops::forest_json(fc, forest->names));
+        std::cout << ops::forest_summary(fc) << " (" << forest_seconds << " s); pairs in "
+                  << (fs::path(rec_out) / "certificate.json").string() << "\n";
         forest_ok = fc.ok();
       }
+      // Last, so that its peak memory covers every stage.
+      io::write_file(fs::path(rec_out) / "report.json",
+                     ops::report_json(s, r, forest ? &forest->certificate : nullptr, forest_seconds));
       return failed || !forest_ok ? 1 : 0;
     });
   }

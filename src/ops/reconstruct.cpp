@@ -11,6 +11,7 @@
 #include <sstream>
 
 #include "algo/predicates.h"
+#include "core/memory.h"
 #include "core/parallel.h"
 #include "core/errors.h"
 
@@ -167,7 +168,8 @@ ReconstructResult reconstruct(const Series& series, const ReconstructOptions& op
   return result;
 }
 
-std::string report_json(const Series& series, const ReconstructResult& result) {
+std::string report_json(const Series& series, const ReconstructResult& result, const ForestCertificate* forest,
+                        double forest_seconds) {
   using json = nlohmann::ordered_json;
   json j;
   j["series"] = series.source_path;
@@ -238,7 +240,17 @@ std::string report_json(const Series& series, const ReconstructResult& result) {
                   {"separation", result.separation ? result.separation->seconds : 0.0},
                   {"tile", result.tile_seconds}, {"certify", result.certify_seconds},
                   {"wall", result.wall_seconds}};
+  if (forest) {
+    j["seconds"]["forest_certificate"] = forest_seconds;
+    j["forest"] = {{"delta", forest->delta},
+                   {"verdict", forest->ok() ? "PASS" : "FAIL"},
+                   {"objects", forest->objects},
+                   {"intersecting_object_pairs", forest->intersecting_object_pairs},
+                   {"pairs_below_delta", forest->pairs_below_delta},
+                   {"details", "certificate.json"}};
+  }
   j["threads"] = result.threads;
+  j["peak_memory_bytes"] = peak_memory_bytes();
   j["objects"] = objs;
   return j.dump(2, ' ', false, json::error_handler_t::replace);
 }

@@ -84,7 +84,10 @@ ReconstructResult reconstruct(const Series& series, const ReconstructOptions& op
 
 /// report.json: per object name, triangles, vertices, area, volume, genus, components, closed,
 /// manifold, oriented, self_intersection_free, ok, warnings; and the time per stage.
-std::string report_json(const Series& series, const ReconstructResult& result);
+/// With `forest`, also the forest certificate's verdict and counts (details in certificate.json)
+/// and its time. `peak_memory_bytes` is the process's peak when the report is made.
+std::string report_json(const Series& series, const ReconstructResult& result,
+                        const ForestCertificate* forest = nullptr, double forest_seconds = 0);
 /// The forest certificate of the objects a reconstruction tiled (failed ones are left out), with
 /// their names in the certificate's order (ForestPair::a and ::b index them).
 struct ReconstructedForest {

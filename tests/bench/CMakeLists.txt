@@ -52,3 +52,6 @@ endif()
 add_executable(bench_project bench_project.cpp)
 target_link_libraries(bench_project PRIVATE um_ops um_io um_algo)
 target_compile_definitions(bench_project PRIVATE ULTRAMESH_SHARED_DATA="${ULTRAMESH_SHARED_DATA}")
+
+add_executable(bench_scaling bench_scaling.cpp)
+target_link_libraries(bench_scaling PRIVATE um_io um_algo)
