@@ -8,6 +8,7 @@ PACKAGES="build-essential cmake ninja-build ccache pkg-config git
   libvtk9-dev libvtk9-qt-dev
   libhdf5-dev hdf5-tools libtiff-dev libpng-dev zlib1g-dev
   libpugixml-dev nlohmann-json3-dev libcli11-dev libpolyclipping-dev liblbfgs-dev voro++-dev
+  libopenmpi-dev openmpi-bin
   libgtest-dev libgmock-dev
   tetgen
   xvfb xauth libgl1-mesa-dri

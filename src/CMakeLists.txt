@@ -85,6 +85,7 @@ target_link_libraries(um_algo PUBLIC um_core PRIVATE CGAL::CGAL CGAL::Eigen3_sup
 add_library(um_ops STATIC
   ops/info.cpp
   ops/reconstruct.cpp
+  ops/blocks.cpp
   ops/curate.cpp
   ops/export.cpp
   ops/cable.cpp
@@ -99,5 +100,14 @@ target_link_libraries(um_ops PUBLIC um_core um_algo um_io PRIVATE nlohmann_json:
 add_executable(ultramesh-cli
   cli/main.cpp
   cli/console_progress.cpp
+  cli/mpi_session.cpp
 )
 target_link_libraries(ultramesh-cli PRIVATE um_ops um_io um_algo CLI11::CLI11 nlohmann_json::nlohmann_json)
+# MPI (Open MPI) only for `reconstruct --mpi`, only in the command-line program.
+find_package(MPI COMPONENTS C)
+if(MPI_C_FOUND)
+  target_link_libraries(ultramesh-cli PRIVATE MPI::MPI_C)
+  target_compile_definitions(ultramesh-cli PRIVATE UM_WITH_MPI=1)
+else()
+  message(STATUS "MPI not found: ultramesh-cli is built without --mpi (install libopenmpi-dev)")
+endif()

@@ -18,6 +18,7 @@ add_executable(um_tests
   unit/test_tiler.cpp
   unit/test_curation.cpp
   unit/test_separation.cpp
+  unit/test_blocks.cpp
   unit/test_cable.cpp
   unit/test_repair.cpp
   unit/test_improve.cpp

@@ -14,6 +14,9 @@
 
 namespace um {
 
+/// A measured gap at least this fraction of delta passes (issue 4 allows 1 %).
+constexpr double kGapPassFraction = 0.99;
+
 struct ForestPair {
   std::size_t a = 0, b = 0;             ///< object positions in the input
   std::size_t intersecting_pairs = 0;   ///< triangle pairs of a and b that meet
@@ -37,5 +40,25 @@ struct ForestCertificate {
 /// delta 0 only intersections fail). A measured gap within 1 % of delta passes. Throws
 /// Cancelled when cancelled.
 ForestCertificate certify_forest(const std::vector<const SurfaceMesh*>& meshes, double delta, Progress& progress);
+
+/// The certificate of `objects` objects from their neighbouring pairs (each pair once): the
+/// counts, the smallest gap, and the failing pairs (intersecting, or closer than
+/// kGapPassFraction·delta) in the order given.
+ForestCertificate certificate_from_pairs(const std::vector<ForestPair>& pairs, std::size_t objects, double delta);
+
+/// A part of one object's surface, for certificates made piece by piece (blocks of slabs).
+struct ForestPiece {
+  const SurfaceMesh* mesh = nullptr;
+  std::size_t object = 0;  ///< ForestPair::a and ::b are these
+  /// Context only: another block owns it and checks it against its own neighbours; a pair of
+  /// two context pieces is not checked here (so that no triangle pair is counted twice).
+  bool context = false;
+};
+/// The same over pieces: pairs of pieces of one object are not checked (they are one surface),
+/// nor pairs of two context pieces; the results of pieces of the same two objects are summed
+/// (intersections) and taken at their minimum (gap). `objects` is the number of objects. With
+/// `pairs`, every neighbouring object pair (failing or not) goes there too.
+ForestCertificate certify_forest_pieces(const std::vector<ForestPiece>& pieces, std::size_t objects, double delta,
+                                        Progress& progress, std::vector<ForestPair>* pairs = nullptr);
 
 }  // namespace um

@@ -1026,18 +1026,17 @@ TiledObject tile_object(const Series& series, const std::string& name, const Til
   return tile_object(series, name, clean_outlines(series, name), options, progress);
 }
 
-TiledObject tile_object(const Series& series, const std::string& name, const SectionOutlines& cleaned,
-                        const TilerOptions& options, Progress& progress) {
-  TiledObject result;
-  result.name = name;
+SectionOutlines settle_outlines(const Series& series, const SectionOutlines& cleaned, Progress& progress) {
+  SectionOutlines result;
   const std::size_t n = series.sections.size();
 
   // 1. The section's contours of the object, cleaned and checked (clean_outlines).
   result.warnings = cleaned.warnings;
   result.failed = cleaned.failed;
   result.failure = cleaned.failure;
+  result.rings = cleaned.rings;
   if (result.failed) return result;
-  std::vector<std::vector<Ring>> rings = cleaned.rings;
+  std::vector<std::vector<Ring>>& rings = result.rings;
 
   // Vertices within the snap tolerance of the section below's become equal to them.
   for (std::size_t s = 1; s < n; ++s) {
@@ -1132,6 +1131,20 @@ TiledObject tile_object(const Series& series, const std::string& name, const Sec
       return result;
     }
   }
+  return result;
+}
+
+TiledObject tile_object(const Series& series, const std::string& name, const SectionOutlines& cleaned,
+                        const TilerOptions& options, Progress& progress) {
+  TiledObject result;
+  result.name = name;
+  const std::size_t n = series.sections.size();
+  SectionOutlines settled = settle_outlines(series, cleaned, progress);
+  result.warnings = std::move(settled.warnings);
+  result.failed = settled.failed;
+  result.failure = settled.failure;
+  if (result.failed) return result;
+  const std::vector<std::vector<Ring>>& rings = settled.rings;
 
   // 3. Slabs and caps.
   Builder out(result.mesh);

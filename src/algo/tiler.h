@@ -54,6 +54,16 @@ struct SectionOutlines {
 };
 SectionOutlines clean_outlines(const Series& series, const std::string& name);
 
+/// The outlines as the tiler triangulates them: vertices within the snap tolerance of the
+/// section below's made equal to them, rings that touch at a vertex pulled apart (1e-9 of the
+/// coordinate scale), and the crossing points of adjacent sections' outlines inserted into both
+/// until none changes (points added to a section can create new crossings with its other
+/// neighbour, so this is the one step of the tiler that is not local to a slab). Every change is
+/// a warning; `failed` when the crossing points do not settle. Settling settled outlines changes
+/// nothing, so tiling a run of sections from them gives the triangles the whole series would
+/// (ops/blocks.h). Throws Cancelled.
+SectionOutlines settle_outlines(const Series& series, const SectionOutlines& cleaned, Progress& progress);
+
 /// Tiles the object `name` over the sections of `series` (all of them, in order). Throws
 /// Cancelled when cancelled.
 TiledObject tile_object(const Series& series, const std::string& name, const TilerOptions& options,

@@ -5,6 +5,8 @@
 #include <chrono>
 #include <fstream>
 #include <functional>
+#include <memory>
+#include <mutex>
 #include <iomanip>
 #include <iostream>
 #include <new>
@@ -37,6 +39,8 @@
 #include "ops/simulation_mesh.h"
 #include "ops/volume.h"
 #include "io/volume_io.h"
+#include "cli/mpi_session.h"
+#include "ops/blocks.h"
 #include "ops/reconstruct.h"
 
 namespace fs = std::filesystem;
@@ -327,6 +331,24 @@ int main(int argc, char** argv) {
   reconstruct->add_flag("--separate", rec_separate,
                         "After tiling, move the objects apart along z where one's region on a section overlaps "
                         "another's on the next (needs --delta; use with --curate); then certify");
+  std::size_t rec_block_slabs = 0, rec_halo = ops::BlockOptions{}.halo;
+  std::string rec_blocks;
+  reconstruct->add_option("--block-slabs", rec_block_slabs,
+                          "Reconstruct in blocks of N slabs (bounded memory): each block is tiled, separated and "
+                          "certified alone, written to OUTDIR/blocks and released; a re-run reuses the blocks on "
+                          "disk (a killed run resumes). 0: the whole series at once");
+  reconstruct->add_option("--halo", rec_halo,
+                          "With --block-slabs: sections computed beyond each side of a block and dropped, so that "
+                          "neighbouring blocks agree (checked; report.json lists any slab where they differ)")
+      ->capture_default_str();
+  reconstruct->add_option("--blocks", rec_blocks,
+                          "With --block-slabs: compute only blocks A:B (0-based, inclusive; manifest.json lists "
+                          "them), e.g. one task of an array job; the meshes are written when every block is done");
+  bool rec_mpi = false;
+  reconstruct->add_flag("--mpi", rec_mpi,
+                        "Under mpirun: the blocks (--block-slabs, default 16) are shared out over the ranks, "
+                        "which write them to OUTDIR/blocks (a folder every rank sees); rank 0 merges and writes "
+                        "the result, the same files as one process");
   add_input_options(reconstruct, common);
 
   // curate
@@ -780,13 +802,83 @@ int main(int argc, char** argv) {
       ro.certify = !rec_no_certify;
       if (rec_single && rec_format != "obj") throw InvalidInput("", 0, "--single-file needs --format obj");
       const Series s = read_any(rec_in, progress, common.label_options());
-      const ops::ReconstructResult r = ops::reconstruct(s, ro, progress);
-      std::vector<NamedMesh> meshes;
-      for (const auto& o : r.objects)
-        if (!o.tiled.failed) meshes.push_back({o.name, o.tiled.mesh});
+      if (!rec_blocks.empty() && rec_block_slabs == 0)
+        throw InvalidInput("", 0, "--blocks needs --block-slabs N", "e.g. --block-slabs 16 --blocks 0:3");
+      std::optional<ops::BlockedReconstruction> blocked;
+      ops::BlockOptions bo;
+      std::unique_ptr<cli::MpiSession> mpi;
+      if (rec_mpi) {
+        if (rec_block_slabs == 0) rec_block_slabs = ops::BlockOptions{}.slabs_per_block;
+        mpi = std::make_unique<cli::MpiSession>(argc, argv);
+        bo.rank = static_cast<std::size_t>(mpi->rank());
+        bo.ranks = static_cast<std::size_t>(mpi->size());
+        bo.synchronize = [&] { mpi->barrier(); };
+      }
+      if (rec_block_slabs > 0) {
+        bo.slabs_per_block = rec_block_slabs;
+        bo.halo = rec_halo;
+        bo.directory = fs::path(rec_out) / "blocks";
+        if (!rec_blocks.empty()) {
+          const auto colon = rec_blocks.find(':');
+          try {
+            if (colon == std::string::npos) throw std::invalid_argument("no colon");
+            bo.only = std::make_pair(static_cast<std::size_t>(std::stoul(rec_blocks.substr(0, colon))),
+                                     static_cast<std::size_t>(std::stoul(rec_blocks.substr(colon + 1))));
+          } catch (const std::exception&) {
+            throw InvalidInput("", 0, "--blocks '" + rec_blocks + "' is not A:B", "e.g. --blocks 0:3");
+          }
+        }
+        try {
+          // One file per object: each written as soon as it is merged and certified, then released.
+        std::once_flag stems_once;
+        std::vector<std::string> stems;
+        std::mutex written_mutex;
+        std::vector<std::string> renamed;
+        const bool stream = !rec_single && rec_format != "mdl";
+        if (stream) {
+          fs::create_directories(rec_out);
+          bo.write_object = [&](const std::vector<std::string>& names, std::size_t i, const ops::ObjectReport& r) {
+            std::call_once(stems_once, [&] { stems = ops::unique_file_stems(names); });
+            ops::write_one_mesh({r.name, r.tiled.mesh}, rec_out, stems[i], rec_format);
+            if (stems[i] != r.name) {
+              std::lock_guard<std::mutex> lock(written_mutex);
+              renamed.push_back(r.name + " -> " + stems[i] + "." + rec_format);
+            }
+          };
+        }
+        blocked = ops::reconstruct_in_blocks(s, ro, rec_delta, bo, progress);
+        std::sort(renamed.begin(), renamed.end());
+        for (const std::string& n : renamed) std::cerr << "note: renamed for " << rec_format << ": " << n << "\n";
+        } catch (const std::exception& e) {
+          if (!mpi) throw;
+          // The other ranks wait at a barrier: end them all.
+          std::cerr << "error: rank " << mpi->rank() << ": " << e.what() << "\n";
+          mpi->abort(1);
+        }
+        if (mpi && mpi->rank() != 0) {
+          std::cout << "rank " << mpi->rank() << " of " << mpi->size() << ": " << blocked->computed
+                    << " block(s) computed, " << blocked->reused << " found on disk; rank 0 merges\n";
+          return 0;
+        }
+        std::cout << "blocks: " << blocked->plan.size() << " blocks of " << bo.slabs_per_block << " slab(s), halo "
+                  << bo.halo << "; " << blocked->computed << " computed, " << blocked->reused
+                  << " found on disk in " << bo.directory.string() << " (" << blocked->blocks_seconds << " s)\n";
+        for (const std::string& m : blocked->boundary_mismatches) std::cerr << "warning: blocks: " << m << "\n";
+        if (!blocked->complete()) {
+          std::cout << blocked->missing.size() << " block(s) still to compute (first: " << blocked->missing.front()
+                    << "); run again without --blocks, or with the missing ones, to merge and write the meshes\n";
+          return 0;
+        }
+      }
+      const ops::ReconstructResult r = blocked ? std::move(blocked->result) : ops::reconstruct(s, ro, progress);
       const ops::ExportOptions eo =
           export_options(rec_format, rec_single, rec_contact, s.units, rec_scale, command_line(argc, argv));
-      print_export(ops::export_meshes(meshes, rec_out, s.name.empty() ? "series" : s.name, eo, progress), eo, rec_out);
+      if (!bo.write_object) {  // else every object is written already
+        std::vector<NamedMesh> meshes;
+        for (const auto& o : r.objects)
+          if (!o.tiled.failed) meshes.push_back({o.name, o.tiled.mesh});
+        print_export(ops::export_meshes(meshes, rec_out, s.name.empty() ? "series" : s.name, eo, progress), eo, rec_out);
+      }
       io::write_file(fs::path(rec_out) / "report.csv", ops::report_csv(r));
       if (r.curation) {
         io::write_file(fs::path(rec_out) / "curation.json", ops::curation_json(*r.curation, ro.curation->delta));
@@ -807,7 +899,7 @@ int main(int argc, char** argv) {
       for (const auto& o : r.objects) {
         const bool good = ro.certify ? o.certified() : !o.tiled.failed;
         (good ? ok : failed)++;
-        tris += o.tiled.mesh.num_triangles();
+        tris += o.figures().triangles;
         if (!good) {
           std::cerr << "object '" << o.name << "': " << (o.tiled.failed ? "not reconstructed" : "certificate failed")
                     << ": " << o.first_problem() << "\n";
@@ -820,7 +912,15 @@ int main(int argc, char** argv) {
       bool forest_ok = true;
       std::optional<ops::ReconstructedForest> forest;
       double forest_seconds = 0;
-      if (rec_delta >= 0) {
+      if (blocked && blocked->forest) {
+        forest = std::move(blocked->forest);
+        forest_seconds = blocked->forest_seconds;
+        const ForestCertificate& fc = forest->certificate;
+        io::write_file(fs::path(rec_out) / "certificate.json", ops::forest_json(fc, forest->names));
+        std::cout << ops::forest_summary(fc) << " (from the blocks); pairs in "
+                  << (fs::path(rec_out) / "certificate.json").string() << "\n";
+        forest_ok = fc.ok() && blocked->boundary_mismatches.empty();
+      } else if (rec_delta >= 0) {
         const auto t0 = std::chrono::steady_clock::now();
         forest = ops::certify_reconstructed_forest(r, rec_delta, progress);
         const ForestCertificate& fc = forest->certificate;
@@ -831,8 +931,9 @@ int main(int argc, char** argv) {
         forest_ok = fc.ok();
       }
       // Last, so that its peak memory covers every stage.
-      io::write_file(fs::path(rec_out) / "report.json",
-                     ops::report_json(s, r, forest ? &forest->certificate : nullptr, forest_seconds));
+      std::string report = ops::report_json(s, r, forest ? &forest->certificate : nullptr, forest_seconds);
+      if (blocked) report = ops::with_blocks(report, ops::blocks_json(*blocked, bo));
+      io::write_file(fs::path(rec_out) / "report.json", report);
       return failed || !forest_ok ? 1 : 0;
     });
   }

@@ -2,6 +2,7 @@
 
 #include <chrono>
 #include <cmath>
+#include <set>
 
 #include "algo/contact_regions.h"
 #include "core/errors.h"
@@ -119,29 +120,44 @@ ExportResult export_meshes(const std::vector<NamedMesh>& meshes, const fs::path&
       write_obj(all, p);
       out.files.push_back(p);
     } else {
-      std::vector<std::string> used;
+      std::vector<std::string> names;
+      for (const NamedMesh& m : meshes) names.push_back(m.name);
+      const std::vector<std::string> stems = unique_file_stems(names);
       for (std::size_t i = 0; i < meshes.size(); ++i) {
         progress.throw_if_cancelled();
         const NamedMesh& m = meshes[i];
-        std::string stem = safe_file_name(m.name);
-        // Two names that differ only in unsafe characters must not overwrite each other.
-        std::string unique = stem;
-        for (int k = 2; std::find(used.begin(), used.end(), unique) != used.end(); ++k)
-          unique = stem + "_" + std::to_string(k);
-        used.push_back(unique);
-        if (unique != m.name) out.renamed.push_back(m.name + " -> " + unique + "." + options.format);
-        const fs::path p = dir / (unique + "." + options.format);
-        if (options.format == "obj") write_obj({&m}, p);
-        else if (options.format == "off") write_off(m, p);
-        else if (options.format == "ply") write_ply(m, p);
-        else write_stl(m, p);
-        out.files.push_back(p);
+        if (stems[i] != m.name) out.renamed.push_back(m.name + " -> " + stems[i] + "." + options.format);
+        out.files.push_back(write_one_mesh(m, dir, stems[i], options.format));
         progress.advance(double(i + 1) / double(meshes.size()));
       }
     }
   }
   out.seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
   return out;
+}
+
+std::vector<std::string> unique_file_stems(const std::vector<std::string>& names) {
+  std::vector<std::string> out;
+  std::set<std::string> used;
+  for (const std::string& n : names) {
+    const std::string stem = safe_file_name(n);
+    // Two names that differ only in unsafe characters must not overwrite each other.
+    std::string unique = stem;
+    for (int k = 2; used.count(unique); ++k) unique = stem + "_" + std::to_string(k);
+    used.insert(unique);
+    out.push_back(unique);
+  }
+  return out;
+}
+
+fs::path write_one_mesh(const NamedMesh& mesh, const fs::path& dir, const std::string& stem, const std::string& format) {
+  const fs::path p = dir / (stem + "." + format);
+  if (format == "obj") write_obj({&mesh}, p);
+  else if (format == "off") write_off(mesh, p);
+  else if (format == "ply") write_ply(mesh, p);
+  else if (format == "stl") write_stl(mesh, p);
+  else throw InvalidInput("", 0, "'" + format + "' is not a format of one mesh per file", "obj, off, ply or stl");
+  return p;
 }
 
 std::string contacts_csv(const std::vector<ContactSummary>& contacts) {

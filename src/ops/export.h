@@ -59,6 +59,14 @@ const std::vector<std::string>& export_formats();
 ExportResult export_meshes(const std::vector<NamedMesh>& meshes, const std::filesystem::path& dir,
                            const std::string& base_name, const ExportOptions& options, Progress& progress);
 
+/// The file stems of objects written one file each, in the order given: unsafe characters
+/// replaced (safe_file_name), and stems that then coincide numbered _2, _3, ...
+std::vector<std::string> unique_file_stems(const std::vector<std::string>& names);
+/// Writes one mesh as dir/stem.format (obj, off, ply or stl) and returns the path. Throws IoError,
+/// InvalidInput for another format.
+std::filesystem::path write_one_mesh(const NamedMesh& mesh, const std::filesystem::path& dir, const std::string& stem,
+                                     const std::string& format);
+
 /// contacts.csv: object_a, object_b, region, and the triangles and area of each side.
 std::string contacts_csv(const std::vector<ContactSummary>& contacts);
 

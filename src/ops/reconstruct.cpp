@@ -69,10 +69,9 @@ Series select(const Series& series, const ReconstructOptions& options) {
   return out;
 }
 
-ReconstructResult reconstruct(const Series& series, const ReconstructOptions& options, Progress& progress) {
-  ReconstructResult result;
-  auto t0 = std::chrono::steady_clock::now();
-  progress.set_total_weight((options.curation ? 1.2 : 1.0) + (options.separation_delta > 0 ? 0.6 : 0.0));
+Series select_and_curate(const Series& series, const ReconstructOptions& options, ReconstructResult& result,
+                         Progress& progress) {
+  const auto t0 = std::chrono::steady_clock::now();
   Series chosen = select(series, options);
   result.sections_used = chosen.sections.size();
   result.select_seconds = seconds_since(t0);
@@ -87,13 +86,34 @@ ReconstructResult reconstruct(const Series& series, const ReconstructOptions& op
     chosen = result.curation->series;
     result.curate_seconds = seconds_since(tc);
   }
+  return chosen;
+}
+
+void certify_object(ObjectReport& r, const Series& series, const SectionOutlines& outlines, Progress& progress) {
+  Progress inner;
+  inner.follow_cancellation_of(&progress);
+  const auto t0 = std::chrono::steady_clock::now();
+  r.certificate = certify_mesh(r.tiled.mesh, inner);
+  r.reproduction = check_contour_reproduction(r.tiled.mesh, series, outlines, {}, inner);
+  r.quality = measure_quality(r.tiled.mesh);
+  r.certify_seconds = seconds_since(t0);
+}
+
+std::vector<std::string> object_names(const Series& series) {
   std::vector<std::string> names;
-  {
-    std::set<std::string> seen;
-    for (const Section& s : chosen.sections)
-      for (const Contour& c : s.contours)
-        if (seen.insert(c.name).second) names.push_back(c.name);
-  }
+  std::set<std::string> seen;
+  for (const Section& s : series.sections)
+    for (const Contour& c : s.contours)
+      if (seen.insert(c.name).second) names.push_back(c.name);
+  return names;
+}
+
+ReconstructResult reconstruct(const Series& series, const ReconstructOptions& options, Progress& progress) {
+  ReconstructResult result;
+  auto t0 = std::chrono::steady_clock::now();
+  progress.set_total_weight((options.curation ? 1.2 : 1.0) + (options.separation_delta > 0 ? 0.6 : 0.0));
+  const Series chosen = select_and_curate(series, options, result, progress);
+  const std::vector<std::string> names = object_names(chosen);
   // Names that differ only by blanks, found once (not per pair of objects).
   std::map<std::string, std::vector<std::string>> by_trimmed;
   for (const std::string& n : names) by_trimmed[trim_blanks(n)].push_back(n);
@@ -106,15 +126,7 @@ ReconstructResult reconstruct(const Series& series, const ReconstructOptions& op
   const bool separate = options.separation_delta > 0;
   std::vector<SectionOutlines> kept_outlines(separate ? names.size() : 0);
   auto certify_one = [&](std::size_t k, const SectionOutlines& outlines) {
-    ObjectReport& r = reports[k];
-    if (!options.certify || r.tiled.failed) return;
-    Progress inner;
-    inner.follow_cancellation_of(&progress);
-    auto t2 = std::chrono::steady_clock::now();
-    r.certificate = certify_mesh(r.tiled.mesh, inner);
-    r.reproduction = check_contour_reproduction(r.tiled.mesh, chosen, outlines, {}, inner);
-    r.quality = measure_quality(r.tiled.mesh);
-    r.certify_seconds = seconds_since(t2);
+    if (options.certify && !reports[k].tiled.failed) certify_object(reports[k], chosen, outlines, progress);
   };
   auto reconstruct_one = [&](std::size_t k) {
     const std::string& name = names[k];
@@ -208,10 +220,11 @@ std::string report_json(const Series& series, const ReconstructResult& result, c
     o["name"] = r.name;
     o["failed"] = r.tiled.failed;
     if (r.tiled.failed) o["failure"] = r.tiled.failure;
-    o["triangles"] = r.tiled.mesh.num_triangles();
-    o["vertices"] = r.tiled.mesh.num_vertices();
-    o["area"] = r.tiled.mesh.area();
-    o["volume"] = r.tiled.mesh.signed_volume();
+    const MeshFigures f = r.figures();
+    o["triangles"] = f.triangles;
+    o["vertices"] = f.vertices;
+    o["area"] = f.area;
+    o["volume"] = f.volume;
     o["genus"] = c.genus;
     o["components"] = c.components;
     o["closed"] = c.closed;
@@ -232,7 +245,7 @@ std::string report_json(const Series& series, const ReconstructResult& result, c
     o["problems"] = problems;
     o["seconds"] = {{"tile", r.tile_seconds}, {"certify", r.certify_seconds}};
     (o["ok"].get<bool>() ? ok : failed)++;
-    triangles += r.tiled.mesh.num_triangles();
+    triangles += f.triangles;
     objs.push_back(o);
   }
   j["summary"] = {{"objects", result.objects.size()}, {"ok", ok}, {"failed", failed}, {"triangles", triangles}};
@@ -341,8 +354,9 @@ std::string report_csv(const ReconstructResult& result) {
   o << "name,ok,failed,triangles,area,volume,genus,components,closed,manifold,oriented,self_intersection_free,contours_reproduced,contour_deviation,min_angle_deg,mean_min_angle_deg,q_min,q_mean,ratio_median,warnings\n";
   for (const ObjectReport& r : result.objects) {
     const MeshCertificate& c = r.certificate;
-    o << csv_field(r.name) << ',' << r.certified() << ',' << r.tiled.failed << ',' << r.tiled.mesh.num_triangles()
-      << ',' << r.tiled.mesh.area() << ',' << r.tiled.mesh.signed_volume() << ',' << c.genus << ','
+    const MeshFigures f = r.figures();
+    o << csv_field(r.name) << ',' << r.certified() << ',' << r.tiled.failed << ',' << f.triangles
+      << ',' << f.area << ',' << f.volume << ',' << c.genus << ','
       << c.components << ',' << c.closed << ',' << c.manifold << ',' << c.oriented_outward << ','
       << c.self_intersection_free << ',' << r.reproduction.ok() << ',' << r.reproduction.max_deviation << ','
       << r.quality.min_angle_deg << ',' << r.quality.mean_min_angle_deg << ',' << r.quality.q_min << ','

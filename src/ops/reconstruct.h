@@ -33,9 +33,22 @@ struct ReconstructOptions {
   double separation_delta = 0;
 };
 
+/// A surface's size, area and volume (series units).
+struct MeshFigures {
+  std::size_t triangles = 0, vertices = 0;
+  double area = 0, volume = 0;
+};
+
 struct ObjectReport {
   std::string name;
   TiledObject tiled;
+  /// Set when the mesh was written and released before the report (reconstruction in blocks
+  /// with one file per object): its figures.
+  std::optional<MeshFigures> released;
+  MeshFigures figures() const {
+    if (released) return *released;
+    return {tiled.mesh.num_triangles(), tiled.mesh.num_vertices(), tiled.mesh.area(), tiled.mesh.signed_volume()};
+  }
   MeshCertificate certificate;  ///< valid when certified and not failed
   ContourReproduction reproduction;  ///< the mesh sliced at each section against the contours
   MeshQuality quality;               ///< triangle quality (with the certificate)
@@ -79,6 +92,16 @@ ReconstructOptions forest_options(double delta, double margin = kForestCurationM
 
 /// Restricts the series to the selected sections (their contours only) and objects.
 Series select(const Series& series, const ReconstructOptions& options);
+
+/// select, then (with options.curation) curate: the sections the objects are tiled from. Fills
+/// the result's sections_used, select and curation figures. Throws Cancelled.
+Series select_and_curate(const Series& series, const ReconstructOptions& options, ReconstructResult& result,
+                         Progress& progress);
+/// Certifies r's mesh (certify_mesh), checks that it reproduces `outlines` (clean_outlines of
+/// `series`, the contours it was tiled from) and measures its quality, with the time taken.
+void certify_object(ObjectReport& r, const Series& series, const SectionOutlines& outlines, Progress& progress);
+/// The names of the objects with contours, in order of first appearance (section by section).
+std::vector<std::string> object_names(const Series& series);
 
 ReconstructResult reconstruct(const Series& series, const ReconstructOptions& options, Progress& progress);
 

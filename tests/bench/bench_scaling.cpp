@@ -9,7 +9,10 @@
 // Phantoms: the bundled generator (algo/phantom.h) with 50, 100, 200, 400 sections (10 objects
 // in a 3 µm field), then 100 sections with 8, 16, 32, 64 axons in a field grown with the square
 // root of their number (the same density of objects), each with 4 deliberate overlaps per 8
-// axons; then threads 1, 2, 4 on the 200-section phantom and on every --series.
+// axons; then threads 1, 2, 4 on the 200-section phantom and on every --series. Each of those
+// again in blocks of --block-slabs slabs (default 16; reconstruct --block-slabs), and the
+// blocked run as 1, 2 and 4 MPI ranks of one thread each (mpirun, when it is there; wait4's peak
+// is then the largest rank's).
 #include <sys/resource.h>
 #include <sys/wait.h>
 #include <unistd.h>
@@ -116,13 +119,15 @@ int main(int argc, char** argv) {
   std::string cli = "build/src/ultramesh-cli";
   fs::path work = "/tmp/um_scaling";
   std::vector<std::string> series;
+  int block_slabs = 16;
   for (int i = 1; i < argc; ++i) {
     const std::string a = argv[i];
     if (a == "--cli" && i + 1 < argc) cli = argv[++i];
+    else if (a == "--block-slabs" && i + 1 < argc) block_slabs = std::stoi(argv[++i]);
     else if (a == "--work" && i + 1 < argc) work = argv[++i];
     else if (a == "--series" && i + 1 < argc) series.push_back(argv[++i]);
     else {
-      std::cerr << "usage: bench_scaling [--cli PATH] [--work DIR] [--series SERIES]...\n";
+      std::cerr << "usage: bench_scaling [--cli PATH] [--work DIR] [--block-slabs N] [--series SERIES]...\n";
       return 2;
     }
   }
@@ -131,12 +136,27 @@ int main(int argc, char** argv) {
     return 2;
   }
   cli = fs::absolute(cli).string();
-  auto reconstruct = [&](const fs::path& in, const fs::path& out, int threads) {
+  // blocks 0: the whole series at once; ranks > 0: under mpirun with --mpi.
+  auto reconstruct = [&](const fs::path& in, const fs::path& out, int threads, int blocks = 0, int ranks = 0) {
     fs::remove_all(out);
-    return run({cli, "-q", "reconstruct", in.string(), "-o", out.string(), "--curate", "--separate", "--delta", "0.01",
-                "--single-file", "--threads", std::to_string(threads)},
-               out);
+    std::vector<std::string> argv;
+    if (ranks > 0)
+      argv = {"/usr/bin/mpirun", "--allow-run-as-root", "--oversubscribe", "-n", std::to_string(ranks)};
+    for (const std::string& a : {cli, std::string("-q"), std::string("reconstruct"), in.string(), std::string("-o"),
+                                 out.string(), std::string("--curate"), std::string("--separate"),
+                                 std::string("--delta"), std::string("0.01"), std::string("--threads"),
+                                 std::to_string(threads)})
+      argv.push_back(a);
+    if (blocks > 0) {
+      argv.push_back("--block-slabs");
+      argv.push_back(std::to_string(blocks));
+    } else {
+      argv.push_back("--single-file");
+    }
+    if (ranks > 0) argv.push_back("--mpi");
+    return run(argv, out);
   };
+  const bool have_mpi = fs::exists("/usr/bin/mpirun");
   std::printf("forest pipeline (delta 0.01, curated 1.5 delta apart), %u hardware threads\n",
               std::thread::hardware_concurrency());
 
@@ -144,6 +164,12 @@ int main(int argc, char** argv) {
   for (int n : {50, 100, 200, 400}) {
     const fs::path s = phantom_series(work / ("sections_" + std::to_string(n)), n, 8, 3.0);
     const Run r = reconstruct(s, work / ("out_sections_" + std::to_string(n)), 0);
+    row(std::to_string(n), objects_of(r), r);
+  }
+  header(("sections, blocks of " + std::to_string(block_slabs) + " slabs").c_str());
+  for (int n : {50, 100, 200, 400}) {
+    const Run r = reconstruct(work / ("sections_" + std::to_string(n)) / "phantom.ser",
+                              work / ("out_blocks_" + std::to_string(n)), 0, block_slabs);
     row(std::to_string(n), objects_of(r), r);
   }
   header("axons (100 sections)");
@@ -160,6 +186,17 @@ int main(int argc, char** argv) {
     for (int t : {1, 2, 4}) {
       const Run r = reconstruct(path, work / ("out_threads_" + std::to_string(t)), t);
       row(std::to_string(t), objects_of(r), r);
+    }
+    header(("threads, blocks of " + std::to_string(block_slabs) + " slabs: " + label).c_str());
+    for (int t : {1, 2, 4}) {
+      const Run r = reconstruct(path, work / ("out_block_threads_" + std::to_string(t)), t, block_slabs);
+      row(std::to_string(t), objects_of(r), r);
+    }
+    if (!have_mpi) continue;
+    header(("MPI ranks of 1 thread, blocks of " + std::to_string(block_slabs) + " slabs: " + label).c_str());
+    for (int n : {1, 2, 4}) {
+      const Run r = reconstruct(path, work / ("out_ranks_" + std::to_string(n)), 1, block_slabs, n);
+      row(std::to_string(n), objects_of(r), r);
     }
   }
   return 0;

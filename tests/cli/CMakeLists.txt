@@ -393,3 +393,10 @@ if(SYSTEM_SH)
                    1,1,1,2,2,2)
   set_tests_properties(cli.simulation_chain_sample PROPERTIES LABELS cli SKIP_RETURN_CODE 77 TIMEOUT 600)
 endif()
+
+# Reconstruction in blocks (issue 11): one go, killed and resumed, two batches, one thread and
+# three MPI ranks give the same meshes and certificate, and the triangles of the whole-series run.
+add_test(NAME cli.blocks_resume_mpi
+         COMMAND ${SYSTEM_SH} ${CMAKE_CURRENT_SOURCE_DIR}/blocks.sh ${CLI}
+                 ${PROJECT_SOURCE_DIR}/sample_data/phantom/phantom.ser ${CMAKE_CURRENT_BINARY_DIR}/blocks)
+set_tests_properties(cli.blocks_resume_mpi PROPERTIES LABELS cli TIMEOUT 600 PASS_REGULAR_EXPRESSION "blocks agree")

@@ -1,0 +1,98 @@
+#pragma once
+// Reconstruction of a whole series in blocks of slabs (issue 11): each block is tiled, separated
+// and certified on its own, written to disk and released, so that the memory of those stages is
+// bounded by a block, not by the series; a re-run reuses the blocks already on disk (a killed run
+// is resumed), and `only` computes part of them (one task of a batch scheduler's array job).
+//
+// A block owns a run of slabs (the slab between sections s and s+1 is slab s; slab -1 holds the
+// caps below the first section and slab n-1 those above the last) and computes them together with
+// `halo` sections on each side, whose results it throws away: the tiler's crossing points and the
+// separation's clamps reach a few slabs, so a block sees what acts on its own slabs. That this was
+// enough is checked, not assumed: every block also keeps the slabs just above its own (those
+// within δ of its top plane) and the merge compares them, triangle for triangle, with what the
+// block owning them made; a difference is reported per object and slab (re-run with a larger
+// halo). The forest certificate is made per block over its own slabs and those above, so every
+// triangle pair closer than δ is checked exactly once; the per-object certificates are made on
+// the merged surfaces.
+//
+// The result depends only on the input and on slabs_per_block and halo, not on the number of
+// threads nor on which blocks a run computed and which it reused.
+#include <cstddef>
+#include <filesystem>
+#include <functional>
+#include <optional>
+#include <string>
+#include <utility>
+#include <vector>
+
+#include "ops/reconstruct.h"
+
+namespace um::ops {
+
+struct BlockOptions {
+  std::size_t slabs_per_block = 16;  ///< slabs a block owns (its memory grows with it)
+  std::size_t halo = 4;              ///< sections computed beyond each side of a block and dropped
+  /// Where the block files and manifest.json go (created if missing). A manifest of another
+  /// input or other options makes the blocks there stale: they are removed and computed anew.
+  std::filesystem::path directory;
+  /// Compute only the blocks first..last (inclusive, 0-based); the merge runs only when every
+  /// block is then on disk.
+  std::optional<std::pair<std::size_t, std::size_t>> only;
+  /// Several processes sharing `directory` (MPI ranks): this one is `rank` of `ranks` and
+  /// computes the blocks k with k % ranks == rank; rank 0 alone prepares the folder (manifest,
+  /// stale blocks removed) and merges. `synchronize` (a barrier over the ranks) is called after
+  /// the folder is prepared and after the blocks are computed.
+  std::size_t rank = 0, ranks = 1;
+  std::function<void()> synchronize;
+  /// When set, each merged and certified object that was reconstructed is handed here (object:
+  /// its position in `names`, every object of the tiled series in order of first appearance;
+  /// called from worker threads, once per object, in no fixed order) and then released: the
+  /// result keeps its figures (ObjectReport::released), so the merge holds only the objects
+  /// being merged.
+  std::function<void(const std::vector<std::string>& names, std::size_t object, const ObjectReport& report)>
+      write_object;
+};
+
+/// One block: the slabs it owns and the sections it computes them from (positions in the
+/// selected series).
+struct BlockSpan {
+  std::size_t index = 0;
+  long first_slab = 0, end_slab = 0;           ///< owned slabs [first_slab, end_slab)
+  std::size_t window_first = 0, window_last = 0;  ///< sections computed (inclusive)
+};
+
+/// The blocks of a series of `sections` sections at the given z values. Preconditions:
+/// z increasing, slabs_per_block >= 1.
+std::vector<BlockSpan> plan_blocks(const std::vector<double>& section_z, std::size_t slabs_per_block,
+                                   std::size_t halo);
+
+struct BlockedReconstruction {
+  /// Complete (objects merged and certified) only when complete(); otherwise only `curation`.
+  ReconstructResult result;
+  /// The forest certificate assembled from the blocks (when a gap was given and complete()).
+  std::optional<ReconstructedForest> forest;
+  std::vector<BlockSpan> plan;
+  std::size_t computed = 0, reused = 0;   ///< blocks computed by this run, found on disk
+  std::vector<std::size_t> missing;        ///< blocks still to compute (after `only`)
+  /// Where neighbouring blocks made different triangles on a slab: "object 'X', slab s (sections
+  /// a-b): blocks i and j differ". Empty when every boundary agrees.
+  std::vector<std::string> boundary_mismatches;
+  double blocks_seconds = 0, merge_seconds = 0, forest_seconds = 0;
+  std::size_t largest_block_triangles = 0;  ///< owned triangles of the largest block
+  bool merged = false;                      ///< this process merged (rank 0, every block done)
+  bool complete() const { return missing.empty(); }
+};
+
+/// Reconstructs the series as `reconstruct` does (selection, curation, tiling, separation with
+/// options.separation_delta, per-object certificates), block by block. With forest_delta >= 0 the
+/// forest certificate for that gap is made too. Throws Cancelled, InvalidInput (bad options),
+/// IoError (block files).
+BlockedReconstruction reconstruct_in_blocks(const Series& series, const ReconstructOptions& options,
+                                            double forest_delta, const BlockOptions& blocks, Progress& progress);
+
+/// The "blocks" object of report.json: the plan, what was computed and reused, mismatches.
+std::string blocks_json(const BlockedReconstruction& b, const BlockOptions& options);
+/// report.json (report_json's text) with `blocks` (blocks_json's) added as "blocks".
+std::string with_blocks(const std::string& report, const std::string& blocks);
+
+}  // namespace um::ops

@@ -1,0 +1,207 @@
+// Reconstruction in blocks of slabs (issue 11): the merged surfaces are the whole-series run's
+// (the same triangles), whatever the block size, on one or two threads, computed in one run or
+// resumed; the forest certificate made per block agrees with the whole one; a block's work does
+// not grow with the series.
+#include <algorithm>
+#include <array>
+#include <fstream>
+#include <tuple>
+
+#include "algo/phantom.h"
+#include "ops/blocks.h"
+#include "test_support.h"
+
+using namespace um;
+
+namespace {
+
+constexpr double kDelta = 0.01;
+
+Series phantom(int sections, int axons = 4, std::uint64_t seed = 3) {
+  PhantomOptions o;
+  o.seed = seed;
+  o.sections = sections;
+  o.axons = axons;
+  o.dendrite_spines = 3;
+  o.field_size = 2.0;
+  o.points_per_micron = 60;
+  o.overlap_pairs = 4;  // traced overlaps: curation and separation have work to do
+  return generate_phantom(o);
+}
+
+// A mesh's triangles as a sorted list of corner triples, each rotated to its smallest corner:
+// the same surface whatever the vertex numbering and triangle order.
+using Corners = std::array<std::tuple<double, double, double>, 3>;
+std::vector<Corners> triangle_set(const SurfaceMesh& m) {
+  std::vector<Corners> out;
+  for (const auto& t : m.triangles()) {
+    Corners c;
+    for (int i = 0; i < 3; ++i) {
+      const Vec3& p = m.positions()[t[i]];
+      c[i] = {p.x, p.y, p.z};
+    }
+    std::rotate(c.begin(), std::min_element(c.begin(), c.end()), c.end());
+    out.push_back(c);
+  }
+  std::sort(out.begin(), out.end());
+  return out;
+}
+
+ops::BlockedReconstruction run_blocks(const Series& s, std::size_t slabs, const std::filesystem::path& dir,
+                                      std::size_t threads = 0,
+                                      std::optional<std::pair<std::size_t, std::size_t>> only = std::nullopt,
+                                      double delta = kDelta) {
+  ops::ReconstructOptions o = ops::forest_options(delta);
+  o.threads = threads;
+  ops::BlockOptions b;
+  b.slabs_per_block = slabs;
+  b.directory = dir;
+  b.only = only;
+  Progress p;
+  return ops::reconstruct_in_blocks(s, o, delta, b, p);
+}
+
+void expect_same_meshes(const ops::ReconstructResult& a, const ops::ReconstructResult& b) {
+  ASSERT_EQ(a.objects.size(), b.objects.size());
+  for (std::size_t i = 0; i < a.objects.size(); ++i) {
+    EXPECT_EQ(a.objects[i].name, b.objects[i].name);
+    EXPECT_EQ(a.objects[i].tiled.mesh.positions(), b.objects[i].tiled.mesh.positions()) << a.objects[i].name;
+    EXPECT_EQ(a.objects[i].tiled.mesh.triangles(), b.objects[i].tiled.mesh.triangles()) << a.objects[i].name;
+  }
+}
+
+}  // namespace
+
+TEST(Blocks, PlanCoversEverySlabOnceWithItsHalo) {
+  std::vector<double> z;
+  for (int k = 0; k < 11; ++k) z.push_back(0.05 * k);
+  const auto plan = ops::plan_blocks(z, 4, 2);
+  ASSERT_EQ(plan.size(), 3u);  // 10 slabs: 4 + 4 + 2
+  EXPECT_EQ(plan[0].first_slab, -1);  // the caps below the first section
+  EXPECT_EQ(plan[0].end_slab, 4);
+  EXPECT_EQ(plan[1].first_slab, 4);
+  EXPECT_EQ(plan[2].end_slab, 11);  // the caps above the last section
+  EXPECT_EQ(plan[1].window_first, 2u);
+  EXPECT_EQ(plan[1].window_last, 10u);
+  EXPECT_EQ(plan[2].window_last, 10u);
+  EXPECT_THROW(ops::plan_blocks(z, 0, 2), InvalidInput);
+}
+
+// Every boundary of 1-slab blocks falls somewhere: on branch points (a03, a05), where a01 ends,
+// where a02 is untraced, beside the deliberate overlaps. The merged surfaces must be the very
+// triangles of the whole-series run, and certified.
+TEST(Blocks, MergedSurfacesAreTheWholeSeriesRunsForEveryBlockSize) {
+  const Series s = phantom(24);
+  Progress p;
+  const ops::ReconstructResult whole = ops::reconstruct(s, ops::forest_options(kDelta), p);
+  const ForestCertificate whole_forest = ops::certify_reconstructed_forest(whole, kDelta, p).certificate;
+  ASSERT_TRUE(whole_forest.ok());
+  for (std::size_t slabs : {1u, 3u, 7u, 40u}) {
+    SCOPED_TRACE("slabs per block " + std::to_string(slabs));
+    const auto b = run_blocks(s, slabs, um::test::temp_dir("s" + std::to_string(slabs)));
+    ASSERT_TRUE(b.complete());
+    EXPECT_TRUE(b.boundary_mismatches.empty()) << b.boundary_mismatches.front();
+    ASSERT_EQ(b.result.objects.size(), whole.objects.size());
+    for (std::size_t i = 0; i < whole.objects.size(); ++i) {
+      const ops::ObjectReport& w = whole.objects[i];
+      const ops::ObjectReport& o = b.result.objects[i];
+      EXPECT_EQ(o.name, w.name);
+      EXPECT_TRUE(o.certified()) << o.name << ": " << o.first_problem();
+      EXPECT_EQ(o.tiled.mesh.num_vertices(), w.tiled.mesh.num_vertices()) << o.name;
+      EXPECT_TRUE(triangle_set(o.tiled.mesh) == triangle_set(w.tiled.mesh)) << o.name;
+    }
+    ASSERT_TRUE(b.forest);
+    const ForestCertificate& fc = b.forest->certificate;
+    EXPECT_TRUE(fc.ok());
+    EXPECT_EQ(fc.objects, whole_forest.objects);
+    EXPECT_EQ(fc.intersecting_object_pairs, 0u);
+  }
+}
+
+// The block certificate is not a rubber stamp: without separation the forest intersects, and
+// the blocks find the same failing pairs, with the same intersection counts, as the whole one.
+TEST(Blocks, ForestCertificateFromBlocksFindsWhatTheWholeOneFinds) {
+  const Series s = phantom(24);
+  ops::ReconstructOptions o;  // neither curated nor separated: the traced overlaps intersect
+  Progress p;
+  const ops::ReconstructResult whole = ops::reconstruct(s, o, p);
+  const ops::ReconstructedForest wf = ops::certify_reconstructed_forest(whole, kDelta, p);
+  ASSERT_FALSE(wf.certificate.ok());
+  ops::BlockOptions bo;
+  bo.slabs_per_block = 3;
+  bo.directory = um::test::temp_dir("b");
+  const auto b = ops::reconstruct_in_blocks(s, o, kDelta, bo, p);
+  ASSERT_TRUE(b.forest);
+  const ForestCertificate& bc = b.forest->certificate;
+  EXPECT_EQ(bc.intersecting_object_pairs, wf.certificate.intersecting_object_pairs);
+  EXPECT_EQ(bc.intersecting_triangle_pairs, wf.certificate.intersecting_triangle_pairs);
+  EXPECT_EQ(bc.pairs_below_delta, wf.certificate.pairs_below_delta);
+  auto named = [](const ops::ReconstructedForest& f) {
+    std::vector<std::tuple<std::string, std::string, std::size_t, double>> out;
+    for (const ForestPair& q : f.certificate.failing)
+      out.emplace_back(f.names[q.a], f.names[q.b], q.intersecting_pairs, q.min_gap);
+    std::sort(out.begin(), out.end());
+    return out;
+  };
+  EXPECT_EQ(named(*b.forest), named(wf));
+}
+
+TEST(Blocks, SameOnOneAndTwoThreads) {
+  const Series s = phantom(20);
+  const auto one = run_blocks(s, 4, um::test::temp_dir("t1"), 1);
+  const auto two = run_blocks(s, 4, um::test::temp_dir("t2"), 2);
+  expect_same_meshes(one.result, two.result);
+}
+
+// A batch of blocks, then the rest: the blocks on disk are reused and the result is the one-shot
+// run's, byte for byte. A damaged block file is computed again; other options make them stale.
+TEST(Blocks, ResumedRunGivesTheOneShotResult) {
+  const Series s = phantom(20);
+  const auto dir = um::test::temp_dir("resume");
+  const auto part = run_blocks(s, 4, dir, 0, std::make_pair(std::size_t(1), std::size_t(2)));
+  EXPECT_FALSE(part.complete());
+  EXPECT_EQ(part.computed, 2u);
+  EXPECT_TRUE(part.result.objects.empty());
+  EXPECT_EQ(part.missing.front(), 0u);
+  const auto rest = run_blocks(s, 4, dir);
+  ASSERT_TRUE(rest.complete());
+  EXPECT_EQ(rest.reused, 2u);
+  EXPECT_EQ(rest.computed, rest.plan.size() - 2);
+  const auto once = run_blocks(s, 4, um::test::temp_dir("once"));
+  expect_same_meshes(rest.result, once.result);
+
+  // Truncated (a disk filled up while it was written): computed again, same result.
+  const auto file = dir / "block_00001.bin";
+  std::filesystem::resize_file(file, std::filesystem::file_size(file) / 2);
+  const auto repaired = run_blocks(s, 4, dir);
+  EXPECT_EQ(repaired.computed, 1u);
+  expect_same_meshes(repaired.result, once.result);
+
+  // Another gap: nothing on disk belongs to it.
+  const auto other = run_blocks(s, 4, dir, 0, std::nullopt, 2 * kDelta);
+  EXPECT_EQ(other.reused, 0u);
+  EXPECT_EQ(other.computed, other.plan.size());
+}
+
+// A block's work is bounded by its slabs: twice the sections, the same largest block.
+TEST(Blocks, LargestBlockDoesNotGrowWithTheSeries) {
+  const auto small = run_blocks(phantom(24), 6, um::test::temp_dir("24"));
+  const auto large = run_blocks(phantom(48), 6, um::test::temp_dir("48"));
+  std::size_t small_total = 0, large_total = 0;
+  for (const auto& o : small.result.objects) small_total += o.tiled.mesh.num_triangles();
+  for (const auto& o : large.result.objects) large_total += o.tiled.mesh.num_triangles();
+  EXPECT_GT(large_total, 1.4 * small_total);
+  EXPECT_LT(large.largest_block_triangles, 1.4 * small.largest_block_triangles);
+  EXPECT_GE(large.plan.size(), 2 * small.plan.size() - 1);
+}
+
+TEST(Blocks, BadOptionsAreRefusedWithMessages) {
+  const Series s = phantom(12);
+  try {
+    run_blocks(s, 4, um::test::temp_dir("bad"), 0, std::make_pair(std::size_t(7), std::size_t(9)));
+    FAIL() << "blocks outside the plan were accepted";
+  } catch (const InvalidInput& e) {
+    EXPECT_NE(std::string(e.what()).find("outside the plan"), std::string::npos) << e.what();
+  }
+  EXPECT_THROW(run_blocks(s, 0, um::test::temp_dir("zero")), InvalidInput);
+}
