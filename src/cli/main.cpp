@@ -343,7 +343,8 @@ int main(int argc, char** argv) {
       ->capture_default_str();
   reconstruct->add_option("--blocks", rec_blocks,
                           "With --block-slabs: compute only blocks A:B (0-based, inclusive; manifest.json lists "
-                          "them), e.g. one task of an array job; the meshes are written when every block is done");
+                          "them), or TASK/TASKS: the blocks k with k % TASKS == TASK (one task of an array job); "
+                          "the meshes are written by a run that finds every block done");
   bool rec_mpi = false;
   reconstruct->add_flag("--mpi", rec_mpi,
                         "Under mpirun: the blocks (--block-slabs, default 16) are shared out over the ranks, "
@@ -819,13 +820,22 @@ int main(int argc, char** argv) {
         bo.halo = rec_halo;
         bo.directory = fs::path(rec_out) / "blocks";
         if (!rec_blocks.empty()) {
-          const auto colon = rec_blocks.find(':');
+          const auto colon = rec_blocks.find(':'), slash = rec_blocks.find('/');
           try {
-            if (colon == std::string::npos) throw std::invalid_argument("no colon");
-            bo.only = std::make_pair(static_cast<std::size_t>(std::stoul(rec_blocks.substr(0, colon))),
-                                     static_cast<std::size_t>(std::stoul(rec_blocks.substr(colon + 1))));
+            if (colon != std::string::npos) {
+              bo.only = std::make_pair(static_cast<std::size_t>(std::stoul(rec_blocks.substr(0, colon))),
+                                       static_cast<std::size_t>(std::stoul(rec_blocks.substr(colon + 1))));
+            } else if (slash != std::string::npos && !mpi) {
+              bo.rank = static_cast<std::size_t>(std::stoul(rec_blocks.substr(0, slash)));
+              bo.ranks = static_cast<std::size_t>(std::stoul(rec_blocks.substr(slash + 1)));
+              if (bo.ranks == 0 || bo.rank >= bo.ranks) throw std::invalid_argument("task");
+            } else {
+              throw std::invalid_argument("neither");
+            }
           } catch (const std::exception&) {
-            throw InvalidInput("", 0, "--blocks '" + rec_blocks + "' is not A:B", "e.g. --blocks 0:3");
+            throw InvalidInput("", 0, "--blocks '" + rec_blocks + "' is neither A:B nor TASK/TASKS (TASK < TASKS)",
+                               "e.g. --blocks 0:3, or --blocks $SLURM_ARRAY_TASK_ID/$SLURM_ARRAY_TASK_COUNT "
+                               "(not with --mpi)");
           }
         }
         try {
@@ -854,6 +864,11 @@ int main(int argc, char** argv) {
           // The other ranks wait at a barrier: end them all.
           std::cerr << "error: rank " << mpi->rank() << ": " << e.what() << "\n";
           mpi->abort(1);
+        }
+        if (!mpi && bo.rank != 0) {
+          std::cout << "task " << bo.rank << " of " << bo.ranks << ": " << blocked->computed << " block(s) computed, "
+                    << blocked->reused << " found on disk; run without --blocks to merge\n";
+          return 0;
         }
         if (mpi && mpi->rank() != 0) {
           std::cout << "rank " << mpi->rank() << " of " << mpi->size() << ": " << blocked->computed
@@ -934,7 +949,8 @@ int main(int argc, char** argv) {
       std::string report = ops::report_json(s, r, forest ? &forest->certificate : nullptr, forest_seconds);
       if (blocked) report = ops::with_blocks(report, ops::blocks_json(*blocked, bo));
       io::write_file(fs::path(rec_out) / "report.json", report);
-      return failed || !forest_ok ? 1 : 0;
+      const bool blocks_agree = !blocked || blocked->boundary_mismatches.empty();
+      return failed || !forest_ok || !blocks_agree ? 1 : 0;
     });
   }
   if (*export_cmd) {

@@ -298,6 +298,24 @@ std::optional<BlockData> read_block(const fs::path& path, std::uint64_t fingerpr
   return b;
 }
 
+// Whether the block file is there and made for this input and these options (its header only;
+// index: SIZE_MAX for any).
+bool block_is_current(const fs::path& path, std::uint64_t fingerprint, std::uint64_t index) {
+  if (!fs::exists(path)) return false;
+  try {
+    In in(path);
+    char magic[8];
+    in.raw(magic, sizeof magic);
+    if (std::memcmp(magic, kMagic, sizeof magic) != 0 || in.u64() != fingerprint) return false;
+    return index == SIZE_MAX || in.u64() == index;
+  } catch (const IoError&) {
+    return false;
+  }
+}
+bool block_has_fingerprint(const fs::path& path, std::uint64_t fingerprint) {
+  return block_is_current(path, fingerprint, SIZE_MAX);
+}
+
 SurfaceMesh read_piece(const fs::path& path, std::uint64_t offset) {
   In in(path);
   in.seek(offset);
@@ -481,8 +499,16 @@ BlockedReconstruction reconstruct_in_blocks(const Series& series, const Reconstr
   if (blocks.directory.empty()) throw InvalidInput("", 0, "blocks need a folder for their files", "give -o OUTDIR");
   ReconstructResult& result = out.result;
   progress.set_total_weight((options.curation ? 0.2 : 0) + 0.1 + 1.0 + 0.2);
-  const Series chosen = select_and_curate(series, options, result, progress);
+  Series chosen = select_and_curate(series, options, result, progress);
   if (result.curation) result.curation->series = Series();  // a copy of `chosen`: not kept twice
+  // Only the points are read from here on (tiling, reproduction): the round-trip copies go.
+  for (Section& sec : chosen.sections) {
+    sec.images.clear();
+    for (Contour& c : sec.contours) {
+      std::vector<Vec2>().swap(c.stored_points);
+      std::string().swap(c.comment);
+    }
+  }
   std::vector<double> planes;
   for (const Section& s : chosen.sections) planes.push_back(s.z);
   // Blocks must see every slab within δ above their own (the certificate's context) and a
@@ -543,9 +569,12 @@ BlockedReconstruction reconstruct_in_blocks(const Series& series, const Reconstr
         same = false;
       }
     }
+    // Blocks carry the fingerprint, so a stale one is never used; those of other options are
+    // removed so as not to accumulate (only those: another task of an array job may already
+    // have written blocks of this run, or be writing one).
     if (!same)
       for (const auto& e : fs::directory_iterator(blocks.directory))
-        if (e.path().extension() == ".bin" || e.path().extension() == ".part") fs::remove(e.path());
+        if (e.path().extension() == ".bin" && !block_has_fingerprint(e.path(), fingerprint)) fs::remove(e.path());
     nlohmann::ordered_json m;
     m["fingerprint"] = fp;
     m["series"] = series.source_path;
@@ -558,7 +587,9 @@ BlockedReconstruction reconstruct_in_blocks(const Series& series, const Reconstr
                       {"slabs", {b.first_slab, b.end_slab}},
                       {"sections", {chosen.sections[b.window_first].index, chosen.sections[b.window_last].index}}});
     m["blocks"] = list;
-    io::write_file(manifest, m.dump(2));
+    const fs::path part = manifest.string() + ".part";
+    io::write_file(part, m.dump(2));
+    fs::rename(part, manifest);  // another task reading it sees all of it or none
   }
 
   if (blocks.synchronize) blocks.synchronize();
@@ -603,7 +634,7 @@ BlockedReconstruction reconstruct_in_blocks(const Series& series, const Reconstr
   }
   if (blocks.synchronize) blocks.synchronize();
   for (std::size_t k = 0; k < out.plan.size(); ++k)
-    if (!fs::exists(block_path(blocks.directory, k))) out.missing.push_back(k);
+    if (!block_is_current(block_path(blocks.directory, k), fingerprint, k)) out.missing.push_back(k);
   out.blocks_seconds = seconds_since(tb);
   if (!out.complete() || blocks.rank != 0) {
     result.wall_seconds = seconds_since(t0);

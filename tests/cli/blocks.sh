@@ -48,6 +48,16 @@ ls "$OUT/batches"/*.obj > /dev/null 2>&1 && { echo "FAIL: meshes written before 
 "$CLI" -q reconstruct "$SERIES" -o "$OUT/batches" $F --blocks 5:1000 > "$OUT/b2.log" 2>&1 || { cat "$OUT/b2.log"; exit 1; }
 same "$OUT/once" "$OUT/batches"
 
+# An array job's tasks (--blocks I/N), then the merge.
+"$CLI" -q reconstruct "$SERIES" -o "$OUT/tasks" $F --blocks 1/2 > "$OUT/t1.log" 2>&1
+grep -q "^task 1 of 2" "$OUT/t1.log" || { cat "$OUT/t1.log"; echo "FAIL: task 1/2"; exit 1; }
+"$CLI" -q reconstruct "$SERIES" -o "$OUT/tasks" $F --blocks 0/2 > /dev/null 2>&1
+"$CLI" -q reconstruct "$SERIES" -o "$OUT/tasks" $F > "$OUT/t3.log" 2>&1 || { cat "$OUT/t3.log"; exit 1; }
+grep -q " 0 computed," "$OUT/t3.log" || { cat "$OUT/t3.log"; echo "FAIL: the merge recomputed blocks"; exit 1; }
+same "$OUT/once" "$OUT/tasks"
+"$CLI" -q reconstruct "$SERIES" -o "$OUT/tasks" $F --blocks 2/2 > "$OUT/t4.log" 2>&1 && { echo "FAIL: task 2/2 accepted"; exit 1; }
+grep -q "neither A:B nor TASK/TASKS" "$OUT/t4.log" || { cat "$OUT/t4.log"; echo "FAIL: no message for a bad task"; exit 1; }
+
 # One thread.
 "$CLI" -q reconstruct "$SERIES" -o "$OUT/one_thread" $F --threads 1 > /dev/null 2>&1
 same "$OUT/once" "$OUT/one_thread"
