@@ -8,6 +8,7 @@
 #include <tuple>
 
 #include "algo/phantom.h"
+#include "label_images.h"
 #include "ops/blocks.h"
 #include "test_support.h"
 
@@ -116,6 +117,64 @@ TEST(Blocks, MergedSurfacesAreTheWholeSeriesRunsForEveryBlockSize) {
     EXPECT_EQ(fc.objects, whole_forest.objects);
     EXPECT_EQ(fc.intersecting_object_pairs, 0u);
   }
+}
+
+// Label volumes: every section's outlines touch their neighbours' (curated 1.5 δ apart, pinched
+// where a cell's own pixels meet at a corner), and every boundary is a section of such contours.
+TEST(Blocks, LabelVolumesInOneSlabBlocksAreTheWholeRuns) {
+  for (unsigned seed : {1u, 4u}) {
+    SCOPED_TRACE("seed " + std::to_string(seed));
+    const Series s = um::test::label_image_stack(seed, 7, 20, 5, 0.032);
+    Progress p;
+    const ops::ReconstructResult whole = ops::reconstruct(s, ops::forest_options(kDelta), p);
+    const auto b = run_blocks(s, 1, um::test::temp_dir("labels" + std::to_string(seed)));
+    ASSERT_TRUE(b.complete());
+    EXPECT_TRUE(b.boundary_mismatches.empty()) << b.boundary_mismatches.front();
+    ASSERT_EQ(b.result.objects.size(), whole.objects.size());
+    for (std::size_t i = 0; i < whole.objects.size(); ++i) {
+      EXPECT_TRUE(b.result.objects[i].certified()) << whole.objects[i].name << ": " << b.result.objects[i].first_problem();
+      EXPECT_TRUE(triangle_set(b.result.objects[i].tiled.mesh) == triangle_set(whole.objects[i].tiled.mesh))
+          << whole.objects[i].name;
+    }
+    ASSERT_TRUE(b.forest);
+    EXPECT_TRUE(b.forest->certificate.ok());
+  }
+}
+
+namespace {
+/// Cancels once the run has come this far.
+class CancelAt : public Progress {
+ public:
+  explicit CancelAt(double at) : at_(at) {}
+  void report(const std::string&, double overall) override {
+    if (overall >= at_) cancel();
+  }
+
+ private:
+  double at_;
+};
+}  // namespace
+
+// Cancelled part way: Cancelled is thrown, no partial block file is left, and the next run
+// reuses the blocks finished before the cancel and gives the one-shot result.
+TEST(Blocks, CancelledRunLeavesCompleteBlocksOnly) {
+  const Series s = phantom(20);
+  const auto dir = um::test::temp_dir("cancel");
+  ops::BlockOptions b;
+  b.slabs_per_block = 2;
+  b.directory = dir;
+  CancelAt cancel(0.5);
+  EXPECT_THROW(ops::reconstruct_in_blocks(s, ops::forest_options(kDelta), kDelta, b, cancel), Cancelled);
+  std::size_t blocks = 0;
+  for (const auto& e : std::filesystem::directory_iterator(dir)) {
+    EXPECT_NE(e.path().extension(), ".part") << e.path();
+    blocks += e.path().extension() == ".bin";
+  }
+  EXPECT_GT(blocks, 0u);
+  const auto resumed = run_blocks(s, 2, dir);
+  EXPECT_EQ(resumed.reused, blocks);
+  EXPECT_LT(blocks, resumed.plan.size());
+  expect_same_meshes(resumed.result, run_blocks(s, 2, um::test::temp_dir("cancel_once")).result);
 }
 
 // The block certificate is not a rubber stamp: without separation the forest intersects, and

@@ -14,6 +14,7 @@
 #include "io/label_polygons.h"
 #include "io/readers.h"
 #include "ops/reconstruct.h"
+#include "label_images.h"
 #include "test_support.h"
 
 using namespace um;
@@ -117,35 +118,7 @@ std::size_t point_count(const Series& s) {
 // One section of a label image (Voronoi cells of random seeds, with random pixels flipped to a
 // neighbour's label: staircases, saddles, one-pixel necks and islands) traced as exact
 // pixel-boundary rings, pixels `pixel` wide.
-Series label_image_section(unsigned seed, int n, int labels, double pixel, unsigned flip_seed = 0) {
-  std::mt19937 rng(seed);
-  std::uniform_real_distribution<double> u(0, n);
-  std::vector<Vec2> seeds;
-  for (int k = 0; k < labels; ++k) seeds.push_back({u(rng), u(rng)});
-  std::vector<std::uint64_t> img(static_cast<std::size_t>(n * n));
-  for (int j = 0; j < n; ++j)
-    for (int i = 0; i < n; ++i) {
-      int best = 0;
-      for (int k = 1; k < labels; ++k)
-        if (std::hypot(seeds[k].x - i - 0.5, seeds[k].y - j - 0.5) < std::hypot(seeds[best].x - i - 0.5, seeds[best].y - j - 0.5)) best = k;
-      img[static_cast<std::size_t>(j * n + i)] = static_cast<std::uint64_t>(best + 1);
-    }
-  if (flip_seed) rng.seed(flip_seed);  // the same cells, other flips: the next slice of a volume
-  std::uniform_int_distribution<int> pick(1, n - 2);
-  for (int flips = 0; flips < n * n / 12; ++flips) {
-    const int i = pick(rng), j = pick(rng);
-    img[static_cast<std::size_t>(j * n + i)] = img[static_cast<std::size_t>(j * n + i + 1)];
-  }
-  std::vector<io::LabelRing> rings;
-  io::trace_label_boundaries(img.data(), n, n, true, rings);
-  OneSection in;
-  for (const io::LabelRing& r : rings) {
-    std::vector<Vec2> pts;
-    for (const Vec2& v : r.ring) pts.push_back({pixel * v.x, pixel * v.y});
-    in.contours.push_back({"label_" + std::to_string(r.label), pts});
-  }
-  return in.series();
-}
+using um::test::label_image_section;
 
 // The object's contours as a canonical set of point lists (start at the smallest point).
 std::vector<std::vector<Vec2>> canonical(const Series& s, const std::string& name) {
@@ -445,15 +418,7 @@ TEST(Curation, RandomLabelVolumesComeOutACertifiedForest) {
   // cli.forest_real.gala_train has them; this corpus passed on the old grid too.)
   for (double pixel : {1.0, 0.032})
     for (unsigned seed = 1; seed <= 6; ++seed) {
-      Series s;
-      for (int k = 0; k < 5; ++k) {
-        Series one = label_image_section(seed, 24, 5, pixel, 1000 * seed + static_cast<unsigned>(k) + 1);
-        Section sec = one.sections.front();
-        sec.index = k;
-        sec.thickness = 1.25 * pixel;
-        s.sections.push_back(sec);
-      }
-      apply_reconstruct_z_rule(s);
+      const Series s = um::test::label_image_stack(seed, 5, 24, 5, pixel);
       Progress p;
       const ops::ReconstructResult r = ops::reconstruct(s, ops::forest_options(kDelta), p);
       const std::string label = "pixel " + std::to_string(pixel) + " seed " + std::to_string(seed);
