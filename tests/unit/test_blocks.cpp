@@ -141,20 +141,6 @@ TEST(Blocks, LabelVolumesInOneSlabBlocksAreTheWholeRuns) {
   }
 }
 
-namespace {
-/// Cancels once the run has come this far.
-class CancelAt : public Progress {
- public:
-  explicit CancelAt(double at) : at_(at) {}
-  void report(const std::string&, double overall) override {
-    if (overall >= at_) cancel();
-  }
-
- private:
-  double at_;
-};
-}  // namespace
-
 // Cancelled part way: Cancelled is thrown, no partial block file is left, and the next run
 // reuses the blocks finished before the cancel and gives the one-shot result.
 TEST(Blocks, CancelledRunLeavesCompleteBlocksOnly) {
@@ -163,7 +149,7 @@ TEST(Blocks, CancelledRunLeavesCompleteBlocksOnly) {
   ops::BlockOptions b;
   b.slabs_per_block = 2;
   b.directory = dir;
-  CancelAt cancel(0.5);
+  um::test::CancelAt cancel(0.5);
   EXPECT_THROW(ops::reconstruct_in_blocks(s, ops::forest_options(kDelta), kDelta, b, cancel), Cancelled);
   std::size_t blocks = 0;
   for (const auto& e : std::filesystem::directory_iterator(dir)) {

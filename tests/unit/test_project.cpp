@@ -325,17 +325,7 @@ TEST(Project, ForeignAndDamagedFilesAreRefusedWithTheFileNamed) {
   }
 }
 
-/// Cancels once the save has come this far.
-class CancelAt : public Progress {
- public:
-  explicit CancelAt(double at) : at_(at) {}
-  void report(const std::string&, double overall) override {
-    if (overall >= at_) cancel();
-  }
-
- private:
-  double at_;
-};
+using um::test::CancelAt;
 
 TEST(Project, AFailedOrCancelledSaveLeavesThePreviousFile) {
   const auto path = test::source_dir() / "sample_data/phantom/phantom.ser";

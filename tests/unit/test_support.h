@@ -5,6 +5,8 @@
 #include <filesystem>
 #include <string>
 
+#include "core/progress.h"
+
 namespace um::test {
 
 inline std::filesystem::path shared_data() { return ULTRAMESH_SHARED_DATA; }
@@ -20,6 +22,18 @@ inline std::filesystem::path temp_dir(const std::string& tag) {
   std::filesystem::create_directories(dir);
   return dir;
 }
+
+/// A Progress that cancels once the operation has come this far (overall fraction).
+class CancelAt : public Progress {
+ public:
+  explicit CancelAt(double at) : at_(at) {}
+  void report(const std::string&, double overall) override {
+    if (overall >= at_) cancel();
+  }
+
+ private:
+  double at_;
+};
 
 }  // namespace um::test
 
