@@ -31,7 +31,10 @@ namespace um::ops {
 
 struct BlockOptions {
   std::size_t slabs_per_block = 16;  ///< slabs a block owns (its memory grows with it)
-  std::size_t halo = 4;              ///< sections computed beyond each side of a block and dropped
+  /// Sections computed beyond each side of a block and dropped. 0 is too few (excel in blocks of
+  /// 4: 164 object slabs where blocks disagree); 1 and 2 gave the whole run's triangles on excel,
+  /// 2 on gala test (and 4 on pinky40): 2 keeps a margin.
+  std::size_t halo = 2;
   /// Where the block files and manifest.json go (created if missing). A manifest of another
   /// input or other options makes the blocks there stale: they are removed and computed anew.
   std::filesystem::path directory;
