@@ -1533,8 +1533,8 @@ int main(int argc, char** argv) {
       summary += "next steps for simulation: ultramesh-cli improve, remesh (CVT, kappa-CVT), ecs and tetmesh; for "
                  "each object's Voronoi cell: gvd, path, explode, aligned-cells (convex cells for immersed-boundary "
                  "solvers); for volumes: sdf (signed distance, HDF5), isosurface, contour-tree, spectrum (see --help); "
-                 "not yet in this release: forests of label volumes (reconstruct --separate runs out of memory on "
-                 "pinky40)\n";
+                 "a forest with a guaranteed gap: reconstruct --curate --separate --delta 0.01, and for whole "
+                 "volumes in bounded memory add --block-slabs 16 (resumable; --blocks for array jobs, --mpi)\n";
       io::write_file(fs::path(pipe_out) / "summary.txt", summary);
       std::cout << summary;
     }
