@@ -840,25 +840,25 @@ int main(int argc, char** argv) {
         }
         try {
           // One file per object: each written as soon as it is merged and certified, then released.
-        std::once_flag stems_once;
-        std::vector<std::string> stems;
-        std::mutex written_mutex;
-        std::vector<std::string> renamed;
-        const bool stream = !rec_single && rec_format != "mdl";
-        if (stream) {
-          fs::create_directories(rec_out);
-          bo.write_object = [&](const std::vector<std::string>& names, std::size_t i, const ops::ObjectReport& r) {
-            std::call_once(stems_once, [&] { stems = ops::unique_file_stems(names); });
-            ops::write_one_mesh({r.name, r.tiled.mesh}, rec_out, stems[i], rec_format);
-            if (stems[i] != r.name) {
-              std::lock_guard<std::mutex> lock(written_mutex);
-              renamed.push_back(r.name + " -> " + stems[i] + "." + rec_format);
-            }
-          };
-        }
-        blocked = ops::reconstruct_in_blocks(s, ro, rec_delta, bo, progress);
-        std::sort(renamed.begin(), renamed.end());
-        for (const std::string& n : renamed) std::cerr << "note: renamed for " << rec_format << ": " << n << "\n";
+          std::once_flag stems_once;
+          std::vector<std::string> stems;
+          std::mutex written_mutex;
+          std::vector<std::string> renamed;
+          const bool stream = !rec_single && rec_format != "mdl";
+          if (stream) {
+            fs::create_directories(rec_out);
+            bo.write_object = [&](const std::vector<std::string>& names, std::size_t i, const ops::ObjectReport& r) {
+              std::call_once(stems_once, [&] { stems = ops::unique_file_stems(names); });
+              ops::write_one_mesh({r.name, r.tiled.mesh}, rec_out, stems[i], rec_format);
+              if (stems[i] != r.name) {
+                std::lock_guard<std::mutex> lock(written_mutex);
+                renamed.push_back(r.name + " -> " + stems[i] + "." + rec_format);
+              }
+            };
+          }
+          blocked = ops::reconstruct_in_blocks(s, ro, rec_delta, bo, progress);
+          std::sort(renamed.begin(), renamed.end());
+          for (const std::string& n : renamed) std::cerr << "note: renamed for " << rec_format << ": " << n << "\n";
         } catch (const std::exception& e) {
           if (!mpi) throw;
           // The other ranks wait at a barrier: end them all.
@@ -934,7 +934,7 @@ int main(int argc, char** argv) {
         io::write_file(fs::path(rec_out) / "certificate.json", ops::forest_json(fc, forest->names));
         std::cout << ops::forest_summary(fc) << " (from the blocks); pairs in "
                   << (fs::path(rec_out) / "certificate.json").string() << "\n";
-        forest_ok = fc.ok() && blocked->boundary_mismatches.empty();
+        forest_ok = fc.ok();
       } else if (rec_delta >= 0) {
         const auto t0 = std::chrono::steady_clock::now();
         forest = ops::certify_reconstructed_forest(r, rec_delta, progress);

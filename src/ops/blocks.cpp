@@ -17,7 +17,6 @@
 #endif
 
 #include "core/errors.h"
-#include "core/memory.h"
 #include "core/parallel.h"
 #include "io/text_scan.h"
 
@@ -123,7 +122,7 @@ struct BlockData {
   std::vector<BlockObject> objects;
   // The block's forest certificate: every neighbouring object pair (positions in `objects`).
   std::vector<ForestPair> pairs;
-  std::string stats;  // JSON: separation figures, seconds, memory
+  std::string stats;  // JSON: owned_triangles and the separation's figures (separation_json)
 };
 
 // Binary block files: native little-endian numbers, strings and arrays prefixed by their length.
@@ -249,19 +248,27 @@ void write_block(const BlockData& b, const fs::path& path) {
   if (ec) throw IoError("cannot rename " + tmp.string() + " to " + path.string() + ": " + ec.message());
 }
 
+// The header of a block file: whether it was made for this input and these options (index:
+// SIZE_MAX for any block of them). Throws IoError when it is not a block file or is truncated.
+bool read_header(In& in, const fs::path& path, std::uint64_t fingerprint, std::uint64_t index) {
+  char magic[8];
+  in.raw(magic, sizeof magic);
+  if (std::memcmp(magic, kMagic, sizeof magic) != 0)
+    throw IoError(path.string() + " is not an Ultramesh block file (delete it, or choose another output folder)");
+  if (in.u64() != fingerprint) return false;
+  const std::uint64_t stored = in.u64();
+  return index == SIZE_MAX || stored == index;
+}
+
 // Reads a block file; std::nullopt when it belongs to another input or other options. Without
 // `meshes` the pieces are skipped (owned_offset says where to read them from).
 std::optional<BlockData> read_block(const fs::path& path, std::uint64_t fingerprint, std::uint64_t index,
                                     bool meshes = true) {
   In in(path);
-  char magic[8];
-  in.raw(magic, sizeof magic);
-  if (std::memcmp(magic, kMagic, sizeof magic) != 0)
-    throw IoError(path.string() + " is not an Ultramesh block file (delete it, or choose another output folder)");
+  if (!read_header(in, path, fingerprint, index)) return std::nullopt;
   BlockData b;
-  b.fingerprint = in.u64();
-  b.index = in.u64();
-  if (b.fingerprint != fingerprint || b.index != index) return std::nullopt;
+  b.fingerprint = fingerprint;
+  b.index = index;
   b.objects.resize(in.count(64));
   for (BlockObject& ob : b.objects) {
     ob.name = in.str();
@@ -299,15 +306,12 @@ std::optional<BlockData> read_block(const fs::path& path, std::uint64_t fingerpr
 }
 
 // Whether the block file is there and made for this input and these options (its header only;
-// index: SIZE_MAX for any).
+// index: SIZE_MAX for any); false too when it is not a block file.
 bool block_is_current(const fs::path& path, std::uint64_t fingerprint, std::uint64_t index) {
   if (!fs::exists(path)) return false;
   try {
     In in(path);
-    char magic[8];
-    in.raw(magic, sizeof magic);
-    if (std::memcmp(magic, kMagic, sizeof magic) != 0 || in.u64() != fingerprint) return false;
-    return index == SIZE_MAX || in.u64() == index;
+    return read_header(in, path, fingerprint, index);
   } catch (const IoError&) {
     return false;
   }
@@ -392,7 +396,6 @@ Series window_of(const Series& chosen, std::size_t first, std::size_t last) {
 BlockData compute_block(const Series& chosen, const std::vector<double>& planes, const BlockSpan& span,
                         const ReconstructOptions& options, double forest_delta, std::uint64_t fingerprint,
                         Progress& progress) {
-  const auto t0 = std::chrono::steady_clock::now();
   BlockData b;
   b.fingerprint = fingerprint;
   b.index = span.index;
@@ -448,21 +451,10 @@ BlockData compute_block(const Series& chosen, const std::vector<double>& planes,
     inner.follow_cancellation_of(&progress);
     certify_forest_pieces(pieces, b.objects.size(), forest_delta, inner, &b.pairs);
   }
+  // What the merge reads back: the block's size and its separation's figures.
   nlohmann::ordered_json st;
-  st["block"] = span.index;
-  st["window_sections"] = {chosen.sections[span.window_first].index, chosen.sections[span.window_last].index};
   st["owned_triangles"] = owned_triangles;
-  st["tile_seconds"] = r.tile_seconds;
-  if (r.separation) {
-    const SeparationReport& sp = *r.separation;
-    st["separation"] = {{"zone_triangle_pairs", sp.zone_pairs}, {"cross_plane_pairs", sp.cross_plane_pairs},
-                        {"moves_undone", sp.moves_undone}, {"vertices_lowered", sp.vertices_lowered},
-                        {"vertices_raised", sp.vertices_raised}, {"edges_split", sp.edges_split},
-                        {"held_triangles", sp.held_triangles}, {"thin_slabs", sp.thin_slabs},
-                        {"largest_move", sp.largest_move}, {"seconds", sp.seconds}, {"warnings", sp.warnings}};
-  }
-  st["seconds"] = seconds_since(t0);
-  st["memory_bytes_after"] = current_memory_bytes();
+  if (r.separation) st["separation"] = nlohmann::ordered_json::parse(separation_json(*r.separation));
   b.stats = st.dump();
   return b;
 }
@@ -513,8 +505,7 @@ BlockedReconstruction reconstruct_in_blocks(const Series& series, const Reconstr
   for (const Section& s : chosen.sections) planes.push_back(s.z);
   // Blocks must see every slab within δ above their own (the certificate's context) and a
   // section beyond it; a thinner-than-δ stack widens the halo.
-  std::size_t halo = blocks.halo;
-  out.plan = plan_blocks(planes, blocks.slabs_per_block, halo);
+  out.plan = plan_blocks(planes, blocks.slabs_per_block, blocks.halo);
   for (BlockSpan& b : out.plan) {
     const long ce = context_end(planes, b.end_slab, std::max(forest_delta, 0.0));
     const long need = std::min<long>(static_cast<long>(planes.size()) - 1, ce + 1);
@@ -658,7 +649,6 @@ BlockedReconstruction reconstruct_in_blocks(const Series& series, const Reconstr
   };
   for (std::size_t k = 0; k < data.size(); ++k) {
     std::map<std::pair<std::string, long>, std::uint64_t> mine, theirs;
-    std::set<long> slabs;
     for (const BlockObject& ob : data[k].objects) {
       if (ob.failed) continue;
       for (const auto& [s, h] : ob.context_hashes) mine[{ob.name, s}] = h;

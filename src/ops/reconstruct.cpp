@@ -202,15 +202,7 @@ std::string report_json(const Series& series, const ReconstructResult& result, c
   }
   if (result.separation) {
     const SeparationReport& sp = *result.separation;
-    j["separation"] = {{"zone_triangle_pairs", sp.zone_pairs}, {"cross_plane_pairs", sp.cross_plane_pairs}, {"moves_undone", sp.moves_undone},
-                       {"vertices_lowered", sp.vertices_lowered},
-                       {"vertices_raised", sp.vertices_raised},
-                       {"edges_split", sp.edges_split},
-                       {"held_triangles", sp.held_triangles},
-                       {"thin_slabs", sp.thin_slabs},
-                       {"largest_move", sp.largest_move},
-                       {"seconds", sp.seconds},
-                       {"warnings", sp.warnings}};
+    j["separation"] = json::parse(separation_json(sp));
   }
   json objs = json::array();
   std::size_t ok = 0, failed = 0, triangles = 0;
@@ -314,6 +306,15 @@ std::string forest_summary(const ForestCertificate& c) {
   if (std::isfinite(c.min_gap)) o << c.min_gap;
   else o << ">= delta";
   return o.str();
+}
+
+std::string separation_json(const SeparationReport& sp) {
+  nlohmann::ordered_json j = {{"zone_triangle_pairs", sp.zone_pairs}, {"cross_plane_pairs", sp.cross_plane_pairs},
+                              {"moves_undone", sp.moves_undone}, {"vertices_lowered", sp.vertices_lowered},
+                              {"vertices_raised", sp.vertices_raised}, {"edges_split", sp.edges_split},
+                              {"held_triangles", sp.held_triangles}, {"thin_slabs", sp.thin_slabs},
+                              {"largest_move", sp.largest_move}, {"seconds", sp.seconds}, {"warnings", sp.warnings}};
+  return j.dump(2, ' ', false, nlohmann::ordered_json::error_handler_t::replace);
 }
 
 std::string quality_json(const MeshQuality& q) {

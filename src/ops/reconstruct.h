@@ -125,6 +125,8 @@ std::string forest_json(const ForestCertificate& c, const std::vector<std::strin
 /// One line: the verdict and the counts.
 std::string forest_summary(const ForestCertificate& c);
 
+/// The separation's figures as a JSON object (the "separation" of report.json).
+std::string separation_json(const SeparationReport& sp);
 /// The triangle-quality figures as a JSON object (the "quality" of report.json and verify --json).
 std::string quality_json(const MeshQuality& q);
 /// A CSV field: quoted (with quotes doubled) when it holds a comma or a quote.
