@@ -890,7 +890,9 @@ struct SectionObjects {
 
 }  // namespace
 
-CurationResult curate(const Series& series, const CurationOptions& options, Progress& progress) {
+namespace {
+CurationResult curate_impl(const Series& series, const CurationOptions& options, Progress& progress,
+                           bool series_wide) {
   if (!(options.delta > 0) || !std::isfinite(options.delta))
     throw InvalidInput("", 0, "curation: delta must be a positive distance in series units (got " +
                        std::to_string(options.delta) + ")", "e.g. --delta 0.01 for 10 nm in microns");
@@ -989,7 +991,7 @@ CurationResult curate(const Series& series, const CurationOptions& options, Prog
     sec.contours = std::move(kept);
   }
 
-  {
+  if (series_wide) {
     std::set<std::string> after;
     for (const Section& sec : result.series.sections)
       for (const Contour& c : sec.contours)
@@ -997,8 +999,7 @@ CurationResult curate(const Series& series, const CurationOptions& options, Prog
     for (const std::string& n : names)
       if (!after.count(n)) {
         result.objects_removed.push_back(n);
-        result.warnings.push_back("'" + n + "' has no contour left after curation: every trace of it lay inside "
-                                  "or within delta of other objects (a duplicate or a part traced twice?)");
+        result.warnings.push_back(removed_object_warning(n));
       }
   }
   NullProgress quiet;
@@ -1008,6 +1009,20 @@ CurationResult curate(const Series& series, const CurationOptions& options, Prog
   result.min_gap_after = min_gap;
   result.seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
   return result;
+}
+}  // namespace
+
+CurationResult curate(const Series& series, const CurationOptions& options, Progress& progress) {
+  return curate_impl(series, options, progress, /*series_wide=*/true);
+}
+
+CurationResult curate_sections(const Series& series, const CurationOptions& options, Progress& progress) {
+  return curate_impl(series, options, progress, /*series_wide=*/false);
+}
+
+std::string removed_object_warning(const std::string& name) {
+  return "'" + name + "' has no contour left after curation: every trace of it lay inside "
+         "or within delta of other objects (a duplicate or a part traced twice?)";
 }
 
 std::vector<CloseContourPair> check_section_gaps(const Series& series, double delta, double* min_gap,

@@ -91,6 +91,14 @@ struct CurationResult {
 /// Curates every section of `series`. Throws Cancelled when cancelled, InvalidInput for δ ≤ 0.
 CurationResult curate(const Series& series, const CurationOptions& options, Progress& progress);
 
+/// Curation is per section: this is curate() of `series` but for the one series-wide figure,
+/// `objects_removed` (left empty), so that a series read one section at a time can be curated
+/// section by section and give what curate() of the whole would (ops/blocks). The caller adds
+/// up the figures and lists the removed objects itself (removed_object_warning).
+CurationResult curate_sections(const Series& series, const CurationOptions& options, Progress& progress);
+/// The warning curate() gives for an object with no contour left after curation.
+std::string removed_object_warning(const std::string& name);
+
 /// Independent check of criterion 4: every pair of different objects' closed contours on each
 /// section, with their smallest xy distance, exact (filtered, then exact arithmetic near δ).
 /// Returns the pairs closer than δ; `min_gap` receives the smallest gap found between objects

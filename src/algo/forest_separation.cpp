@@ -111,6 +111,10 @@ double point_footprint_distance(Vec2 p, const std::array<Vec2, 3>& T) {
 
 }  // namespace
 
+std::string held_triangles_warning(std::size_t held) {
+  return std::to_string(held) + " triangle(s) near another object stay held by a contour vertex on the far section";
+}
+
 SeparationReport separate_forest(std::vector<SurfaceMesh>& meshes, const SeparationOptions& options,
                                  Progress& progress) {
   const auto start = std::chrono::steady_clock::now();
@@ -526,9 +530,7 @@ SeparationReport separate_forest(std::vector<SurfaceMesh>& meshes, const Separat
     report.vertices_raised += c.raised;
     report.largest_move = std::max(report.largest_move, c.largest);
   }
-  if (report.held_triangles)
-    report.warnings.push_back(std::to_string(report.held_triangles) +
-                              " triangle(s) near another object stay held by a contour vertex on the far section");
+  if (report.held_triangles) report.warnings.push_back(held_triangles_warning(report.held_triangles));
   report.seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
   return report;
 }

@@ -61,6 +61,9 @@ struct SeparationReport {
   std::vector<std::string> warnings;
 };
 
+/// The warning for SeparationReport::held_triangles (a run in blocks sums it over the blocks).
+std::string held_triangles_warning(std::size_t held);
+
 /// Separates the meshes (one per object, tiled from curated contours over `options.planes`) in
 /// place. Throws Cancelled when cancelled, and um::Error when the zone exceeds max_zone_pairs.
 SeparationReport separate_forest(std::vector<SurfaceMesh>& meshes, const SeparationOptions& options,

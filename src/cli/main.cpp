@@ -802,7 +802,10 @@ int main(int argc, char** argv) {
       }
       ro.certify = !rec_no_certify;
       if (rec_single && rec_format != "obj") throw InvalidInput("", 0, "--single-file needs --format obj");
-      const Series s = read_any(rec_in, progress, common.label_options());
+      // In blocks the input is read section by section inside reconstruct_in_blocks (bounded
+      // memory); `s` then gets the series' metadata from it.
+      Series s;
+      if (rec_block_slabs == 0 && !rec_mpi) s = read_any(rec_in, progress, common.label_options());
       if (!rec_blocks.empty() && rec_block_slabs == 0)
         throw InvalidInput("", 0, "--blocks needs --block-slabs N", "e.g. --block-slabs 16 --blocks 0:3");
       std::optional<ops::BlockedReconstruction> blocked;
@@ -856,7 +859,11 @@ int main(int argc, char** argv) {
               }
             };
           }
-          blocked = ops::reconstruct_in_blocks(s, ro, rec_delta, bo, progress);
+          const LabelVolumeOptions label_options = common.label_options();
+          blocked = ops::reconstruct_in_blocks(
+              [&](const SectionVisitor& visit, Progress& p) { return stream_any(rec_in, visit, p, label_options); },
+              ro, rec_delta, bo, progress);
+          s = std::move(blocked->series);
           std::sort(renamed.begin(), renamed.end());
           for (const std::string& n : renamed) std::cerr << "note: renamed for " << rec_format << ": " << n << "\n";
         } catch (const std::exception& e) {

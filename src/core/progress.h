@@ -58,4 +58,18 @@ class Progress {
 /// A Progress that does nothing but can still be cancelled.
 using NullProgress = Progress;
 
+/// The progress of a step that reports its own stages (a reader) run as one stage of a larger
+/// operation: its overall fraction is the parent's current stage's fraction, and it is
+/// cancelled with the parent. `parent` must outlive it.
+class StageProgress : public Progress {
+ public:
+  explicit StageProgress(Progress& parent) : parent_stage_(parent) { follow_cancellation_of(&parent); }
+
+ protected:
+  void report(const std::string&, double overall) override { parent_stage_.advance(overall); }
+
+ private:
+  Progress& parent_stage_;
+};
+
 }  // namespace um

@@ -5,6 +5,7 @@
 // driver reads a small batch of slices sequentially (compressed streams must be read in order),
 // traces them on up to two threads into their own Section, and drops the pixels. The output
 // does not depend on the number of threads.
+#include <mutex>
 #include <hdf5.h>
 #include <tiffio.h>
 #include <zlib.h>
@@ -26,6 +27,7 @@
 #include "io/detail/hdf5_support.h"
 #include "io/label_polygons.h"
 #include "io/readers.h"
+#include "io/detail/streams.h"
 #include "io/text_scan.h"
 
 namespace um {
@@ -1018,14 +1020,15 @@ ScalarVolume read_sample_volume(const std::filesystem::path& path, const LabelVo
   return v;
 }
 
-Series read_label_volume(const std::filesystem::path& path, const LabelVolumeOptions& options,
-                         Progress& progress) {
+StreamedSeries detail::stream_label_volume(const std::filesystem::path& path, const LabelVolumeOptions& options,
+                                           const SectionVisitor& visit, Progress& progress) {
   const std::string file = path.string();
   Hdf5Quiet quiet;
   const std::unique_ptr<SliceSource> src = open_slice_source(path, options);
   const VolumeInfo& info = src->info;
 
-  Series series;
+  StreamedSeries out;
+  Series& series = out.header;
   series.name = path.stem().string();
   series.source_path = file;
   series.format = "label-volume";
@@ -1043,6 +1046,7 @@ Series read_label_volume(const std::filesystem::path& path, const LabelVolumeOpt
     s.z = (k + 0.5) * info.sz;
     s.thickness = info.sz;
     s.source_file = file;
+    out.item_of.push_back(static_cast<std::size_t>(k));
   }
 
   progress.begin_stage("Reading label volume");
@@ -1067,9 +1071,10 @@ Series read_label_volume(const std::filesystem::path& path, const LabelVolumeOpt
     auto work = [&](int t) {
       for (int k = k0 + t; k < kn; k += threads) {
         if (progress.cancelled()) return;
+        Section section = series.sections[static_cast<std::size_t>(k)];
         trace_into_section(slices[static_cast<std::size_t>(k - k0)], nx, ny, options.ignore_zero,
-                           info.sx, info.sy, series.sections[static_cast<std::size_t>(k)],
-                           rings[static_cast<std::size_t>(t)]);
+                           info.sx, info.sy, section, rings[static_cast<std::size_t>(t)]);
+        visit(static_cast<std::size_t>(k), std::move(section));
       }
     };
     if (threads > 1 && kn - k0 > 1) {
@@ -1086,7 +1091,19 @@ Series read_label_volume(const std::filesystem::path& path, const LabelVolumeOpt
     progress.advance(static_cast<double>(kn) / nz);
     progress.throw_if_cancelled();
   }
-  return series;
+  return out;
+}
+
+Series read_label_volume(const std::filesystem::path& path, const LabelVolumeOptions& options,
+                         Progress& progress) {
+  std::vector<std::vector<Contour>> contours;
+  std::mutex mutex;
+  StreamedSeries s = detail::stream_label_volume(path, options, [&](std::size_t item, Section&& section) {
+    std::lock_guard<std::mutex> lock(mutex);
+    if (contours.size() <= item) contours.resize(item + 1);
+    contours[item] = std::move(section.contours);
+  }, progress);
+  return detail::assemble(std::move(s), std::move(contours));
 }
 
 }  // namespace um

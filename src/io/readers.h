@@ -9,6 +9,7 @@
 // length unit (nm, um/micron, mm); otherwise the stated unit is kept.
 #include <array>
 #include <filesystem>
+#include <functional>
 #include <string>
 
 #include "core/progress.h"
@@ -54,6 +55,32 @@ Series read_label_volume(const std::filesystem::path& path, const LabelVolumeOpt
 /// missing unit, ...) are appended to `warnings`.
 ScalarVolume read_sample_volume(const std::filesystem::path& path, const LabelVolumeOptions& options,
                                 std::vector<std::string>& warnings, Progress& progress);
+
+/// A series read one section at a time (issue 11: whole volumes in bounded memory). `header` is
+/// the series with every section's metadata (index, z, thickness, images, source file) but no
+/// contours, sorted and with z set as the whole reader would; `item_of[k]` is the item (the
+/// number the visitor was given) that header.sections[k] came from. Items the reader dropped
+/// (a duplicate section index, a file holding no section) are in header.skipped and in no
+/// item_of.
+struct StreamedSeries {
+  Series header;
+  std::vector<std::size_t> item_of;
+};
+/// Called once per section with its contours (item: 0, 1, ... in the reader's order, which is
+/// not always the final one); from worker threads, in no fixed order, so it must be thread-safe.
+/// What it throws ends the read and is thrown again.
+using SectionVisitor = std::function<void(std::size_t item, Section&& section)>;
+
+/// Reads the series at `path` (anything read_any reads) section by section: RECONSTRUCT section
+/// files and label volume slices are read, handed to `visit` and released, so that no more than
+/// a few sections are held at once; the other formats are single files, read whole and then
+/// handed out section by section. Every section read_any would return is visited once, with the
+/// contours read_any would give it. Throws what the readers throw, and Cancelled.
+StreamedSeries stream_any(const std::filesystem::path& path, const SectionVisitor& visit, Progress& progress,
+                          const LabelVolumeOptions& label_options = {});
+/// The same over a series already in memory (each section copied to `visit`).
+StreamedSeries stream_series(const Series& series, const SectionVisitor& visit, std::size_t threads,
+                             Progress& progress);
 
 /// Chooses the reader from the path: a `.ser` file or a folder holding one, `.jser`, `.xml` or
 /// `.xml.gz` (TrakEM2), `.nrrd`/`.nhdr`/`.h5`/`.hdf5`/`.tif`/`.tiff` (label volume).

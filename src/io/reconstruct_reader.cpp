@@ -1,6 +1,7 @@
 // RECONSTRUCT series reader (formats.md §1). Section files are parsed in parallel; results are
 // merged in index order so the output does not depend on thread timing.
 #include <algorithm>
+#include <mutex>
 #include <atomic>
 #include <exception>
 #include <regex>
@@ -8,6 +9,7 @@
 
 #include "core/errors.h"
 #include "io/readers.h"
+#include "io/detail/streams.h"
 #include "io/text_scan.h"
 #include "io/xml_util.h"
 
@@ -238,7 +240,7 @@ void read_series_file(const fs::path& ser, Series& series) {
 
 }  // namespace
 
-Series read_reconstruct(const fs::path& ser_in, Progress& progress) {
+StreamedSeries detail::stream_reconstruct(const fs::path& ser_in, const SectionVisitor& visit, Progress& progress) {
   fs::path ser = ser_in;
   std::error_code ec;
   if (fs::is_directory(ser, ec)) {
@@ -257,7 +259,8 @@ Series read_reconstruct(const fs::path& ser_in, Progress& progress) {
   if (!fs::exists(ser, ec)) throw IoError(ser.string() + ": no such file");
   progress.begin_stage("Reading RECONSTRUCT series", 1.0);
 
-  Series series;
+  StreamedSeries out;
+  Series& series = out.header;
   series.format = "reconstruct";
   series.source_path = ser.string();
   series.name = ser.stem().string();
@@ -282,6 +285,8 @@ Series read_reconstruct(const fs::path& ser_in, Progress& progress) {
   std::sort(files.begin(), files.end());
   if (files.empty()) series.warnings.push_back(ser.string() + ": no section files " + stem + ".<N> beside it");
 
+  // Each file is parsed, its contours handed to the visitor and released; what stays is the
+  // section's metadata.
   std::vector<SectionResult> results(files.size());
   std::vector<std::exception_ptr> errors(files.size());
   std::atomic<std::size_t> next{0}, done{0};
@@ -291,6 +296,12 @@ Series read_reconstruct(const fs::path& ser_in, Progress& progress) {
       if (i >= files.size() || progress.cancelled()) return;
       try {
         results[i] = read_section_file(files[i].second, files[i].first);
+        if (results[i].is_section) {
+          Section full = results[i].section;  // metadata; the contours moved below
+          full.contours = std::move(results[i].section.contours);
+          results[i].section.contours = std::vector<Contour>();
+          visit(i, std::move(full));
+        }
       } catch (...) {
         errors[i] = std::current_exception();
       }
@@ -306,27 +317,48 @@ Series read_reconstruct(const fs::path& ser_in, Progress& progress) {
   for (auto& e : errors)
     if (e) std::rethrow_exception(e);
 
-  for (SectionResult& r : results) {
+  std::vector<std::size_t> items;
+  for (std::size_t i = 0; i < results.size(); ++i) {
+    SectionResult& r = results[i];
     series.skipped.insert(series.skipped.end(), r.skipped.begin(), r.skipped.end());
     series.warnings.insert(series.warnings.end(), r.warnings.begin(), r.warnings.end());
-    if (r.is_section) series.sections.push_back(std::move(r.section));
-  }
-  // Two files with the same Section index would be ambiguous; keep the first, report the rest.
-  std::stable_sort(series.sections.begin(), series.sections.end(),
-                   [](const Section& a, const Section& b) { return a.index < b.index; });
-  for (std::size_t i = 1; i < series.sections.size();) {
-    if (series.sections[i].index == series.sections[i - 1].index) {
-      series.skipped.push_back({series.sections[i].source_file, 1,
-                                "section " + std::to_string(series.sections[i].index),
-                                "duplicate section index (also in " + series.sections[i - 1].source_file + ")"});
-      series.sections.erase(series.sections.begin() + static_cast<std::ptrdiff_t>(i));
-    } else {
-      ++i;
+    if (r.is_section) {
+      series.sections.push_back(std::move(r.section));
+      items.push_back(i);
     }
   }
+  // Two files with the same Section index would be ambiguous; keep the first, report the rest.
+  std::vector<std::size_t> order(series.sections.size());
+  for (std::size_t k = 0; k < order.size(); ++k) order[k] = k;
+  std::stable_sort(order.begin(), order.end(), [&](std::size_t a, std::size_t b) {
+    return series.sections[a].index < series.sections[b].index;
+  });
+  std::vector<Section> sorted;
+  for (std::size_t k : order) {
+    Section& s = series.sections[k];
+    if (!sorted.empty() && sorted.back().index == s.index) {
+      series.skipped.push_back({s.source_file, 1, "section " + std::to_string(s.index),
+                                "duplicate section index (also in " + sorted.back().source_file + ")"});
+      continue;
+    }
+    sorted.push_back(std::move(s));
+    out.item_of.push_back(items[k]);
+  }
+  series.sections = std::move(sorted);
   apply_reconstruct_z_rule(series);
   progress.advance(1.0);
-  return series;
+  return out;
+}
+
+Series read_reconstruct(const fs::path& ser, Progress& progress) {
+  std::mutex mutex;
+  std::vector<std::vector<Contour>> contours;
+  StreamedSeries s = detail::stream_reconstruct(ser, [&](std::size_t item, Section&& section) {
+    std::lock_guard<std::mutex> lock(mutex);
+    if (contours.size() <= item) contours.resize(item + 1);
+    contours[item] = std::move(section.contours);
+  }, progress);
+  return detail::assemble(std::move(s), std::move(contours));
 }
 
 }  // namespace um

@@ -11,6 +11,10 @@
 #include <map>
 #include <set>
 #include <tuple>
+#include <mutex>
+
+#include <fcntl.h>
+#include <unistd.h>
 
 #ifdef __GLIBC__
 #include <malloc.h>
@@ -19,6 +23,8 @@
 #include "core/errors.h"
 #include "core/parallel.h"
 #include "io/text_scan.h"
+#include "algo/curation.h"
+#include "algo/predicates.h"
 
 namespace um::ops {
 namespace fs = std::filesystem;
@@ -350,10 +356,10 @@ long context_end(const std::vector<double>& planes, long end_slab, double delta)
   return e;
 }
 
-std::uint64_t fingerprint_of(const Series& chosen, const ReconstructOptions& o, double forest_delta,
-                             const BlockOptions& b) {
+std::uint64_t fingerprint_of(const Series& meta, const std::vector<std::uint64_t>& section_hashes,
+                             const ReconstructOptions& o, double forest_delta, const BlockOptions& b) {
   Fnv f;
-  f.str("ultramesh blocks 1");
+  f.str("ultramesh blocks 2");
   f.num(static_cast<std::uint64_t>(b.slabs_per_block));
   f.num(static_cast<std::uint64_t>(b.halo));
   f.num(forest_delta);
@@ -366,18 +372,12 @@ std::uint64_t fingerprint_of(const Series& chosen, const ReconstructOptions& o, 
     f.num(o.curation->min_piece_area);
   }
   // The sections and contours the objects are tiled from (selected and curated).
-  for (const Section& s : chosen.sections) {
+  for (std::size_t k = 0; k < meta.sections.size(); ++k) {
+    const Section& s = meta.sections[k];
     f.num(static_cast<std::uint64_t>(static_cast<std::int64_t>(s.index)));
     f.num(s.z);
     f.num(s.thickness);
-    for (const Contour& c : s.contours) {
-      f.str(c.name);
-      f.num(static_cast<std::uint64_t>(c.points.size()));
-      for (const Vec2& p : c.points) {
-        f.num(p.x);
-        f.num(p.y);
-      }
-    }
+    f.num(section_hashes[k]);
   }
   return f.h;
 }
@@ -393,7 +393,8 @@ Series window_of(const Series& chosen, std::size_t first, std::size_t last) {
   return w;
 }
 
-BlockData compute_block(const Series& chosen, const std::vector<double>& planes, const BlockSpan& span,
+// `window`: the block's sections (span.window_first..window_last) with the settled outlines.
+BlockData compute_block(const Series& window, const std::vector<double>& planes, const BlockSpan& span,
                         const ReconstructOptions& options, double forest_delta, std::uint64_t fingerprint,
                         Progress& progress) {
   BlockData b;
@@ -406,7 +407,6 @@ BlockData compute_block(const Series& chosen, const std::vector<double>& planes,
   ro.window.reset();
   ro.curation.reset();  // curated once for the series
   ro.certify = false;   // per object on the merged surfaces
-  const Series window = window_of(chosen, span.window_first, span.window_last);
   ReconstructResult r = reconstruct(window, ro, progress);
   const long ctx_end = context_end(planes, span.end_slab, std::max(forest_delta, 0.0));
   std::size_t owned_triangles = 0;
@@ -459,6 +459,220 @@ BlockData compute_block(const Series& chosen, const std::vector<double>& planes,
   return b;
 }
 
+
+using Ring = std::vector<Vec2>;
+
+// Contours written to a file as they are made and read back by seeking (pread: from any
+// thread), so that the run holds a few sections or one object at a time, not the series. The
+// file is removed with the spool.
+class Spool {
+ public:
+  // A new spool (written here), or another process's (read only). `remove`: the file goes with
+  // the spool (another rank may still read it otherwise: see reconstruct_in_blocks).
+  Spool(fs::path path, bool write, bool remove) : path_(std::move(path)), remove_(remove) {
+    fd_ = write ? ::open(path_.c_str(), O_RDWR | O_CREAT | O_TRUNC | O_CLOEXEC, 0644)
+                : ::open(path_.c_str(), O_RDONLY | O_CLOEXEC);
+    if (fd_ < 0)
+      throw IoError(std::string(write ? "cannot create " : "cannot open ") + path_.string() + ": " + std::strerror(errno));
+  }
+  ~Spool() {
+    ::close(fd_);
+    std::error_code ec;
+    if (remove_) fs::remove(path_, ec);
+  }
+  Spool(const Spool&) = delete;
+  Spool& operator=(const Spool&) = delete;
+
+  // Record: u64 length of what follows, u32 rings, per ring u32 points and (x, y) doubles.
+  std::uint64_t append(const std::vector<Ring>& rings) {
+    std::string buf(8, '\0');
+    auto put = [&](const void* p, std::size_t n) { buf.append(static_cast<const char*>(p), n); };
+    const auto count = static_cast<std::uint32_t>(rings.size());
+    put(&count, 4);
+    for (const Ring& r : rings) {
+      const auto n = static_cast<std::uint32_t>(r.size());
+      put(&n, 4);
+      for (const Vec2& q : r) {
+        put(&q.x, 8);
+        put(&q.y, 8);
+      }
+    }
+    const std::uint64_t length = buf.size() - 8;
+    std::memcpy(buf.data(), &length, 8);
+    std::lock_guard<std::mutex> lock(mutex_);
+    const std::uint64_t at = size_;
+    for (std::size_t done = 0; done < buf.size();) {
+      const ssize_t w = ::pwrite(fd_, buf.data() + done, buf.size() - done, static_cast<off_t>(at + done));
+      if (w <= 0) throw IoError("cannot write " + path_.string() + ": " + std::strerror(errno));
+      done += static_cast<std::size_t>(w);
+    }
+    size_ += buf.size();
+    bytes_ = std::max(bytes_, size_);
+    return at;
+  }
+
+  std::vector<Ring> read(std::uint64_t at) const {
+    std::uint64_t length = 0;
+    read_exactly(&length, 8, at);
+    std::string buf(length, '\0');
+    read_exactly(buf.data(), length, at + 8);
+    std::size_t pos = 0;
+    auto get = [&](void* p, std::size_t n) {
+      if (pos + n > buf.size()) throw IoError(path_.string() + ": damaged record at " + std::to_string(at));
+      std::memcpy(p, buf.data() + pos, n);
+      pos += n;
+    };
+    std::uint32_t count = 0;
+    get(&count, 4);
+    std::vector<Ring> rings(count);
+    for (Ring& r : rings) {
+      std::uint32_t n = 0;
+      get(&n, 4);
+      r.resize(n);
+      for (Vec2& q : r) {
+        get(&q.x, 8);
+        get(&q.y, 8);
+      }
+    }
+    return rings;
+  }
+  std::uint64_t bytes() const { return bytes_; }
+
+ private:
+  void read_exactly(void* p, std::size_t n, std::uint64_t at) const {
+    for (std::size_t done = 0; done < n;) {
+      const ssize_t r = ::pread(fd_, static_cast<char*>(p) + done, n - done, static_cast<off_t>(at + done));
+      if (r <= 0) throw IoError("cannot read " + path_.string() + (r < 0 ? ": " + std::string(std::strerror(errno)) : ": truncated"));
+      done += static_cast<std::size_t>(r);
+    }
+  }
+  fs::path path_;
+  bool remove_ = true;
+  int fd_ = -1;
+  std::mutex mutex_;
+  std::uint64_t size_ = 0, bytes_ = 0;
+};
+
+// Where one object's rings on one section are: section (position in `meta`), spool (the rank that
+// wrote it), offset.
+struct SpoolEntry {
+  std::size_t section = 0, spool = 0;
+  std::uint64_t offset = 0;
+};
+using SpoolIndex = std::vector<SpoolEntry>;  // of one object, by section
+using Spools = std::vector<std::unique_ptr<Spool>>;  // by rank
+
+// The sections of `meta` (metadata only) holding the rings of `objects` (their names and spool
+// indexes) that fall in sections first..last, object by object in the given order.
+Series window_from_spool(const Series& meta, std::size_t first, std::size_t last, const Spools& spools,
+                         const std::vector<std::string>& names, const std::vector<SpoolIndex>& index,
+                         const std::vector<std::size_t>& objects) {
+  Series w = window_of(meta, first, last);
+  for (std::size_t i : objects) {
+    auto it = std::lower_bound(index[i].begin(), index[i].end(), first,
+                               [](const SpoolEntry& e, std::size_t k) { return e.section < k; });
+    for (; it != index[i].end() && it->section <= last; ++it)
+      for (Ring& ring : spools[it->spool]->read(it->offset)) {
+        Contour c;
+        c.name = names[i];
+        c.points = std::move(ring);
+        w.sections[it->section - first].contours.push_back(std::move(c));
+      }
+  }
+  return w;
+}
+
+
+// Ranks of one MPI run share their spools through the blocks folder: what each curated and
+// settled is listed in a JSON file beside its spool. Doubles round-trip exactly (17 digits);
+// the non-finite ones are written as strings.
+nlohmann::json json_number(double v) {
+  if (std::isfinite(v)) return v;
+  return std::isnan(v) ? "nan" : (v > 0 ? "inf" : "-inf");
+}
+double number_of(const nlohmann::json& j) {
+  if (j.is_number()) return j.get<double>();
+  const std::string t = j.get<std::string>();
+  return t == "inf" ? HUGE_VAL : t == "-inf" ? -HUGE_VAL : NAN;
+}
+
+nlohmann::json curation_part_json(const CurationResult& c) {
+  nlohmann::json j;
+  j["counts"] = {c.close_pairs, c.overlapping_pairs, c.nested_pairs, c.clusters, c.sections_changed};
+  j["area_removed"] = json_number(c.area_removed);
+  j["min_gap_after"] = json_number(c.min_gap_after);
+  j["warnings"] = c.warnings;
+  nlohmann::json changes = nlohmann::json::array();
+  for (const CurationChange& x : c.changes)
+    changes.push_back({x.section, x.object, x.lines, json_number(x.area_before), json_number(x.area_after),
+                       x.contours_before, x.contours_after, json_number(x.min_gap_before), x.neighbours, x.what});
+  j["changes"] = changes;
+  nlohmann::json remaining = nlohmann::json::array();
+  for (const CloseContourPair& x : c.remaining)
+    remaining.push_back({x.section, x.a, x.b, json_number(x.distance), x.overlap});
+  j["remaining"] = remaining;
+  return j;
+}
+
+CurationResult curation_part_from_json(const nlohmann::json& j) {
+  CurationResult c;
+  const auto& n = j.at("counts");
+  c.close_pairs = n.at(0);
+  c.overlapping_pairs = n.at(1);
+  c.nested_pairs = n.at(2);
+  c.clusters = n.at(3);
+  c.sections_changed = n.at(4);
+  c.area_removed = number_of(j.at("area_removed"));
+  c.min_gap_after = number_of(j.at("min_gap_after"));
+  c.warnings = j.at("warnings").get<std::vector<std::string>>();
+  for (const auto& x : j.at("changes")) {
+    CurationChange ch;
+    ch.section = x.at(0);
+    ch.object = x.at(1);
+    ch.lines = x.at(2).get<std::vector<int>>();
+    ch.area_before = number_of(x.at(3));
+    ch.area_after = number_of(x.at(4));
+    ch.contours_before = x.at(5);
+    ch.contours_after = x.at(6);
+    ch.min_gap_before = number_of(x.at(7));
+    ch.neighbours = x.at(8).get<std::vector<std::string>>();
+    ch.what = x.at(9);
+    c.changes.push_back(std::move(ch));
+  }
+  for (const auto& x : j.at("remaining")) {
+    CloseContourPair p;
+    p.section = x.at(0);
+    p.a = x.at(1);
+    p.b = x.at(2);
+    p.distance = number_of(x.at(3));
+    p.overlap = x.at(4);
+    c.remaining.push_back(std::move(p));
+  }
+  return c;
+}
+
+// Written beside and renamed: a rank reading it after the barrier sees all of it.
+void write_json_file(const fs::path& path, const nlohmann::json& j) {
+  const fs::path part = path.string() + ".part";
+  io::write_file(part, j.dump());
+  fs::rename(part, path);
+}
+nlohmann::json read_json_file(const fs::path& path) {
+  try {
+    return nlohmann::json::parse(io::read_file(path));
+  } catch (const nlohmann::json::exception& e) {
+    throw IoError(path.string() + ": " + e.what() + " (written by another rank of this run: is the folder shared?)");
+  }
+}
+
+// Files removed when the run ends (rank 0's: the other ranks' spools, read by its merge).
+struct RemovedAtEnd {
+  std::vector<fs::path> paths;
+  ~RemovedAtEnd() {
+    std::error_code ec;
+    for (const fs::path& p : paths) fs::remove(p, ec);
+  }
+};
 }  // namespace
 
 std::vector<BlockSpan> plan_blocks(const std::vector<double>& section_z, std::size_t slabs_per_block,
@@ -486,23 +700,245 @@ std::vector<BlockSpan> plan_blocks(const std::vector<double>& section_z, std::si
 
 BlockedReconstruction reconstruct_in_blocks(const Series& series, const ReconstructOptions& options,
                                             double forest_delta, const BlockOptions& blocks, Progress& progress) {
+  return reconstruct_in_blocks(
+      [&](const SectionVisitor& visit, Progress& p) { return stream_series(series, visit, options.threads, p); },
+      options, forest_delta, blocks, progress);
+}
+
+BlockedReconstruction reconstruct_in_blocks(const SectionReader& read, const ReconstructOptions& options,
+                                            double forest_delta, const BlockOptions& blocks, Progress& progress) {
   BlockedReconstruction out;
   const auto t0 = std::chrono::steady_clock::now();
   if (blocks.directory.empty()) throw InvalidInput("", 0, "blocks need a folder for their files", "give -o OUTDIR");
+  if (blocks.ranks == 0 || blocks.rank >= blocks.ranks)
+    throw InvalidInput("", 0, "rank " + std::to_string(blocks.rank) + " of " + std::to_string(blocks.ranks));
   ReconstructResult& result = out.result;
-  progress.set_total_weight((options.curation ? 0.2 : 0) + 0.1 + 1.0 + 0.2);
-  Series chosen = select_and_curate(series, options, result, progress);
-  if (result.curation) result.curation->series = Series();  // a copy of `chosen`: not kept twice
-  // Only the points are read from here on (tiling, reproduction): the round-trip copies go.
-  for (Section& sec : chosen.sections) {
-    sec.images.clear();
+  progress.set_total_weight((options.window ? 1.0 : 0) + 1.0 + 0.1 + 1.0 + 0.2);
+  std::error_code ec;
+  fs::create_directories(blocks.directory, ec);
+  if (ec) throw IoError("cannot create " + blocks.directory.string() + ": " + ec.message());
+
+  // 1. The sections, read one at a time: selected, curated (curation is per section), their
+  // contours spooled by object, released. Only the index of the spool stays.
+  const auto wanted = object_filter(options);
+  auto in_range = [&](int index) {
+    return !(options.first_section && index < *options.first_section) &&
+           !(options.last_section && index > *options.last_section);
+  };
+  // An object is chosen whole when one of its contours meets the window: found in a first pass.
+  std::optional<std::set<std::string>> meeting_window;
+  if (options.window) {
+    std::mutex mutex;
+    std::set<std::string> names;
+    progress.begin_stage("Finding the objects that meet the window", 1.0);
+    StageProgress reading(progress);
+    read([&](std::size_t, Section&& sec) {
+      if (!in_range(sec.index)) return;
+      for (const Contour& c : sec.contours)
+        if (c.closed && wanted(c.name) && ring_meets_box(c.points, *options.window)) {
+          std::lock_guard<std::mutex> lock(mutex);
+          names.insert(c.name);
+        }
+    }, reading);
+    meeting_window = std::move(names);
+  }
+  // Per section item: its objects' records in the spool (first appearance order), its hash,
+  // the objects it had before curation, and curation's figures.
+  struct SectionEntry {
+    std::vector<std::pair<std::string, std::uint64_t>> objects;
+    std::vector<std::string> before;
+    std::uint64_t hash = 0;
+    std::optional<CurationResult> curation;
+    std::size_t spool = 0;  // the rank that curated it
+  };
+  // MPI ranks share the work: rank r curates the section items i with i % ranks == r and settles
+  // the objects i with i % ranks == r, and every rank reads the others' spools (array tasks,
+  // which cannot wait for each other, each do all of it).
+  const bool shared = blocks.synchronize && blocks.ranks > 1;
+  auto spool_path = [&](std::size_t r, const std::string& what) {
+    return blocks.directory / ("spool-" + std::to_string(r) + "-of-" + std::to_string(blocks.ranks) + "." + what);
+  };
+  // Rank 0 merges last and removes every rank's spools; the others leave theirs to it.
+  const bool remove_own = !shared || blocks.rank == 0;
+  RemovedAtEnd index_files;
+  Spools curated(blocks.ranks);
+  curated[blocks.rank] = std::make_unique<Spool>(spool_path(blocks.rank, "curated"), true, remove_own);
+  Spool& my_curated = *curated[blocks.rank];
+  std::mutex entries_mutex;
+  std::map<std::size_t, SectionEntry> entries;
+  const auto tr = std::chrono::steady_clock::now();
+  progress.begin_stage(options.curation ? "Reading and curating sections" : "Reading sections", 1.0);
+  StageProgress reading(progress);
+  StreamedSeries streamed = read([&](std::size_t item, Section&& sec) {
+    progress.throw_if_cancelled();
+    if (!in_range(sec.index) || (shared && item % blocks.ranks != blocks.rank)) return;
+    SectionEntry e;
+    e.spool = blocks.rank;
+    std::vector<Contour> kept;
     for (Contour& c : sec.contours) {
-      std::vector<Vec2>().swap(c.stored_points);
-      std::string().swap(c.comment);
+      if (!c.closed || !wanted(c.name) || (meeting_window && !meeting_window->count(c.name)))
+        continue;
+      if (c.points.size() >= 3 && std::find(e.before.begin(), e.before.end(), c.name) == e.before.end())
+        e.before.push_back(c.name);
+      kept.push_back(std::move(c));
+    }
+    sec.contours = std::move(kept);
+    sec.images.clear();
+    if (options.curation) {
+      Series one;
+      one.name = "section";
+      one.sections.push_back(std::move(sec));
+      CurationOptions co = *options.curation;
+      co.threads = 1;  // sections are read and curated side by side
+      NullProgress quiet;
+      quiet.follow_cancellation_of(&progress);
+      e.curation = curate_sections(one, co, quiet);
+      sec = std::move(e.curation->series.sections.front());
+      e.curation->series = Series();
+    }
+    // The contours grouped by object, in order of first appearance (the tiler reads an object's
+    // contours in their order; the objects' order is that of first appearance either way).
+    std::vector<std::pair<std::string, std::vector<Ring>>> groups;
+    for (Contour& c : sec.contours) {
+      auto it = std::find_if(groups.begin(), groups.end(), [&](const auto& g) { return g.first == c.name; });
+      if (it == groups.end()) it = groups.insert(groups.end(), {c.name, {}});
+      it->second.push_back(std::move(c.points));
+    }
+    Fnv f;
+    for (const auto& [name, rings] : groups) {
+      f.str(name);
+      for (const Ring& r : rings) {
+        f.num(static_cast<std::uint64_t>(r.size()));
+        for (const Vec2& q : r) {
+          f.num(q.x);
+          f.num(q.y);
+        }
+      }
+      e.objects.emplace_back(name, my_curated.append(rings));
+    }
+    e.hash = f.h;
+    std::lock_guard<std::mutex> lock(entries_mutex);
+    entries[item] = std::move(e);
+  }, reading);
+  progress.throw_if_cancelled();
+  if (shared) {
+    nlohmann::json list = nlohmann::json::array();
+    for (const auto& [item, e] : entries) {
+      nlohmann::json j;
+      j["item"] = item;
+      j["hash"] = e.hash;
+      j["objects"] = e.objects;
+      j["before"] = e.before;
+      if (e.curation) j["curation"] = curation_part_json(*e.curation);
+      list.push_back(std::move(j));
+    }
+    write_json_file(spool_path(blocks.rank, "curated.json"), list);
+    blocks.synchronize();
+    for (std::size_t r = 0; r < blocks.ranks; ++r) {
+      if (blocks.rank == 0) index_files.paths.push_back(spool_path(r, "curated.json"));
+      if (r == blocks.rank) continue;
+      curated[r] = std::make_unique<Spool>(spool_path(r, "curated"), false, blocks.rank == 0);
+      for (const auto& j : read_json_file(spool_path(r, "curated.json"))) {
+        SectionEntry e;
+        e.spool = r;
+        e.hash = j.at("hash");
+        e.objects = j.at("objects").get<std::vector<std::pair<std::string, std::uint64_t>>>();
+        e.before = j.at("before").get<std::vector<std::string>>();
+        if (j.contains("curation")) e.curation = curation_part_from_json(j["curation"]);
+        entries[j.at("item").get<std::size_t>()] = std::move(e);
+      }
     }
   }
+  const double read_seconds = seconds_since(tr);
+
+  // The chosen sections (metadata only: the contours are in the spool) and the objects.
+  Series meta;
+  meta.name = streamed.header.name;
+  meta.units = streamed.header.units;
+  meta.source_path = streamed.header.source_path;
+  meta.format = streamed.header.format;
+  meta.z_rule = streamed.header.z_rule;
+  std::vector<std::uint64_t> section_hashes;
+  std::vector<std::string> names;
+  std::map<std::string, std::size_t> position;
+  std::vector<SpoolIndex> curated_of;
+  std::vector<std::string> before_names;
+  std::set<std::string> before_set, after_set;
+  std::optional<CurationResult> curation;
+  if (options.curation) {
+    curation.emplace();
+    curation->delta = options.curation->delta;
+    curation->min_gap_after = HUGE_VAL;
+  }
+  for (std::size_t k = 0; k < streamed.header.sections.size(); ++k) {
+    const Section& h = streamed.header.sections[k];
+    if (!in_range(h.index)) continue;
+    Section m;
+    m.index = h.index;
+    m.z = h.z;
+    m.thickness = h.thickness;
+    m.source_file = h.source_file;
+    const std::size_t at = meta.sections.size();
+    meta.sections.push_back(std::move(m));
+    const auto it = entries.find(streamed.item_of[k]);
+    if (it == entries.end()) {
+      section_hashes.push_back(0);
+      continue;
+    }
+    SectionEntry& e = it->second;
+    section_hashes.push_back(e.hash);
+    for (auto& [name, offset] : e.objects) {
+      auto [p, fresh] = position.emplace(name, names.size());
+      if (fresh) {
+        names.push_back(name);
+        curated_of.emplace_back();
+      }
+      curated_of[p->second].push_back({at, e.spool, offset});
+      after_set.insert(name);
+    }
+    for (const std::string& n : e.before)
+      if (before_set.insert(n).second) before_names.push_back(n);
+    if (e.curation && curation) {
+      CurationResult& c = *e.curation;
+      curation->close_pairs += c.close_pairs;
+      curation->overlapping_pairs += c.overlapping_pairs;
+      curation->nested_pairs += c.nested_pairs;
+      curation->clusters += c.clusters;
+      curation->sections_changed += c.sections_changed;
+      curation->area_removed += c.area_removed;
+      curation->min_gap_after = std::min(curation->min_gap_after, c.min_gap_after);
+      for (auto& x : c.changes) curation->changes.push_back(std::move(x));
+      for (auto& x : c.warnings) curation->warnings.push_back(std::move(x));
+      for (auto& x : c.remaining) curation->remaining.push_back(std::move(x));
+    }
+  }
+  entries.clear();
+  if (curation) {
+    std::sort(before_names.begin(), before_names.end());
+    for (const std::string& n : before_names)
+      if (!after_set.count(n)) {
+        curation->objects_removed.push_back(n);
+        curation->warnings.push_back(removed_object_warning(n));
+      }
+    curation->seconds = read_seconds;  // read and curated together
+    result.curation = std::move(curation);
+    result.curate_seconds = read_seconds;
+  } else {
+    result.select_seconds = read_seconds;
+  }
+  result.sections_used = meta.sections.size();
+  out.series = std::move(streamed.header);
+  for (Section& sec : out.series.sections) sec.images.clear();
+
+  // An object's curated contours as a series of its own (the sections' metadata and its rings).
+  auto object_series = [&](std::size_t i) {
+    std::vector<std::size_t> one{i};
+    return window_from_spool(meta, 0, meta.sections.empty() ? 0 : meta.sections.size() - 1, curated, names,
+                             curated_of, one);
+  };
+
   std::vector<double> planes;
-  for (const Section& s : chosen.sections) planes.push_back(s.z);
+  for (const Section& sec : meta.sections) planes.push_back(sec.z);
   // Blocks must see every slab within δ above their own (the certificate's context) and a
   // section beyond it; a thinner-than-δ stack widens the halo.
   out.plan = plan_blocks(planes, blocks.slabs_per_block, blocks.halo);
@@ -511,45 +947,64 @@ BlockedReconstruction reconstruct_in_blocks(const Series& series, const Reconstr
     const long need = std::min<long>(static_cast<long>(planes.size()) - 1, ce + 1);
     if (need > static_cast<long>(b.window_last)) b.window_last = static_cast<std::size_t>(need);
   }
-  const std::uint64_t fingerprint = fingerprint_of(chosen, options, forest_delta, blocks);
-  // Every object's outlines settled over the whole series (the tiler's one step that reaches
+  const std::uint64_t fingerprint = fingerprint_of(meta, section_hashes, options, forest_delta, blocks);
+
+  // 2. Every object's outlines settled over the whole series (the tiler's one step that reaches
   // beyond a slab: crossing points carried from section to section), so that a block tiles its
-  // slabs from the very outlines the whole series would. Contours only: memory of the input's size.
-  const std::vector<std::string> names = object_names(chosen);
-  std::map<std::string, std::size_t> position;
-  for (std::size_t i = 0; i < names.size(); ++i) position[names[i]] = i;
-  std::vector<SectionOutlines> settled(names.size());
+  // slabs from the very outlines the whole series would; one object at a time, spooled.
+  Spools settled_spools(blocks.ranks);
+  settled_spools[blocks.rank] = std::make_unique<Spool>(spool_path(blocks.rank, "settled"), true, remove_own);
+  Spool& my_settled = *settled_spools[blocks.rank];
+  std::vector<SpoolIndex> settled_of(names.size());
+  std::vector<SectionOutlines> settled(names.size());  // warnings and failures (rings spooled)
   {
     progress.begin_stage("Settling the outlines of " + std::to_string(names.size()) + " objects", 0.1);
     Progress inner;
     inner.follow_cancellation_of(&progress);
     parallel_for(names.size(), options.threads, [&](std::size_t i) {
-      settled[i] = settle_outlines(chosen, clean_outlines(chosen, names[i]), inner);
+      if (shared && i % blocks.ranks != blocks.rank) return;
+      const Series obj = object_series(i);
+      SectionOutlines so = settle_outlines(obj, clean_outlines(obj, names[i]), inner);
+      if (!so.failed)
+        for (std::size_t k = 0; k < so.rings.size(); ++k)
+          if (!so.rings[k].empty()) settled_of[i].push_back({k, blocks.rank, my_settled.append(so.rings[k])});
+      so.rings = {};
+      settled[i] = std::move(so);
     }, progress);
     progress.throw_if_cancelled();
   }
-  Series settled_series = window_of(chosen, 0, chosen.sections.empty() ? 0 : chosen.sections.size() - 1);
-  for (Section& sec : settled_series.sections) sec.contours.clear();
-  for (std::size_t i = 0; i < names.size(); ++i) {
-    if (settled[i].failed) continue;  // reported as failed by the merge
-    for (std::size_t k = 0; k < settled_series.sections.size(); ++k)
-      for (auto& ring : settled[i].rings[k]) {
-        Contour c;
-        c.name = names[i];
-        c.points = std::move(ring);
-        settled_series.sections[k].contours.push_back(std::move(c));
+  if (shared) {
+    nlohmann::json list = nlohmann::json::array();
+    for (std::size_t i = blocks.rank; i < names.size(); i += blocks.ranks) {
+      nlohmann::json entries_json = nlohmann::json::array();
+      for (const SpoolEntry& e : settled_of[i]) entries_json.push_back({e.section, e.offset});
+      list.push_back({{"object", i}, {"failed", settled[i].failed}, {"failure", settled[i].failure},
+                      {"warnings", settled[i].warnings}, {"rings", entries_json}});
+    }
+    write_json_file(spool_path(blocks.rank, "settled.json"), list);
+    blocks.synchronize();
+    for (std::size_t r = 0; r < blocks.ranks; ++r) {
+      if (blocks.rank == 0) index_files.paths.push_back(spool_path(r, "settled.json"));
+      if (r == blocks.rank) continue;
+      settled_spools[r] = std::make_unique<Spool>(spool_path(r, "settled"), false, blocks.rank == 0);
+      for (const auto& j : read_json_file(spool_path(r, "settled.json"))) {
+        const std::size_t i = j.at("object");
+        if (i >= names.size()) throw IoError(spool_path(r, "settled.json").string() + ": object " + std::to_string(i) + " out of range");
+        settled[i].failed = j.at("failed");
+        settled[i].failure = j.at("failure");
+        settled[i].warnings = j.at("warnings").get<std::vector<std::string>>();
+        for (const auto& e : j.at("rings")) settled_of[i].push_back({e.at(0).get<std::size_t>(), r, e.at(1).get<std::uint64_t>()});
       }
-    settled[i].rings.clear();
+    }
   }
+  std::vector<std::size_t> all_objects;
+  for (std::size_t i = 0; i < names.size(); ++i)
+    if (!settled[i].failed) all_objects.push_back(i);  // the failed are reported by the merge
+  out.spooled_bytes = my_curated.bytes() + my_settled.bytes();
 
   // The manifest: what the block files belong to. Another input or other options: start afresh.
-  std::error_code ec;
-  fs::create_directories(blocks.directory, ec);
-  if (ec) throw IoError("cannot create " + blocks.directory.string() + ": " + ec.message());
   char fp[24];
   std::snprintf(fp, sizeof fp, "%016llx", static_cast<unsigned long long>(fingerprint));
-  if (blocks.ranks == 0 || blocks.rank >= blocks.ranks)
-    throw InvalidInput("", 0, "rank " + std::to_string(blocks.rank) + " of " + std::to_string(blocks.ranks));
   if (blocks.rank == 0) {
     const fs::path manifest = blocks.directory / "manifest.json";
     bool same = false;
@@ -568,15 +1023,15 @@ BlockedReconstruction reconstruct_in_blocks(const Series& series, const Reconstr
         if (e.path().extension() == ".bin" && !block_has_fingerprint(e.path(), fingerprint)) fs::remove(e.path());
     nlohmann::ordered_json m;
     m["fingerprint"] = fp;
-    m["series"] = series.source_path;
-    m["sections"] = chosen.sections.size();
+    m["series"] = meta.source_path;
+    m["sections"] = meta.sections.size();
     m["slabs_per_block"] = blocks.slabs_per_block;
     m["halo"] = blocks.halo;
     nlohmann::ordered_json list = nlohmann::ordered_json::array();
     for (const BlockSpan& b : out.plan)
       list.push_back({{"block", b.index}, {"file", block_path({}, b.index).string()},
                       {"slabs", {b.first_slab, b.end_slab}},
-                      {"sections", {chosen.sections[b.window_first].index, chosen.sections[b.window_last].index}}});
+                      {"sections", {meta.sections[b.window_first].index, meta.sections[b.window_last].index}}});
     m["blocks"] = list;
     const fs::path part = manifest.string() + ".part";
     io::write_file(part, m.dump(2));
@@ -617,7 +1072,10 @@ BlockedReconstruction reconstruct_in_blocks(const Series& series, const Reconstr
     }
     Progress inner;
     inner.follow_cancellation_of(&progress);
-    const BlockData b = compute_block(settled_series, planes, out.plan[k], options, forest_delta, fingerprint, inner);
+    const BlockSpan& span = out.plan[k];
+    const BlockData b = compute_block(
+        window_from_spool(meta, span.window_first, span.window_last, settled_spools, names, settled_of, all_objects),
+        planes, span, options, forest_delta, fingerprint, inner);
     write_block(b, p);
     release_free_memory();
     ++out.computed;
@@ -674,8 +1132,8 @@ BlockedReconstruction reconstruct_in_blocks(const Series& series, const Reconstr
       const std::size_t s = static_cast<std::size_t>(key.second);
       out.boundary_mismatches.push_back(
           "object '" + key.first + "', slab " + std::to_string(key.second) + " (sections " +
-          std::to_string(chosen.sections[s].index) + "-" +
-          std::to_string(chosen.sections[std::min(s + 1, chosen.sections.size() - 1)].index) + "): blocks " +
+          std::to_string(meta.sections[s].index) + "-" +
+          std::to_string(meta.sections[std::min(s + 1, meta.sections.size() - 1)].index) + "): blocks " +
           std::to_string(k) + " and " + std::to_string(owner_of(key.second)) +
           " made different triangles (re-run with a larger --halo)");
     }
@@ -728,7 +1186,10 @@ BlockedReconstruction reconstruct_in_blocks(const Series& series, const Reconstr
       }
       previous_block = k;
     }
-    if (options.certify) certify_object(r, chosen, clean_outlines(chosen, r.name), progress);
+    if (options.certify) {
+      const Series obj = object_series(i);
+      certify_object(r, obj, clean_outlines(obj, r.name), progress);
+    }
     if (blocks.write_object) {
       // Written now and released: the merge holds only the objects in hand.
       blocks.write_object(names, i, r);
@@ -756,9 +1217,14 @@ BlockedReconstruction reconstruct_in_blocks(const Series& series, const Reconstr
     sp.thin_slabs += j.value("thin_slabs", std::size_t(0));
     sp.largest_move = std::max(sp.largest_move, j.value("largest_move", 0.0));
     sp.seconds += j.value("seconds", 0.0);
+    const std::string held = held_triangles_warning(j.value("held_triangles", std::size_t(0)));
     for (const auto& w : j.value("warnings", std::vector<std::string>{}))
-      if (std::find(sp.warnings.begin(), sp.warnings.end(), w) == sp.warnings.end()) sp.warnings.push_back(w);
+      if (w != held && std::find(sp.warnings.begin(), sp.warnings.end(), w) == sp.warnings.end()) sp.warnings.push_back(w);
   }
+  // One warning for the run, with the blocks' counts summed (halos included).
+  if (result.separation && result.separation->held_triangles)
+    result.separation->warnings.push_back(held_triangles_warning(result.separation->held_triangles) +
+                                          " (summed over the blocks, halos included)");
   for (ObjectReport& r : reports) {
     result.tile_seconds += r.tile_seconds;
     result.certify_seconds += r.certify_seconds;

@@ -15,8 +15,12 @@
 // triangle pair closer than δ is checked exactly once; the per-object certificates are made on
 // the merged surfaces.
 //
+// The input is read one section at a time (SectionReader): each section is selected, curated
+// and its contours spooled to a file in the blocks folder, so the series is never held; MPI
+// ranks (`synchronize` set) curate and settle their share and read each other's spools.
+//
 // The result depends only on the input and on slabs_per_block and halo, not on the number of
-// threads nor on which blocks a run computed and which it reused.
+// threads or ranks nor on which blocks a run computed and which it reused.
 #include <cstddef>
 #include <filesystem>
 #include <functional>
@@ -25,6 +29,7 @@
 #include <utility>
 #include <vector>
 
+#include "io/readers.h"
 #include "ops/reconstruct.h"
 
 namespace um::ops {
@@ -83,13 +88,32 @@ struct BlockedReconstruction {
   double blocks_seconds = 0, merge_seconds = 0, forest_seconds = 0;
   std::size_t largest_block_triangles = 0;  ///< owned triangles of the largest block
   bool merged = false;                      ///< this process merged (rank 0, every block done)
+  /// The series as read, without contours (sections' metadata, skipped items, warnings): what
+  /// report.json states of the input.
+  Series series;
+  /// Bytes of the contour spools (curated contours and settled outlines) this process wrote to
+  /// `directory` and removed again: what it did not hold in memory.
+  std::uint64_t spooled_bytes = 0;
   bool complete() const { return missing.empty(); }
 };
 
+/// Where the sections come from: a call that reads them and hands each to the visitor
+/// (stream_any, stream_series). Called once; twice with ReconstructOptions::window (the objects
+/// that meet the window are found first).
+using SectionReader = std::function<StreamedSeries(const SectionVisitor& visit, Progress& progress)>;
+
 /// Reconstructs the series as `reconstruct` does (selection, curation, tiling, separation with
-/// options.separation_delta, per-object certificates), block by block. With forest_delta >= 0 the
-/// forest certificate for that gap is made too. Throws Cancelled, InvalidInput (bad options),
-/// IoError (block files).
+/// options.separation_delta, per-object certificates), block by block, with the same triangles.
+/// The sections are read one at a time, selected, curated (curation is per section) and their
+/// contours spooled to a file in `blocks.directory`; each object's outlines are then settled
+/// (settle_outlines) one object at a time, and each block reads its window of them back. So the
+/// memory is bounded by a block, a few sections and the largest object, not by the series (the
+/// merge still holds each object whole while it certifies it). With forest_delta >= 0 the
+/// forest certificate for that gap is made too. Throws what `read` throws, Cancelled,
+/// InvalidInput (bad options), IoError (block and spool files).
+BlockedReconstruction reconstruct_in_blocks(const SectionReader& read, const ReconstructOptions& options,
+                                            double forest_delta, const BlockOptions& blocks, Progress& progress);
+/// The same from a series in memory.
 BlockedReconstruction reconstruct_in_blocks(const Series& series, const ReconstructOptions& options,
                                             double forest_delta, const BlockOptions& blocks, Progress& progress);
 

@@ -35,16 +35,19 @@ ReconstructOptions forest_options(double delta, double margin) {
   return o;
 }
 
-Series select(const Series& series, const ReconstructOptions& options) {
-  std::optional<std::regex> re;
-  if (!options.objects_regex.empty()) {
-    try {
-      re.emplace(options.objects_regex, std::regex::ECMAScript);
-    } catch (const std::regex_error& e) {
-      throw InvalidInput("", 0, "--objects '" + options.objects_regex + "' is not a valid regular expression",
-                         e.what());
-    }
+std::function<bool(const std::string&)> object_filter(const ReconstructOptions& options) {
+  if (options.objects_regex.empty()) return [](const std::string&) { return true; };
+  try {
+    auto re = std::make_shared<const std::regex>(options.objects_regex, std::regex::ECMAScript);
+    return [re](const std::string& name) { return std::regex_search(name, *re); };
+  } catch (const std::regex_error& e) {
+    throw InvalidInput("", 0, "--objects '" + options.objects_regex + "' is not a valid regular expression",
+                       e.what());
   }
+}
+
+Series select(const Series& series, const ReconstructOptions& options) {
+  const auto wanted = object_filter(options);
   Series out = series;
   out.sections.clear();
   for (const Section& s : series.sections) {
@@ -56,7 +59,7 @@ Series select(const Series& series, const ReconstructOptions& options) {
   for (const Section& s : out.sections)
     for (const Contour& c : s.contours) {
       if (!c.closed || keep.count(c.name)) continue;
-      if (re && !std::regex_search(c.name, *re)) continue;
+      if (!wanted(c.name)) continue;
       if (options.window && !ring_meets_box(c.points, *options.window)) continue;
       keep.insert(c.name);
     }

@@ -1,6 +1,7 @@
 #pragma once
 // The reconstruction operation shared by `ultramesh-cli reconstruct` and the app: selects the
 // objects and sections, tiles each object, certifies each mesh, and reports.
+#include <functional>
 #include <optional>
 #include <string>
 #include <vector>
@@ -92,6 +93,10 @@ ReconstructOptions forest_options(double delta, double margin = kForestCurationM
 
 /// Restricts the series to the selected sections (their contours only) and objects.
 Series select(const Series& series, const ReconstructOptions& options);
+
+/// Whether an object name passes ReconstructOptions::objects_regex (all do when it is empty).
+/// Throws InvalidInput for a regular expression that does not parse.
+std::function<bool(const std::string&)> object_filter(const ReconstructOptions& options);
 
 /// select, then (with options.curation) curate: the sections the objects are tiled from. Fills
 /// the result's sections_used, select and curation figures. Throws Cancelled.

@@ -69,6 +69,10 @@ if command -v mpirun > /dev/null 2>&1; then
   cat "$OUT/mpi.log" | grep -v "^warning"
   [ "$(grep -c '^rank [12] of 3' "$OUT/mpi.log")" = 2 ] || { echo "FAIL: not 3 ranks"; exit 1; }
   same "$OUT/once" "$OUT/mpi"
+  # The ranks curated a share of the sections each and read each other's spools: the same
+  # curation report, and no spool left behind.
+  cmp "$OUT/once/curation.csv" "$OUT/mpi/curation.csv" || { echo "FAIL: curation.csv differs under MPI"; exit 1; }
+  if ls "$OUT/mpi/blocks" "$OUT/once/blocks" | grep -q spool; then echo "FAIL: spool files left"; exit 1; fi
   echo "mpi: 3 ranks give the single-process files"
 else
   echo "mpirun absent: MPI part skipped"

@@ -5,10 +5,13 @@
 #include <algorithm>
 #include <array>
 #include <fstream>
+#include <map>
+#include <mutex>
 #include <tuple>
 
 #include "algo/phantom.h"
 #include "label_images.h"
+#include "io/readers.h"
 #include "ops/blocks.h"
 #include "test_support.h"
 
@@ -249,4 +252,111 @@ TEST(Blocks, BadOptionsAreRefusedWithMessages) {
     EXPECT_NE(std::string(e.what()).find("outside the plan"), std::string::npos) << e.what();
   }
   EXPECT_THROW(run_blocks(s, 0, um::test::temp_dir("zero")), InvalidInput);
+}
+
+namespace {
+// The phantom as RECONSTRUCT files, with a stray copy of one section file (same Section index:
+// a duplicate, reported and left out) so that the reader's items are not its sections.
+std::filesystem::path phantom_files(const Series& s, const std::string& tag) {
+  const auto dir = um::test::temp_dir(tag);
+  Progress p;
+  write_reconstruct(s, dir, "phantom", p);
+  const int index = s.sections[5].index;
+  std::filesystem::copy_file(dir / ("phantom." + std::to_string(index)), dir / "phantom.9000");
+  return dir / "phantom.ser";
+}
+}  // namespace
+
+// Read section by section (stream_any), a series gives the sections read_any gives: the same
+// metadata, every section's contours visited once, the duplicate reported the same way.
+TEST(Blocks, StreamedSectionFilesAreWhatReadAnyReads) {
+  const auto ser = phantom_files(phantom(12), "stream_read");
+  Progress p;
+  const Series whole = read_any(ser, p);
+  std::mutex mutex;
+  std::map<std::size_t, std::vector<Contour>> visited;
+  const StreamedSeries s = stream_any(ser, [&](std::size_t item, Section&& sec) {
+    std::lock_guard<std::mutex> lock(mutex);
+    EXPECT_TRUE(visited.emplace(item, std::move(sec.contours)).second) << "item " << item << " visited twice";
+  }, p);
+  ASSERT_EQ(s.header.sections.size(), whole.sections.size());
+  EXPECT_EQ(visited.size(), whole.sections.size() + 1);  // the duplicate too
+  EXPECT_EQ(s.header.skipped.size(), whole.skipped.size());
+  EXPECT_EQ(s.header.warnings, whole.warnings);
+  EXPECT_EQ(s.header.z_rule, whole.z_rule);
+  for (std::size_t k = 0; k < whole.sections.size(); ++k) {
+    EXPECT_EQ(s.header.sections[k].index, whole.sections[k].index);
+    EXPECT_EQ(s.header.sections[k].z, whole.sections[k].z);
+    EXPECT_TRUE(s.header.sections[k].contours.empty());
+    const auto& got = visited.at(s.item_of[k]);
+    ASSERT_EQ(got.size(), whole.sections[k].contours.size()) << "section " << whole.sections[k].index;
+    for (std::size_t c = 0; c < got.size(); ++c) {
+      EXPECT_EQ(got[c].name, whole.sections[k].contours[c].name);
+      EXPECT_EQ(got[c].points, whole.sections[k].contours[c].points);
+    }
+  }
+}
+
+// Streamed from the files with a selection (objects, sections, window: the objects meeting it
+// are found in a first pass), curated section by section and spooled: the run gives the
+// whole-series run's triangles and curation figures, holds no spool file afterwards, and says
+// what it spooled.
+TEST(Blocks, StreamedFromSectionFilesIsTheWholeSeriesRun) {
+  const Series s = phantom(20);
+  const auto ser = phantom_files(s, "stream_run");
+  Progress p;
+  const Series read_whole = read_any(ser, p);
+  struct Case {
+    std::string what, objects;
+    std::optional<int> first, last;
+    bool window = false;
+  };
+  std::size_t all_objects = 0;
+  for (const Case& c : {Case{"all"}, Case{"objects a0[1-3]|d", "a0[1-3]|d"}, Case{"sections", "", 3, 15},
+                        Case{"window", "", std::nullopt, std::nullopt, true}}) {
+    SCOPED_TRACE(c.what);
+    ops::ReconstructOptions o = ops::forest_options(kDelta);
+    o.objects_regex = c.objects;
+    o.first_section = c.first;
+    o.last_section = c.last;
+    if (c.window) {
+      Box2 w;
+      w.extend(Vec2{0.0, 0.0});
+      w.extend(Vec2{0.7, 0.7});
+      o.window = w;
+    }
+    const ops::ReconstructResult whole = ops::reconstruct(read_whole, o, p);
+    ops::BlockOptions b;
+    b.slabs_per_block = 4;
+    b.directory = um::test::temp_dir("stream_run_" + std::to_string(c.first.value_or(0)) + c.objects.substr(0, 2) +
+                                     (c.window ? "w" : ""));
+    const auto got = ops::reconstruct_in_blocks(
+        [&](const SectionVisitor& v, Progress& q) { return stream_any(ser, v, q); }, o, kDelta, b, p);
+    ASSERT_TRUE(got.complete());
+    EXPECT_TRUE(got.boundary_mismatches.empty());
+    EXPECT_GT(got.spooled_bytes, 0u);
+    EXPECT_EQ(got.result.sections_used, whole.sections_used);
+    EXPECT_EQ(got.series.skipped.size(), read_whole.skipped.size());
+    for (const auto& e : std::filesystem::directory_iterator(b.directory))
+      EXPECT_EQ(e.path().string().find("spool"), std::string::npos) << e.path();
+    ASSERT_EQ(got.result.objects.size(), whole.objects.size());
+    // The selections choose some objects, not all (else they test nothing).
+    if (c.what == "all") all_objects = whole.objects.size();
+    if (!c.objects.empty() || c.window) {
+      EXPECT_GT(whole.objects.size(), 0u);
+      EXPECT_LT(whole.objects.size(), all_objects);
+    }
+    for (std::size_t i = 0; i < whole.objects.size(); ++i) {
+      EXPECT_EQ(got.result.objects[i].name, whole.objects[i].name);
+      EXPECT_TRUE(got.result.objects[i].certified()) << whole.objects[i].name;
+      EXPECT_TRUE(triangle_set(got.result.objects[i].tiled.mesh) == triangle_set(whole.objects[i].tiled.mesh))
+          << whole.objects[i].name;
+    }
+    ASSERT_TRUE(got.result.curation && whole.curation);
+    EXPECT_EQ(got.result.curation->changes.size(), whole.curation->changes.size());
+    EXPECT_EQ(got.result.curation->close_pairs, whole.curation->close_pairs);
+    EXPECT_EQ(got.result.curation->objects_removed, whole.curation->objects_removed);
+    EXPECT_NEAR(got.result.curation->area_removed, whole.curation->area_removed, 1e-12);
+    EXPECT_EQ(got.result.curation->remaining.size(), 0u);
+  }
 }

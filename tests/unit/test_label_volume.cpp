@@ -7,6 +7,7 @@
 #include <cstring>
 #include <fstream>
 #include <map>
+#include <mutex>
 #include <random>
 #include <set>
 #include <string>
@@ -752,4 +753,32 @@ TEST(LabelVolumeReal, GalaHdf5) {
   const std::string e = error_of([&] { read(h5, opt); });
   EXPECT_EQ(e.rfind("InvalidInput:", 0), 0u) << e;
   EXPECT_NE(e.find("nope"), std::string::npos) << e;
+}
+
+// Streamed slice by slice (reconstruct in blocks), a volume gives the sections read whole gives.
+TEST(LabelVolumeNrrd, StreamedSlicesAreTheSectionsReadWhole) {
+  const auto dir = um::test::temp_dir("stream");
+  const Volume vol = make_volume(12, 9, 7, 40, 11);
+  write_file(dir / "v.raw", encode(vol, 2, false));
+  write_file(dir / "v.nhdr", header(vol, "uint16", "spacings: 0.032 0.032 0.04\nencoding: raw\ndata file: v.raw\n"));
+  const um::Series whole = read(dir / "v.nhdr");
+  std::mutex mutex;
+  std::map<std::size_t, std::vector<um::Contour>> visited;
+  um::Progress p;
+  const um::StreamedSeries s = um::stream_any(dir / "v.nhdr", [&](std::size_t item, um::Section&& sec) {
+    std::lock_guard<std::mutex> lock(mutex);
+    EXPECT_TRUE(visited.emplace(item, std::move(sec.contours)).second) << "item " << item << " visited twice";
+  }, p);
+  ASSERT_EQ(s.header.sections.size(), whole.sections.size());
+  EXPECT_EQ(s.header.z_rule, whole.z_rule);
+  for (std::size_t k = 0; k < whole.sections.size(); ++k) {
+    EXPECT_TRUE(s.header.sections[k].contours.empty());
+    EXPECT_EQ(s.header.sections[k].z, whole.sections[k].z);
+    const auto& got = visited.at(s.item_of[k]);
+    ASSERT_EQ(got.size(), whole.sections[k].contours.size());
+    for (std::size_t c = 0; c < got.size(); ++c) {
+      EXPECT_EQ(got[c].name, whole.sections[k].contours[c].name);
+      EXPECT_EQ(got[c].points, whole.sections[k].contours[c].points);
+    }
+  }
 }
