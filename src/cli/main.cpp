@@ -334,8 +334,9 @@ int main(int argc, char** argv) {
   std::size_t rec_block_slabs = 0, rec_halo = ops::BlockOptions{}.halo;
   std::string rec_blocks;
   reconstruct->add_option("--block-slabs", rec_block_slabs,
-                          "Reconstruct in blocks of N slabs (bounded memory): each block is tiled, separated and "
-                          "certified alone, written to OUTDIR/blocks and released; a re-run reuses the blocks on "
+                          "Reconstruct in blocks of N slabs (bounded memory): the input is read one section at a "
+                          "time, curated and spooled to OUTDIR/blocks; each block is tiled, separated and "
+                          "certified alone, written there and released; a re-run reuses the blocks on "
                           "disk (a killed run resumes). 0: the whole series at once");
   reconstruct->add_option("--halo", rec_halo,
                           "With --block-slabs: sections computed beyond each side of a block and dropped, so that "
@@ -861,7 +862,9 @@ int main(int argc, char** argv) {
           }
           const LabelVolumeOptions label_options = common.label_options();
           blocked = ops::reconstruct_in_blocks(
-              [&](const SectionVisitor& visit, Progress& p) { return stream_any(rec_in, visit, p, label_options); },
+              [&](const SectionVisitor& visit, Progress& p) {
+                return stream_any(rec_in, visit, p, label_options, ro.threads);
+              },
               ro, rec_delta, bo, progress);
           s = std::move(blocked->series);
           std::sort(renamed.begin(), renamed.end());

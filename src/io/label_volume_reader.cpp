@@ -1021,7 +1021,7 @@ ScalarVolume read_sample_volume(const std::filesystem::path& path, const LabelVo
 }
 
 StreamedSeries detail::stream_label_volume(const std::filesystem::path& path, const LabelVolumeOptions& options,
-                                           const SectionVisitor& visit, Progress& progress) {
+                                           const SectionVisitor& visit, Progress& progress, std::size_t threads_wanted) {
   const std::string file = path.string();
   Hdf5Quiet quiet;
   const std::unique_ptr<SliceSource> src = open_slice_source(path, options);
@@ -1053,7 +1053,7 @@ StreamedSeries detail::stream_label_volume(const std::filesystem::path& path, co
   const int nx = info.nx, ny = info.ny, nz = info.nz;
   const std::size_t npix = static_cast<std::size_t>(nx) * ny;
   const unsigned hw = std::thread::hardware_concurrency();
-  const int threads = (hw >= 2 && nz >= 2 && npix >= 4096) ? 2 : 1;
+  const int threads = (threads_wanted != 1 && hw >= 2 && nz >= 2 && npix >= 4096) ? 2 : 1;
   // Batches of a few slices (bounded memory: at most ~64 MB of uint64 pixels per batch).
   int batch = std::max(1, std::min<int>(8, static_cast<int>((std::size_t{64} << 20) / (npix * 8 + 1))));
   if (threads > 1) batch = std::max(batch, 2);

@@ -110,16 +110,16 @@ StreamedSeries stream_series(const Series& series, const SectionVisitor& visit, 
 }
 
 StreamedSeries stream_any(const std::filesystem::path& path, const SectionVisitor& visit, Progress& progress,
-                          const LabelVolumeOptions& label_options) {
+                          const LabelVolumeOptions& label_options, std::size_t threads) {
   std::error_code ec;
   if (!std::filesystem::exists(path, ec)) throw IoError(path.string() + ": no such file or folder");
   const std::string name = lower(path.filename().string());
   if (std::filesystem::is_directory(path, ec) || ends_with(name, ".ser"))
-    return detail::stream_reconstruct(path, visit, progress);
-  if (is_label_volume_name(name)) return detail::stream_label_volume(path, label_options, visit, progress);
+    return detail::stream_reconstruct(path, visit, progress, threads);
+  if (is_label_volume_name(name)) return detail::stream_label_volume(path, label_options, visit, progress, threads);
   // One file holding every section: read whole, then handed out and released section by section.
   Series whole = read_any(path, progress, label_options);
-  return hand_out(whole, visit, 0, progress);
+  return hand_out(whole, visit, threads, progress);
 }
 
 }  // namespace um

@@ -75,9 +75,10 @@ using SectionVisitor = std::function<void(std::size_t item, Section&& section)>;
 /// files and label volume slices are read, handed to `visit` and released, so that no more than
 /// a few sections are held at once; the other formats are single files, read whole and then
 /// handed out section by section. Every section read_any would return is visited once, with the
-/// contours read_any would give it. Throws what the readers throw, and Cancelled.
+/// contours read_any would give it. `threads`: sections read (and visited) at once, 0 for one
+/// per core. Throws what the readers throw, and Cancelled.
 StreamedSeries stream_any(const std::filesystem::path& path, const SectionVisitor& visit, Progress& progress,
-                          const LabelVolumeOptions& label_options = {});
+                          const LabelVolumeOptions& label_options = {}, std::size_t threads = 0);
 /// The same over a series already in memory (each section copied to `visit`).
 StreamedSeries stream_series(const Series& series, const SectionVisitor& visit, std::size_t threads,
                              Progress& progress);

@@ -240,7 +240,8 @@ void read_series_file(const fs::path& ser, Series& series) {
 
 }  // namespace
 
-StreamedSeries detail::stream_reconstruct(const fs::path& ser_in, const SectionVisitor& visit, Progress& progress) {
+StreamedSeries detail::stream_reconstruct(const fs::path& ser_in, const SectionVisitor& visit, Progress& progress,
+                                          std::size_t threads) {
   fs::path ser = ser_in;
   std::error_code ec;
   if (fs::is_directory(ser, ec)) {
@@ -308,7 +309,8 @@ StreamedSeries detail::stream_reconstruct(const fs::path& ser_in, const SectionV
       progress.advance(static_cast<double>(++done) / static_cast<double>(files.size()));
     }
   };
-  const unsigned n_threads = std::max(1u, std::min<unsigned>(std::thread::hardware_concurrency(), 8u));
+  const unsigned n_threads =
+      threads ? static_cast<unsigned>(threads) : std::max(1u, std::min<unsigned>(std::thread::hardware_concurrency(), 8u));
   std::vector<std::thread> pool;
   for (unsigned t = 1; t < n_threads && t < files.size(); ++t) pool.emplace_back(worker);
   worker();

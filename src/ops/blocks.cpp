@@ -1277,6 +1277,7 @@ std::string blocks_json(const BlockedReconstruction& b, const BlockOptions& opti
   j["missing"] = b.missing;
   j["boundary_mismatches"] = b.boundary_mismatches;
   j["largest_block_triangles"] = b.largest_block_triangles;
+  j["spooled_bytes"] = b.spooled_bytes;
   j["seconds"] = {{"blocks", b.blocks_seconds}, {"merge_and_certify", b.merge_seconds},
                   {"forest_certificate", b.forest_seconds}};
   return j.dump(2, ' ', false, nlohmann::ordered_json::error_handler_t::replace);

@@ -400,3 +400,13 @@ add_test(NAME cli.blocks_resume_mpi
          COMMAND ${SYSTEM_SH} ${CMAKE_CURRENT_SOURCE_DIR}/blocks.sh ${CLI}
                  ${PROJECT_SOURCE_DIR}/sample_data/phantom/phantom.ser ${CMAKE_CURRENT_BINARY_DIR}/blocks)
 set_tests_properties(cli.blocks_resume_mpi PROPERTIES LABELS cli TIMEOUT 600 PASS_REGULAR_EXPRESSION "blocks agree")
+# The same on the whole excel series: certified, the whole run's triangles, under half its peak
+# memory, and two MPI ranks byte for byte the single process.
+set(excel_series ${DATA}/reconstruct/pyrecon_test_series/excelTool/excel.ser)
+if(SYSTEM_SH AND EXISTS ${excel_series})
+  add_test(NAME cli.blocks_real.excel
+           COMMAND ${SYSTEM_SH} ${CMAKE_CURRENT_SOURCE_DIR}/blocks_real.sh ${CLI} ${excel_series}
+                   ${CMAKE_CURRENT_BINARY_DIR}/blocks_excel)
+  set_tests_properties(cli.blocks_real.excel PROPERTIES LABELS cli TIMEOUT 900
+                       PASS_REGULAR_EXPRESSION "real series in blocks agrees")
+endif()
