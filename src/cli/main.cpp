@@ -882,7 +882,8 @@ int main(int argc, char** argv) {
         }
         if (mpi && mpi->rank() != 0) {
           std::cout << "rank " << mpi->rank() << " of " << mpi->size() << ": " << blocked->computed
-                    << " block(s) computed, " << blocked->reused << " found on disk; rank 0 merges\n";
+                    << " block(s) computed, " << blocked->reused << " found on disk, " << blocked->objects_merged
+                    << " object(s) merged and written; rank 0 writes the report\n";
           return 0;
         }
         std::cout << "blocks: " << blocked->plan.size() << " blocks of " << bo.slabs_per_block << " slab(s), halo "

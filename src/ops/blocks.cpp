@@ -3,6 +3,7 @@
 #include <nlohmann/json.hpp>
 
 #include <algorithm>
+#include <atomic>
 #include <chrono>
 #include <cmath>
 #include <cstdint>
@@ -651,6 +652,96 @@ CurationResult curation_part_from_json(const nlohmann::json& j) {
   return c;
 }
 
+
+// What a rank that merged some objects hands rank 0: each object's report without its mesh.
+nlohmann::json object_report_json(const ObjectReport& r) {
+  const MeshFigures f = r.figures();
+  const MeshCertificate& c = r.certificate;
+  const ContourReproduction& p = r.reproduction;
+  const MeshQuality& q = r.quality;
+  nlohmann::json j;
+  j["name"] = r.name;
+  j["tiled"] = {r.tiled.failed, r.tiled.failure, r.tiled.warnings};
+  j["figures"] = {f.triangles, f.vertices, json_number(f.area), json_number(f.volume)};
+  j["certificate"] = {c.closed, c.manifold, c.oriented_outward, c.self_intersection_free, c.triangles, c.vertices,
+                      c.boundary_edges, c.non_manifold_edges, c.non_manifold_vertices, c.inconsistent_edges,
+                      c.degenerate_triangles, c.self_intersecting_pairs, c.components, c.isolated_vertices, c.genus,
+                      json_number(c.area), json_number(c.volume), json_number(c.min_angle_deg),
+                      json_number(c.max_angle_deg), c.intersecting_pairs, c.problems};
+  j["reproduction"] = {p.sections_checked, json_number(p.max_deviation), p.worst_section, json_number(p.tolerance),
+                       p.in_plane_triangles, p.problems};
+  nlohmann::json fr = nlohmann::json::array();
+  for (double x : q.fraction_ratio_at_most) fr.push_back(json_number(x));
+  j["quality"] = {q.triangles, q.degenerate, json_number(q.min_angle_deg), json_number(q.mean_min_angle_deg),
+                  json_number(q.max_angle_deg), json_number(q.mean_max_angle_deg), json_number(q.q_min),
+                  json_number(q.q_mean), json_number(q.ratio_max), json_number(q.ratio_mean),
+                  json_number(q.ratio_median), fr};
+  j["seconds"] = {json_number(r.tile_seconds), json_number(r.certify_seconds)};
+  return j;
+}
+
+ObjectReport object_report_from_json(const nlohmann::json& j) {
+  ObjectReport r;
+  r.name = j.at("name");
+  const auto& t = j.at("tiled");
+  r.tiled.name = r.name;
+  r.tiled.failed = t.at(0);
+  r.tiled.failure = t.at(1);
+  r.tiled.warnings = t.at(2).get<std::vector<std::string>>();
+  const auto& f = j.at("figures");
+  if (!r.tiled.failed)
+    r.released = MeshFigures{f.at(0).get<std::size_t>(), f.at(1).get<std::size_t>(), number_of(f.at(2)),
+                             number_of(f.at(3))};
+  const auto& c = j.at("certificate");
+  MeshCertificate& m = r.certificate;
+  m.closed = c.at(0);
+  m.manifold = c.at(1);
+  m.oriented_outward = c.at(2);
+  m.self_intersection_free = c.at(3);
+  m.triangles = c.at(4);
+  m.vertices = c.at(5);
+  m.boundary_edges = c.at(6);
+  m.non_manifold_edges = c.at(7);
+  m.non_manifold_vertices = c.at(8);
+  m.inconsistent_edges = c.at(9);
+  m.degenerate_triangles = c.at(10);
+  m.self_intersecting_pairs = c.at(11);
+  m.components = c.at(12);
+  m.isolated_vertices = c.at(13);
+  m.genus = c.at(14);
+  m.area = number_of(c.at(15));
+  m.volume = number_of(c.at(16));
+  m.min_angle_deg = number_of(c.at(17));
+  m.max_angle_deg = number_of(c.at(18));
+  m.intersecting_pairs = c.at(19).get<std::vector<std::pair<std::uint32_t, std::uint32_t>>>();
+  m.problems = c.at(20).get<std::vector<std::string>>();
+  const auto& p = j.at("reproduction");
+  r.reproduction.sections_checked = p.at(0);
+  r.reproduction.max_deviation = number_of(p.at(1));
+  r.reproduction.worst_section = p.at(2);
+  r.reproduction.tolerance = number_of(p.at(3));
+  r.reproduction.in_plane_triangles = p.at(4);
+  r.reproduction.problems = p.at(5).get<std::vector<std::string>>();
+  const auto& q = j.at("quality");
+  MeshQuality& mq = r.quality;
+  mq.triangles = q.at(0);
+  mq.degenerate = q.at(1);
+  mq.min_angle_deg = number_of(q.at(2));
+  mq.mean_min_angle_deg = number_of(q.at(3));
+  mq.max_angle_deg = number_of(q.at(4));
+  mq.mean_max_angle_deg = number_of(q.at(5));
+  mq.q_min = number_of(q.at(6));
+  mq.q_mean = number_of(q.at(7));
+  mq.ratio_max = number_of(q.at(8));
+  mq.ratio_mean = number_of(q.at(9));
+  mq.ratio_median = number_of(q.at(10));
+  for (std::size_t k = 0; k < mq.fraction_ratio_at_most.size(); ++k)
+    mq.fraction_ratio_at_most[k] = number_of(q.at(11).at(k));
+  r.tile_seconds = number_of(j.at("seconds").at(0));
+  r.certify_seconds = number_of(j.at("seconds").at(1));
+  return r;
+}
+
 // Written beside and renamed: a rank reading it after the barrier sees all of it.
 void write_json_file(const fs::path& path, const nlohmann::json& j) {
   const fs::path part = path.string() + ".part";
@@ -1085,7 +1176,10 @@ BlockedReconstruction reconstruct_in_blocks(const SectionReader& read, const Rec
   for (std::size_t k = 0; k < out.plan.size(); ++k)
     if (!block_is_current(block_path(blocks.directory, k), fingerprint, k)) out.missing.push_back(k);
   out.blocks_seconds = seconds_since(tb);
-  if (!out.complete() || blocks.rank != 0) {
+  // Under MPI with one file per object, the ranks merge a share of the objects each (those i
+  // with i % ranks == rank), write their files and hand rank 0 their reports; else rank 0 merges.
+  const bool share_merge = shared && static_cast<bool>(blocks.write_object);
+  if (!out.complete() || (blocks.rank != 0 && !share_merge)) {
     result.wall_seconds = seconds_since(t0);
     return out;
   }
@@ -1105,7 +1199,7 @@ BlockedReconstruction reconstruct_in_blocks(const SectionReader& read, const Rec
       if (slab >= b.first_slab && slab < b.end_slab) return b.index;
     return out.plan.size() - 1;
   };
-  for (std::size_t k = 0; k < data.size(); ++k) {
+  for (std::size_t k = 0; k < data.size() && blocks.rank == 0; ++k) {
     std::map<std::pair<std::string, long>, std::uint64_t> mine, theirs;
     for (const BlockObject& ob : data[k].objects) {
       if (ob.failed) continue;
@@ -1144,7 +1238,10 @@ BlockedReconstruction reconstruct_in_blocks(const SectionReader& read, const Rec
   for (std::size_t k = 0; k < data.size(); ++k)
     for (const BlockObject& ob : data[k].objects) pieces[position.at(ob.name)].emplace_back(k, &ob);
   const std::size_t threads = parallel_threads(names.size(), options.threads);
+  std::atomic<std::size_t> merged_here{0};
   auto merge_one = [&](std::size_t i) {
+    if (share_merge && i % blocks.ranks != blocks.rank) return;
+    ++merged_here;
     ObjectReport& r = reports[i];
     r.name = names[i];
     r.tiled.warnings = settled[i].warnings;
@@ -1199,6 +1296,31 @@ BlockedReconstruction reconstruct_in_blocks(const SectionReader& read, const Rec
   };
   parallel_for(names.size(), threads, merge_one, progress);
   progress.throw_if_cancelled();
+  out.objects_merged = merged_here;
+  if (share_merge) {
+    if (blocks.rank != 0) {
+      nlohmann::json list = nlohmann::json::array();
+      for (std::size_t i = blocks.rank; i < names.size(); i += blocks.ranks)
+        list.push_back({{"object", i}, {"report", object_report_json(reports[i])}});
+      write_json_file(spool_path(blocks.rank, "merged.json"), list);
+    }
+    blocks.synchronize();
+    if (blocks.rank != 0) {
+      out.merge_seconds = seconds_since(tm);
+      result.wall_seconds = seconds_since(t0);
+      return out;
+    }
+    for (std::size_t r = 1; r < blocks.ranks; ++r) {
+      index_files.paths.push_back(spool_path(r, "merged.json"));
+      for (const auto& j : read_json_file(spool_path(r, "merged.json"))) {
+        const std::size_t i = j.at("object");
+        if (i >= names.size() || i % blocks.ranks != r)
+          throw IoError(spool_path(r, "merged.json").string() + ": object " + std::to_string(i) + " is not rank " +
+                        std::to_string(r) + "'s");
+        reports[i] = object_report_from_json(j.at("report"));
+      }
+    }
+  }
   // Blocks' separation figures, summed (halos included: a slab near a boundary counts twice).
   for (const BlockData& b : data) {
     const auto st = nlohmann::json::parse(b.stats);

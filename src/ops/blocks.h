@@ -48,8 +48,10 @@ struct BlockOptions {
   std::optional<std::pair<std::size_t, std::size_t>> only;
   /// Several processes sharing `directory` (MPI ranks): this one is `rank` of `ranks` and
   /// computes the blocks k with k % ranks == rank; rank 0 alone prepares the folder (manifest,
-  /// stale blocks removed) and merges. `synchronize` (a barrier over the ranks) is called after
-  /// the folder is prepared and after the blocks are computed.
+  /// stale blocks removed). With `synchronize` (a barrier over the ranks: MPI) the ranks also
+  /// share the curation, the settling and, when write_object is set, the merge (objects i with
+  /// i % ranks == rank, whose reports go to rank 0 through the folder); else rank 0 merges.
+  /// Only rank 0's result holds every object's report.
   std::size_t rank = 0, ranks = 1;
   std::function<void()> synchronize;
   /// When set, each merged and certified object that was reconstructed is handed here (object:
@@ -88,6 +90,7 @@ struct BlockedReconstruction {
   double blocks_seconds = 0, merge_seconds = 0, forest_seconds = 0;
   std::size_t largest_block_triangles = 0;  ///< owned triangles of the largest block
   bool merged = false;                      ///< this process merged (rank 0, every block done)
+  std::size_t objects_merged = 0;           ///< objects this process merged (and handed to write_object)
   /// The series as read, without contours (sections' metadata, skipped items, warnings): what
   /// report.json states of the input.
   Series series;

@@ -72,6 +72,9 @@ if command -v mpirun > /dev/null 2>&1; then
   # The ranks curated a share of the sections each and read each other's spools: the same
   # curation report, and no spool left behind.
   cmp "$OUT/once/curation.csv" "$OUT/mpi/curation.csv" || { echo "FAIL: curation.csv differs under MPI"; exit 1; }
+  # ... and merged a share of the objects each, their reports gathered by rank 0.
+  cmp "$OUT/once/report.csv" "$OUT/mpi/report.csv" || { echo "FAIL: report.csv differs under MPI"; exit 1; }
+  [ "$(grep -c ' [1-9][0-9]* object(s) merged' "$OUT/mpi.log")" = 2 ] || { echo "FAIL: ranks 1 and 2 merged nothing"; exit 1; }
   if ls "$OUT/mpi/blocks" "$OUT/once/blocks" | grep -q spool; then echo "FAIL: spool files left"; exit 1; fi
   echo "mpi: 3 ranks give the single-process files"
 else

@@ -26,7 +26,7 @@ echo "peak memory: whole $pw bytes, blocks $pb bytes"
 if command -v mpirun > /dev/null 2>&1; then
   export OMPI_ALLOW_RUN_AS_ROOT=1 OMPI_ALLOW_RUN_AS_ROOT_CONFIRM=1 OMPI_MCA_rmaps_base_oversubscribe=1
   mpirun -n 2 "$CLI" -q reconstruct "$SERIES" -o "$OUT/mpi" $F --block-slabs 16 --mpi --threads 1 > "$OUT/mpi.log" 2>&1 || { tail "$OUT/mpi.log"; echo "FAIL: mpirun"; exit 1; }
-  for f in "$OUT/blocks"/*.obj "$OUT/blocks/certificate.json" "$OUT/blocks/curation.csv"; do
+  for f in "$OUT/blocks"/*.obj "$OUT/blocks/certificate.json" "$OUT/blocks/curation.csv" "$OUT/blocks/report.csv"; do
     cmp -s "$f" "$OUT/mpi/$(basename "$f")" || { echo "FAIL: $(basename "$f") differs under MPI"; exit 1; }
   done
   echo "mpi: 2 ranks give the single-process files"

@@ -360,3 +360,29 @@ TEST(Blocks, StreamedFromSectionFilesIsTheWholeSeriesRun) {
     EXPECT_EQ(got.result.curation->remaining.size(), 0u);
   }
 }
+
+// A damaged section file met while streaming: the run stops with the reader's error, naming the
+// file and line, and leaves no spool behind (nor any block).
+TEST(Blocks, DamagedSectionFileWhileStreamingIsNamedAndLeavesNoSpool) {
+  const Series s = phantom(12);
+  const auto ser = phantom_files(s, "stream_damaged");
+  const auto damaged = ser.parent_path() / ("phantom." + std::to_string(s.sections[7].index));
+  {
+    std::ofstream f(damaged, std::ios::app);
+    f << "<Contour name=\"broken\" points=\"1 2,\n";  // unterminated: not well-formed XML
+  }
+  ops::BlockOptions b;
+  b.slabs_per_block = 4;
+  b.directory = um::test::temp_dir("stream_damaged_out");
+  Progress p;
+  try {
+    ops::reconstruct_in_blocks([&](const SectionVisitor& v, Progress& q) { return stream_any(ser, v, q); },
+                               ops::forest_options(kDelta), kDelta, b, p);
+    ADD_FAILURE() << "a damaged section file was accepted";
+  } catch (const InvalidInput& e) {
+    EXPECT_NE(std::string(e.what()).find(damaged.filename().string()), std::string::npos) << e.what();
+    EXPECT_NE(std::string(e.what()).find("not well-formed XML"), std::string::npos) << e.what();
+  }
+  for (const auto& e : std::filesystem::directory_iterator(b.directory))
+    ADD_FAILURE() << "left behind: " << e.path();
+}
