@@ -923,7 +923,10 @@ CurationResult curate_impl(const Series& series, const CurationOptions& options,
     outlines[k] = clean_outlines(series, names[k]);
   }, progress);
   for (std::size_t k = 0; k < names.size(); ++k)
-    for (const std::string& w : outlines[k].warnings) result.warnings.push_back("'" + names[k] + "' " + w);
+    for (const std::string& w : outlines[k].warnings) {
+      result.warnings.push_back("'" + names[k] + "' " + w);
+      result.outline_warning_objects.push_back(names[k]);
+    }
 
   const std::size_t n = series.sections.size();
   std::vector<SectionObjects> per_section(n);

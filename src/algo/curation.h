@@ -73,6 +73,10 @@ struct CurationResult {
   Series series;                   ///< the curated series (unchanged contours kept exactly)
   std::vector<CurationChange> changes;   ///< sorted by section, then object
   std::vector<std::string> warnings;     ///< every dropped piece, fallback and nesting
+  /// The first outline_warning_objects.size() warnings are the outlines' (clean_outlines: merged
+  /// or repaired contours), object by object in name order, each of this object; the rest are
+  /// the sections'.
+  std::vector<std::string> outline_warning_objects;
   std::size_t close_pairs = 0;     ///< object pairs closer than δ on a section, before
   std::size_t overlapping_pairs = 0;   ///< of them, pairs whose traces overlapped
   std::size_t nested_pairs = 0;
@@ -94,7 +98,8 @@ CurationResult curate(const Series& series, const CurationOptions& options, Prog
 /// Curation is per section: this is curate() of `series` but for the one series-wide figure,
 /// `objects_removed` (left empty), so that a series read one section at a time can be curated
 /// section by section and give what curate() of the whole would (ops/blocks). The caller adds
-/// up the figures and lists the removed objects itself (removed_object_warning).
+/// up the figures, puts the warnings in curate()'s order (outline warnings by object, then the
+/// sections') and lists the removed objects itself (removed_object_warning).
 CurationResult curate_sections(const Series& series, const CurationOptions& options, Progress& progress);
 /// The warning curate() gives for an object with no contour left after curation.
 std::string removed_object_warning(const std::string& name);

@@ -66,9 +66,11 @@ struct StreamedSeries {
   Series header;
   std::vector<std::size_t> item_of;
 };
-/// Called once per section with its contours (item: 0, 1, ... in the reader's order, which is
-/// not always the final one); from worker threads, in no fixed order, so it must be thread-safe.
-/// What it throws ends the read and is thrown again.
+/// Called once per section the reader parsed, with its contours (item: 0, 1, ... in the reader's
+/// order, which is not always the final one), before the reader has ordered the sections, set
+/// their z or dropped duplicates: only the items in StreamedSeries::item_of are the series'.
+/// From worker threads, in no fixed order, so it must be thread-safe. What it throws is thrown
+/// again once the read ends (a RECONSTRUCT read finishes the files in hand first).
 using SectionVisitor = std::function<void(std::size_t item, Section&& section)>;
 
 /// Reads the series at `path` (anything read_any reads) section by section: RECONSTRUCT section

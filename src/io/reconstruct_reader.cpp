@@ -298,9 +298,10 @@ StreamedSeries detail::stream_reconstruct(const fs::path& ser_in, const SectionV
       try {
         results[i] = read_section_file(files[i].second, files[i].first);
         if (results[i].is_section) {
-          Section full = results[i].section;  // metadata; the contours moved below
-          full.contours = std::move(results[i].section.contours);
+          std::vector<Contour> contours = std::move(results[i].section.contours);
           results[i].section.contours = std::vector<Contour>();
+          Section full = results[i].section;  // the metadata stays
+          full.contours = std::move(contours);
           visit(i, std::move(full));
         }
       } catch (...) {

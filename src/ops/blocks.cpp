@@ -15,6 +15,8 @@
 #include <mutex>
 
 #include <fcntl.h>
+#include <signal.h>
+#include <sys/stat.h>
 #include <unistd.h>
 
 #ifdef __GLIBC__
@@ -466,6 +468,12 @@ using Ring = std::vector<Vec2>;
 // Contours written to a file as they are made and read back by seeking (pread: from any
 // thread), so that the run holds a few sections or one object at a time, not the series. The
 // file is removed with the spool.
+// A spool's rings with the source line of each (0 for rings curation made or the tiler settled).
+struct SpooledRings {
+  std::vector<Ring> rings;
+  std::vector<int> lines;
+};
+
 class Spool {
  public:
   // A new spool (written here), or another process's (read only). `remove`: the file goes with
@@ -475,6 +483,10 @@ class Spool {
                 : ::open(path_.c_str(), O_RDONLY | O_CLOEXEC);
     if (fd_ < 0)
       throw IoError(std::string(write ? "cannot create " : "cannot open ") + path_.string() + ": " + std::strerror(errno));
+    if (!write) {
+      struct stat st {};
+      if (::fstat(fd_, &st) == 0) size_ = static_cast<std::uint64_t>(st.st_size);
+    }
   }
   ~Spool() {
     ::close(fd_);
@@ -484,13 +496,17 @@ class Spool {
   Spool(const Spool&) = delete;
   Spool& operator=(const Spool&) = delete;
 
-  // Record: u64 length of what follows, u32 rings, per ring u32 points and (x, y) doubles.
-  std::uint64_t append(const std::vector<Ring>& rings) {
+  // Record: u64 length of what follows, u32 rings, per ring i32 source line, u32 points and
+  // (x, y) doubles. `lines`: one per ring, or empty (all 0).
+  std::uint64_t append(const std::vector<Ring>& rings, const std::vector<int>& lines = {}) {
     std::string buf(8, '\0');
     auto put = [&](const void* p, std::size_t n) { buf.append(static_cast<const char*>(p), n); };
     const auto count = static_cast<std::uint32_t>(rings.size());
     put(&count, 4);
-    for (const Ring& r : rings) {
+    for (std::size_t k = 0; k < rings.size(); ++k) {
+      const Ring& r = rings[k];
+      const std::int32_t line = k < lines.size() ? lines[k] : 0;
+      put(&line, 4);
       const auto n = static_cast<std::uint32_t>(r.size());
       put(&n, 4);
       for (const Vec2& q : r) {
@@ -512,9 +528,11 @@ class Spool {
     return at;
   }
 
-  std::vector<Ring> read(std::uint64_t at) const {
+  SpooledRings read(std::uint64_t at) const {
     std::uint64_t length = 0;
     read_exactly(&length, 8, at);
+    if (at + 8 > size_ || length > size_ - at - 8)
+      throw IoError(path_.string() + ": damaged record at " + std::to_string(at) + " (longer than the file)");
     std::string buf(length, '\0');
     read_exactly(buf.data(), length, at + 8);
     std::size_t pos = 0;
@@ -525,19 +543,32 @@ class Spool {
     };
     std::uint32_t count = 0;
     get(&count, 4);
-    std::vector<Ring> rings(count);
-    for (Ring& r : rings) {
+    if (count > length / 8) throw IoError(path_.string() + ": damaged record at " + std::to_string(at));
+    SpooledRings out;
+    out.rings.resize(count);
+    out.lines.resize(count);
+    for (std::uint32_t k = 0; k < count; ++k) {
+      Ring& r = out.rings[k];
+      std::int32_t line = 0;
+      get(&line, 4);
+      out.lines[k] = line;
       std::uint32_t n = 0;
       get(&n, 4);
+      if (n > length / 16) throw IoError(path_.string() + ": damaged record at " + std::to_string(at));
       r.resize(n);
       for (Vec2& q : r) {
         get(&q.x, 8);
         get(&q.y, 8);
       }
     }
-    return rings;
+    return out;
   }
   std::uint64_t bytes() const { return bytes_; }
+  // On disk for another node to read (a shared file system need not show it otherwise).
+  void sync() const {
+    if (::fdatasync(fd_) != 0) throw IoError("cannot write " + path_.string() + ": " + std::strerror(errno));
+  }
+  const fs::path& path() const { return path_; }
 
  private:
   void read_exactly(void* p, std::size_t n, std::uint64_t at) const {
@@ -572,13 +603,16 @@ Series window_from_spool(const Series& meta, std::size_t first, std::size_t last
   for (std::size_t i : objects) {
     auto it = std::lower_bound(index[i].begin(), index[i].end(), first,
                                [](const SpoolEntry& e, std::size_t k) { return e.section < k; });
-    for (; it != index[i].end() && it->section <= last; ++it)
-      for (Ring& ring : spools[it->spool]->read(it->offset)) {
+    for (; it != index[i].end() && it->section <= last; ++it) {
+      SpooledRings got = spools[it->spool]->read(it->offset);
+      for (std::size_t k = 0; k < got.rings.size(); ++k) {
         Contour c;
         c.name = names[i];
-        c.points = std::move(ring);
+        c.points = std::move(got.rings[k]);
+        c.source_line = got.lines[k];
         w.sections[it->section - first].contours.push_back(std::move(c));
       }
+    }
   }
   return w;
 }
@@ -603,6 +637,7 @@ nlohmann::json curation_part_json(const CurationResult& c) {
   j["area_removed"] = json_number(c.area_removed);
   j["min_gap_after"] = json_number(c.min_gap_after);
   j["warnings"] = c.warnings;
+  j["outline_warning_objects"] = c.outline_warning_objects;
   nlohmann::json changes = nlohmann::json::array();
   for (const CurationChange& x : c.changes)
     changes.push_back({x.section, x.object, x.lines, json_number(x.area_before), json_number(x.area_after),
@@ -626,6 +661,7 @@ CurationResult curation_part_from_json(const nlohmann::json& j) {
   c.area_removed = number_of(j.at("area_removed"));
   c.min_gap_after = number_of(j.at("min_gap_after"));
   c.warnings = j.at("warnings").get<std::vector<std::string>>();
+  c.outline_warning_objects = j.at("outline_warning_objects").get<std::vector<std::string>>();
   for (const auto& x : j.at("changes")) {
     CurationChange ch;
     ch.section = x.at(0);
@@ -756,6 +792,34 @@ nlohmann::json read_json_file(const fs::path& path) {
   }
 }
 
+// This process's spool names: "spool-PID-rR-of-N@HOST" (see remove_stale_spools).
+std::string own_spool_stem(std::size_t rank, std::size_t ranks) {
+  char host[256] = "host";
+  if (::gethostname(host, sizeof host - 1) != 0) std::strcpy(host, "host");
+  host[sizeof host - 1] = '\0';
+  return "spool-" + std::to_string(::getpid()) + "-r" + std::to_string(rank) + "-of-" + std::to_string(ranks) + "@" +
+         host;
+}
+
+// Spools a killed run left behind (its process on this host is gone): removed. Another host's,
+// or a live process's, are left alone.
+void remove_stale_spools(const fs::path& dir) {
+  char host[256] = "host";
+  if (::gethostname(host, sizeof host - 1) != 0) std::strcpy(host, "host");
+  host[sizeof host - 1] = '\0';
+  std::error_code ec;
+  for (const auto& e : fs::directory_iterator(dir, ec)) {
+    const std::string n = e.path().filename().string();
+    if (n.rfind("spool-", 0) != 0) continue;
+    const auto at = n.find('@'), dot = n.rfind('.');
+    if (at == std::string::npos || dot == std::string::npos || dot < at) continue;
+    if (n.substr(at + 1, dot - at - 1) != host) continue;
+    long long pid = 0;
+    if (!io::parse_int(n.substr(6, n.find('-', 6) - 6), pid) || pid <= 0) continue;
+    if (::kill(static_cast<pid_t>(pid), 0) != 0 && errno == ESRCH) fs::remove(e.path(), ec);
+  }
+}
+
 // Files removed when the run ends (rank 0's: the other ranks' spools, read by its merge).
 struct RemovedAtEnd {
   std::vector<fs::path> paths;
@@ -820,24 +884,27 @@ BlockedReconstruction reconstruct_in_blocks(const SectionReader& read, const Rec
   std::optional<std::set<std::string>> meeting_window;
   if (options.window) {
     std::mutex mutex;
-    std::set<std::string> names;
+    std::map<std::size_t, std::set<std::string>> by_item;  // the reader may drop an item later
     progress.begin_stage("Finding the objects that meet the window", 1.0);
     StageProgress reading(progress);
-    read([&](std::size_t, Section&& sec) {
+    const StreamedSeries first = read([&](std::size_t item, Section&& sec) {
       if (!in_range(sec.index)) return;
+      std::set<std::string> here;
       for (const Contour& c : sec.contours)
-        if (c.closed && wanted(c.name) && ring_meets_box(c.points, *options.window)) {
-          std::lock_guard<std::mutex> lock(mutex);
-          names.insert(c.name);
-        }
+        if (c.closed && wanted(c.name) && ring_meets_box(c.points, *options.window)) here.insert(c.name);
+      std::lock_guard<std::mutex> lock(mutex);
+      by_item[item] = std::move(here);
     }, reading);
-    meeting_window = std::move(names);
+    meeting_window.emplace();
+    for (std::size_t item : first.item_of)
+      if (const auto it = by_item.find(item); it != by_item.end())
+        meeting_window->insert(it->second.begin(), it->second.end());
   }
   // Per section item: its objects' records in the spool (first appearance order), its hash,
   // the objects it had before curation, and curation's figures.
   struct SectionEntry {
     std::vector<std::pair<std::string, std::uint64_t>> objects;
-    std::vector<std::string> before;
+    std::vector<std::string> before, after;  // objects with a contour of 3 points or more
     std::uint64_t hash = 0;
     std::optional<CurationResult> curation;
     std::size_t spool = 0;  // the rank that curated it
@@ -846,14 +913,18 @@ BlockedReconstruction reconstruct_in_blocks(const SectionReader& read, const Rec
   // the objects i with i % ranks == r, and every rank reads the others' spools (array tasks,
   // which cannot wait for each other, each do all of it).
   const bool shared = blocks.synchronize && blocks.ranks > 1;
+  // The JSON files ranks exchange are named by rank; the spools also by process, so that two
+  // runs on one folder (two --blocks batches at once) never share one.
   auto spool_path = [&](std::size_t r, const std::string& what) {
     return blocks.directory / ("spool-" + std::to_string(r) + "-of-" + std::to_string(blocks.ranks) + "." + what);
   };
+  remove_stale_spools(blocks.directory);
+  const std::string spool_stem = own_spool_stem(blocks.rank, blocks.ranks);
   // Rank 0 merges last and removes every rank's spools; the others leave theirs to it.
   const bool remove_own = !shared || blocks.rank == 0;
   RemovedAtEnd index_files;
   Spools curated(blocks.ranks);
-  curated[blocks.rank] = std::make_unique<Spool>(spool_path(blocks.rank, "curated"), true, remove_own);
+  curated[blocks.rank] = std::make_unique<Spool>(blocks.directory / (spool_stem + ".curated"), true, remove_own);
   Spool& my_curated = *curated[blocks.rank];
   std::mutex entries_mutex;
   std::map<std::size_t, SectionEntry> entries;
@@ -878,6 +949,7 @@ BlockedReconstruction reconstruct_in_blocks(const SectionReader& read, const Rec
     if (options.curation) {
       Series one;
       one.name = "section";
+      one.source_path = sec.source_file;  // named by curation's errors
       one.sections.push_back(std::move(sec));
       CurationOptions co = *options.curation;
       co.threads = 1;  // sections are read and curated side by side
@@ -889,14 +961,22 @@ BlockedReconstruction reconstruct_in_blocks(const SectionReader& read, const Rec
     }
     // The contours grouped by object, in order of first appearance (the tiler reads an object's
     // contours in their order; the objects' order is that of first appearance either way).
-    std::vector<std::pair<std::string, std::vector<Ring>>> groups;
+    struct Group {
+      std::string name;
+      std::vector<Ring> rings;
+      std::vector<int> lines;
+    };
+    std::vector<Group> groups;
     for (Contour& c : sec.contours) {
-      auto it = std::find_if(groups.begin(), groups.end(), [&](const auto& g) { return g.first == c.name; });
-      if (it == groups.end()) it = groups.insert(groups.end(), {c.name, {}});
-      it->second.push_back(std::move(c.points));
+      auto it = std::find_if(groups.begin(), groups.end(), [&](const Group& g) { return g.name == c.name; });
+      if (it == groups.end()) it = groups.insert(groups.end(), Group{c.name, {}, {}});
+      if (c.points.size() >= 3 && std::find(e.after.begin(), e.after.end(), c.name) == e.after.end())
+        e.after.push_back(c.name);
+      it->rings.push_back(std::move(c.points));
+      it->lines.push_back(c.source_line);
     }
     Fnv f;
-    for (const auto& [name, rings] : groups) {
+    for (const auto& [name, rings, lines] : groups) {
       f.str(name);
       for (const Ring& r : rings) {
         f.num(static_cast<std::uint64_t>(r.size()));
@@ -905,7 +985,7 @@ BlockedReconstruction reconstruct_in_blocks(const SectionReader& read, const Rec
           f.num(q.y);
         }
       }
-      e.objects.emplace_back(name, my_curated.append(rings));
+      e.objects.emplace_back(name, my_curated.append(rings, lines));
     }
     e.hash = f.h;
     std::lock_guard<std::mutex> lock(entries_mutex);
@@ -920,21 +1000,27 @@ BlockedReconstruction reconstruct_in_blocks(const SectionReader& read, const Rec
       j["hash"] = e.hash;
       j["objects"] = e.objects;
       j["before"] = e.before;
+      j["after"] = e.after;
       if (e.curation) j["curation"] = curation_part_json(*e.curation);
       list.push_back(std::move(j));
     }
-    write_json_file(spool_path(blocks.rank, "curated.json"), list);
+    my_curated.sync();
+    write_json_file(spool_path(blocks.rank, "curated.json"),
+                    {{"spool", my_curated.path().filename().string()}, {"sections", list}});
     blocks.synchronize();
     for (std::size_t r = 0; r < blocks.ranks; ++r) {
       if (blocks.rank == 0) index_files.paths.push_back(spool_path(r, "curated.json"));
       if (r == blocks.rank) continue;
-      curated[r] = std::make_unique<Spool>(spool_path(r, "curated"), false, blocks.rank == 0);
-      for (const auto& j : read_json_file(spool_path(r, "curated.json"))) {
+      const nlohmann::json index = read_json_file(spool_path(r, "curated.json"));
+      curated[r] = std::make_unique<Spool>(blocks.directory / index.at("spool").get<std::string>(), false,
+                                           blocks.rank == 0);
+      for (const auto& j : index.at("sections")) {
         SectionEntry e;
         e.spool = r;
         e.hash = j.at("hash");
         e.objects = j.at("objects").get<std::vector<std::pair<std::string, std::uint64_t>>>();
         e.before = j.at("before").get<std::vector<std::string>>();
+        e.after = j.at("after").get<std::vector<std::string>>();
         if (j.contains("curation")) e.curation = curation_part_from_json(j["curation"]);
         entries[j.at("item").get<std::size_t>()] = std::move(e);
       }
@@ -955,6 +1041,8 @@ BlockedReconstruction reconstruct_in_blocks(const SectionReader& read, const Rec
   std::vector<SpoolIndex> curated_of;
   std::vector<std::string> before_names;
   std::set<std::string> before_set, after_set;
+  std::vector<std::pair<std::string, std::string>> outline_warnings;  // (object, warning)
+  std::vector<std::string> section_warnings;
   std::optional<CurationResult> curation;
   if (options.curation) {
     curation.emplace();
@@ -985,8 +1073,8 @@ BlockedReconstruction reconstruct_in_blocks(const SectionReader& read, const Rec
         curated_of.emplace_back();
       }
       curated_of[p->second].push_back({at, e.spool, offset});
-      after_set.insert(name);
     }
+    after_set.insert(e.after.begin(), e.after.end());
     for (const std::string& n : e.before)
       if (before_set.insert(n).second) before_names.push_back(n);
     if (e.curation && curation) {
@@ -999,12 +1087,23 @@ BlockedReconstruction reconstruct_in_blocks(const SectionReader& read, const Rec
       curation->area_removed += c.area_removed;
       curation->min_gap_after = std::min(curation->min_gap_after, c.min_gap_after);
       for (auto& x : c.changes) curation->changes.push_back(std::move(x));
-      for (auto& x : c.warnings) curation->warnings.push_back(std::move(x));
+      // curate()'s order: the outlines' warnings object by object, then the sections' in order.
+      const std::size_t nw = std::min(c.outline_warning_objects.size(), c.warnings.size());
+      for (std::size_t k = 0; k < nw; ++k)
+        outline_warnings.push_back({c.outline_warning_objects[k], std::move(c.warnings[k])});
+      for (std::size_t k = nw; k < c.warnings.size(); ++k) section_warnings.push_back(std::move(c.warnings[k]));
       for (auto& x : c.remaining) curation->remaining.push_back(std::move(x));
     }
   }
   entries.clear();
   if (curation) {
+    std::stable_sort(outline_warnings.begin(), outline_warnings.end(),
+                     [](const auto& a, const auto& b) { return a.first < b.first; });
+    for (auto& [object, w] : outline_warnings) {
+      curation->outline_warning_objects.push_back(object);
+      curation->warnings.push_back(std::move(w));
+    }
+    for (auto& w : section_warnings) curation->warnings.push_back(std::move(w));
     std::sort(before_names.begin(), before_names.end());
     for (const std::string& n : before_names)
       if (!after_set.count(n)) {
@@ -1044,7 +1143,7 @@ BlockedReconstruction reconstruct_in_blocks(const SectionReader& read, const Rec
   // beyond a slab: crossing points carried from section to section), so that a block tiles its
   // slabs from the very outlines the whole series would; one object at a time, spooled.
   Spools settled_spools(blocks.ranks);
-  settled_spools[blocks.rank] = std::make_unique<Spool>(spool_path(blocks.rank, "settled"), true, remove_own);
+  settled_spools[blocks.rank] = std::make_unique<Spool>(blocks.directory / (spool_stem + ".settled"), true, remove_own);
   Spool& my_settled = *settled_spools[blocks.rank];
   std::vector<SpoolIndex> settled_of(names.size());
   std::vector<SectionOutlines> settled(names.size());  // warnings and failures (rings spooled)
@@ -1072,13 +1171,17 @@ BlockedReconstruction reconstruct_in_blocks(const SectionReader& read, const Rec
       list.push_back({{"object", i}, {"failed", settled[i].failed}, {"failure", settled[i].failure},
                       {"warnings", settled[i].warnings}, {"rings", entries_json}});
     }
-    write_json_file(spool_path(blocks.rank, "settled.json"), list);
+    my_settled.sync();
+    write_json_file(spool_path(blocks.rank, "settled.json"),
+                    {{"spool", my_settled.path().filename().string()}, {"objects", list}});
     blocks.synchronize();
     for (std::size_t r = 0; r < blocks.ranks; ++r) {
       if (blocks.rank == 0) index_files.paths.push_back(spool_path(r, "settled.json"));
       if (r == blocks.rank) continue;
-      settled_spools[r] = std::make_unique<Spool>(spool_path(r, "settled"), false, blocks.rank == 0);
-      for (const auto& j : read_json_file(spool_path(r, "settled.json"))) {
+      const nlohmann::json index = read_json_file(spool_path(r, "settled.json"));
+      settled_spools[r] = std::make_unique<Spool>(blocks.directory / index.at("spool").get<std::string>(), false,
+                                                  blocks.rank == 0);
+      for (const auto& j : index.at("objects")) {
         const std::size_t i = j.at("object");
         if (i >= names.size()) throw IoError(spool_path(r, "settled.json").string() + ": object " + std::to_string(i) + " out of range");
         settled[i].failed = j.at("failed");

@@ -95,7 +95,8 @@ struct BlockedReconstruction {
   /// report.json states of the input.
   Series series;
   /// Bytes of the contour spools (curated contours and settled outlines) this process wrote to
-  /// `directory` and removed again: what it did not hold in memory.
+  /// `directory` (removed at the end, by rank 0 for every rank under MPI): what it did not hold
+  /// in memory.
   std::uint64_t spooled_bytes = 0;
   bool complete() const { return missing.empty(); }
 };

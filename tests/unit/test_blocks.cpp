@@ -9,6 +9,8 @@
 #include <mutex>
 #include <tuple>
 
+#include <unistd.h>
+
 #include "algo/phantom.h"
 #include "label_images.h"
 #include "io/readers.h"
@@ -302,7 +304,19 @@ TEST(Blocks, StreamedSectionFilesAreWhatReadAnyReads) {
 // whole-series run's triangles and curation figures, holds no spool file afterwards, and says
 // what it spooled.
 TEST(Blocks, StreamedFromSectionFilesIsTheWholeSeriesRun) {
-  const Series s = phantom(20);
+  Series s = phantom(20);
+  // Two self-crossing (bow-tie) traces, each on two sections, the one whose name sorts last on
+  // the lower sections: their repair warnings name the contour's line, and curate() lists them
+  // object by object, not section by section.
+  for (const auto& [name, first] : {std::pair<std::string, std::size_t>{"zz_bowtie", 3}, {"aa_bowtie", 6}})
+    for (std::size_t k = first; k < first + 2; ++k) {
+      Contour c = s.sections[k].contours.front();
+      c.name = name;
+      c.points = {{5.0, 5.0}, {5.3, 5.3}, {5.3, 5.0}, {5.0, 5.3}};
+      c.stored_points.clear();
+      c.transform = SectionTransform::identity();
+      s.sections[k].contours.push_back(c);
+    }
   const auto ser = phantom_files(s, "stream_run");
   Progress p;
   const Series read_whole = read_any(ser, p);
@@ -357,6 +371,14 @@ TEST(Blocks, StreamedFromSectionFilesIsTheWholeSeriesRun) {
     EXPECT_EQ(got.result.curation->close_pairs, whole.curation->close_pairs);
     EXPECT_EQ(got.result.curation->objects_removed, whole.curation->objects_removed);
     EXPECT_NEAR(got.result.curation->area_removed, whole.curation->area_removed, 1e-12);
+    EXPECT_EQ(got.result.curation->warnings, whole.curation->warnings);
+    if (c.what == "all") {  // the bow-ties are there and warned of, with their lines
+      ASSERT_GE(whole.curation->warnings.size(), 4u);
+      EXPECT_EQ(whole.curation->warnings.front().rfind("'aa_bowtie'", 0), 0u) << whole.curation->warnings.front();
+      EXPECT_NE(whole.curation->warnings.front().find("line"), std::string::npos) << whole.curation->warnings.front();
+    }
+    for (std::size_t i = 0; i < whole.objects.size(); ++i)
+      EXPECT_EQ(got.result.objects[i].tiled.warnings, whole.objects[i].tiled.warnings) << whole.objects[i].name;
     EXPECT_EQ(got.result.curation->remaining.size(), 0u);
   }
 }
@@ -385,4 +407,22 @@ TEST(Blocks, DamagedSectionFileWhileStreamingIsNamedAndLeavesNoSpool) {
   }
   for (const auto& e : std::filesystem::directory_iterator(b.directory))
     ADD_FAILURE() << "left behind: " << e.path();
+}
+
+// A killed run's spools (named by process and host) are removed by the next run on that host
+// when their process is gone; another host's are left alone (its run may still be going).
+TEST(Blocks, StaleSpoolsOfDeadProcessesAreRemoved) {
+  char host[256] = {};
+  ASSERT_EQ(gethostname(host, sizeof host - 1), 0);
+  const auto dir = um::test::temp_dir("stale_spools");
+  std::filesystem::create_directories(dir / "blocks");
+  // pid 4194304 is above Linux's largest (pid_max is at most 2^22), so no process has it.
+  const auto dead = dir / "blocks" / ("spool-4194304-r0-of-1@" + std::string(host) + ".curated");
+  const auto other = dir / "blocks" / "spool-4194304-r0-of-1@another-host.example.curated";
+  std::ofstream(dead) << "x";
+  std::ofstream(other) << "x";
+  const auto b = run_blocks(phantom(8), 4, dir / "blocks");
+  ASSERT_TRUE(b.complete());
+  EXPECT_FALSE(std::filesystem::exists(dead));
+  EXPECT_TRUE(std::filesystem::exists(other));
 }
