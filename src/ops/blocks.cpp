@@ -385,13 +385,19 @@ std::uint64_t fingerprint_of(const Series& meta, const std::vector<std::uint64_t
   return f.h;
 }
 
+// What a block's or an object's series keeps of the input's: its name, units, source and z rule.
+Series header_of(const Series& s) {
+  Series h;
+  h.name = s.name;
+  h.units = s.units;
+  h.source_path = s.source_path;
+  h.format = s.format;
+  h.z_rule = s.z_rule;
+  return h;
+}
+
 Series window_of(const Series& chosen, std::size_t first, std::size_t last) {
-  Series w;
-  w.name = chosen.name;
-  w.units = chosen.units;
-  w.source_path = chosen.source_path;
-  w.format = chosen.format;
-  w.z_rule = chosen.z_rule;
+  Series w = header_of(chosen);
   w.sections.assign(chosen.sections.begin() + static_cast<long>(first), chosen.sections.begin() + static_cast<long>(last) + 1);
   return w;
 }
@@ -792,21 +798,22 @@ nlohmann::json read_json_file(const fs::path& path) {
   }
 }
 
+std::string host_name() {
+  char host[256] = {};
+  if (::gethostname(host, sizeof host - 1) != 0 || !host[0]) return "host";
+  return host;
+}
+
 // This process's spool names: "spool-PID-rR-of-N@HOST" (see remove_stale_spools).
 std::string own_spool_stem(std::size_t rank, std::size_t ranks) {
-  char host[256] = "host";
-  if (::gethostname(host, sizeof host - 1) != 0) std::strcpy(host, "host");
-  host[sizeof host - 1] = '\0';
   return "spool-" + std::to_string(::getpid()) + "-r" + std::to_string(rank) + "-of-" + std::to_string(ranks) + "@" +
-         host;
+         host_name();
 }
 
 // Spools a killed run left behind (its process on this host is gone): removed. Another host's,
 // or a live process's, are left alone.
 void remove_stale_spools(const fs::path& dir) {
-  char host[256] = "host";
-  if (::gethostname(host, sizeof host - 1) != 0) std::strcpy(host, "host");
-  host[sizeof host - 1] = '\0';
+  const std::string host = host_name();
   std::error_code ec;
   for (const auto& e : fs::directory_iterator(dir, ec)) {
     const std::string n = e.path().filename().string();
@@ -923,6 +930,24 @@ BlockedReconstruction reconstruct_in_blocks(const SectionReader& read, const Rec
   // Rank 0 merges last and removes every rank's spools; the others leave theirs to it.
   const bool remove_own = !shared || blocks.rank == 0;
   RemovedAtEnd index_files;
+  // Hands what this rank did to the others: its list (and its spool, synced first) in
+  // spool-R-of-N.WHAT.json, then a barrier; then, on every rank (or rank 0 alone), calls
+  // take(r, list, spool file) for each other rank r. Rank 0 removes the files at the end.
+  auto exchange = [&](const std::string& what, const Spool* own, nlohmann::json list, bool only_rank_0_takes,
+                      const std::function<void(std::size_t, const nlohmann::json&, const fs::path&)>& take) {
+    if (own) own->sync();
+    write_json_file(spool_path(blocks.rank, what + ".json"),
+                    {{"spool", own ? own->path().filename().string() : std::string()}, {"list", std::move(list)}});
+    blocks.synchronize();
+    if (blocks.rank == 0)
+      for (std::size_t r = 0; r < blocks.ranks; ++r) index_files.paths.push_back(spool_path(r, what + ".json"));
+    if (only_rank_0_takes && blocks.rank != 0) return;
+    for (std::size_t r = 0; r < blocks.ranks; ++r) {
+      if (r == blocks.rank) continue;
+      const nlohmann::json index = read_json_file(spool_path(r, what + ".json"));
+      take(r, index.at("list"), blocks.directory / index.at("spool").get<std::string>());
+    }
+  };
   Spools curated(blocks.ranks);
   curated[blocks.rank] = std::make_unique<Spool>(blocks.directory / (spool_stem + ".curated"), true, remove_own);
   Spool& my_curated = *curated[blocks.rank];
@@ -936,12 +961,14 @@ BlockedReconstruction reconstruct_in_blocks(const SectionReader& read, const Rec
     if (!in_range(sec.index) || (shared && item % blocks.ranks != blocks.rank)) return;
     SectionEntry e;
     e.spool = blocks.rank;
+    auto add_once = [](std::vector<std::string>& list, const Contour& c) {  // objects of 3+ point contours
+      if (c.points.size() >= 3 && std::find(list.begin(), list.end(), c.name) == list.end()) list.push_back(c.name);
+    };
     std::vector<Contour> kept;
     for (Contour& c : sec.contours) {
       if (!c.closed || !wanted(c.name) || (meeting_window && !meeting_window->count(c.name)))
         continue;
-      if (c.points.size() >= 3 && std::find(e.before.begin(), e.before.end(), c.name) == e.before.end())
-        e.before.push_back(c.name);
+      add_once(e.before, c);
       kept.push_back(std::move(c));
     }
     sec.contours = std::move(kept);
@@ -970,8 +997,7 @@ BlockedReconstruction reconstruct_in_blocks(const SectionReader& read, const Rec
     for (Contour& c : sec.contours) {
       auto it = std::find_if(groups.begin(), groups.end(), [&](const Group& g) { return g.name == c.name; });
       if (it == groups.end()) it = groups.insert(groups.end(), Group{c.name, {}, {}});
-      if (c.points.size() >= 3 && std::find(e.after.begin(), e.after.end(), c.name) == e.after.end())
-        e.after.push_back(c.name);
+      add_once(e.after, c);
       it->rings.push_back(std::move(c.points));
       it->lines.push_back(c.source_line);
     }
@@ -1004,37 +1030,25 @@ BlockedReconstruction reconstruct_in_blocks(const SectionReader& read, const Rec
       if (e.curation) j["curation"] = curation_part_json(*e.curation);
       list.push_back(std::move(j));
     }
-    my_curated.sync();
-    write_json_file(spool_path(blocks.rank, "curated.json"),
-                    {{"spool", my_curated.path().filename().string()}, {"sections", list}});
-    blocks.synchronize();
-    for (std::size_t r = 0; r < blocks.ranks; ++r) {
-      if (blocks.rank == 0) index_files.paths.push_back(spool_path(r, "curated.json"));
-      if (r == blocks.rank) continue;
-      const nlohmann::json index = read_json_file(spool_path(r, "curated.json"));
-      curated[r] = std::make_unique<Spool>(blocks.directory / index.at("spool").get<std::string>(), false,
-                                           blocks.rank == 0);
-      for (const auto& j : index.at("sections")) {
-        SectionEntry e;
-        e.spool = r;
-        e.hash = j.at("hash");
-        e.objects = j.at("objects").get<std::vector<std::pair<std::string, std::uint64_t>>>();
-        e.before = j.at("before").get<std::vector<std::string>>();
-        e.after = j.at("after").get<std::vector<std::string>>();
-        if (j.contains("curation")) e.curation = curation_part_from_json(j["curation"]);
-        entries[j.at("item").get<std::size_t>()] = std::move(e);
-      }
-    }
+    exchange("curated", &my_curated, std::move(list), false,
+             [&](std::size_t r, const nlohmann::json& sections, const fs::path& spool) {
+               curated[r] = std::make_unique<Spool>(spool, false, blocks.rank == 0);
+               for (const auto& j : sections) {
+                 SectionEntry e;
+                 e.spool = r;
+                 e.hash = j.at("hash");
+                 e.objects = j.at("objects").get<std::vector<std::pair<std::string, std::uint64_t>>>();
+                 e.before = j.at("before").get<std::vector<std::string>>();
+                 e.after = j.at("after").get<std::vector<std::string>>();
+                 if (j.contains("curation")) e.curation = curation_part_from_json(j["curation"]);
+                 entries[j.at("item").get<std::size_t>()] = std::move(e);
+               }
+             });
   }
   const double read_seconds = seconds_since(tr);
 
   // The chosen sections (metadata only: the contours are in the spool) and the objects.
-  Series meta;
-  meta.name = streamed.header.name;
-  meta.units = streamed.header.units;
-  meta.source_path = streamed.header.source_path;
-  meta.format = streamed.header.format;
-  meta.z_rule = streamed.header.z_rule;
+  Series meta = header_of(streamed.header);
   std::vector<std::uint64_t> section_hashes;
   std::vector<std::string> names;
   std::map<std::string, std::size_t> position;
@@ -1171,25 +1185,21 @@ BlockedReconstruction reconstruct_in_blocks(const SectionReader& read, const Rec
       list.push_back({{"object", i}, {"failed", settled[i].failed}, {"failure", settled[i].failure},
                       {"warnings", settled[i].warnings}, {"rings", entries_json}});
     }
-    my_settled.sync();
-    write_json_file(spool_path(blocks.rank, "settled.json"),
-                    {{"spool", my_settled.path().filename().string()}, {"objects", list}});
-    blocks.synchronize();
-    for (std::size_t r = 0; r < blocks.ranks; ++r) {
-      if (blocks.rank == 0) index_files.paths.push_back(spool_path(r, "settled.json"));
-      if (r == blocks.rank) continue;
-      const nlohmann::json index = read_json_file(spool_path(r, "settled.json"));
-      settled_spools[r] = std::make_unique<Spool>(blocks.directory / index.at("spool").get<std::string>(), false,
-                                                  blocks.rank == 0);
-      for (const auto& j : index.at("objects")) {
-        const std::size_t i = j.at("object");
-        if (i >= names.size()) throw IoError(spool_path(r, "settled.json").string() + ": object " + std::to_string(i) + " out of range");
-        settled[i].failed = j.at("failed");
-        settled[i].failure = j.at("failure");
-        settled[i].warnings = j.at("warnings").get<std::vector<std::string>>();
-        for (const auto& e : j.at("rings")) settled_of[i].push_back({e.at(0).get<std::size_t>(), r, e.at(1).get<std::uint64_t>()});
-      }
-    }
+    exchange("settled", &my_settled, std::move(list), false,
+             [&](std::size_t r, const nlohmann::json& objects, const fs::path& spool) {
+               settled_spools[r] = std::make_unique<Spool>(spool, false, blocks.rank == 0);
+               for (const auto& j : objects) {
+                 const std::size_t i = j.at("object");
+                 if (i >= names.size() || i % blocks.ranks != r)
+                   throw IoError(spool.string() + ": object " + std::to_string(i) + " is not rank " +
+                                 std::to_string(r) + "'s");
+                 settled[i].failed = j.at("failed");
+                 settled[i].failure = j.at("failure");
+                 settled[i].warnings = j.at("warnings").get<std::vector<std::string>>();
+                 for (const auto& e : j.at("rings"))
+                   settled_of[i].push_back({e.at(0).get<std::size_t>(), r, e.at(1).get<std::uint64_t>()});
+               }
+             });
   }
   std::vector<std::size_t> all_objects;
   for (std::size_t i = 0; i < names.size(); ++i)
@@ -1401,27 +1411,24 @@ BlockedReconstruction reconstruct_in_blocks(const SectionReader& read, const Rec
   progress.throw_if_cancelled();
   out.objects_merged = merged_here;
   if (share_merge) {
-    if (blocks.rank != 0) {
-      nlohmann::json list = nlohmann::json::array();
+    nlohmann::json list = nlohmann::json::array();
+    if (blocks.rank != 0)
       for (std::size_t i = blocks.rank; i < names.size(); i += blocks.ranks)
         list.push_back({{"object", i}, {"report", object_report_json(reports[i])}});
-      write_json_file(spool_path(blocks.rank, "merged.json"), list);
-    }
-    blocks.synchronize();
+    exchange("merged", nullptr, std::move(list), true,
+             [&](std::size_t r, const nlohmann::json& objects, const fs::path&) {
+               for (const auto& j : objects) {
+                 const std::size_t i = j.at("object");
+                 if (i >= names.size() || i % blocks.ranks != r)
+                   throw IoError(spool_path(r, "merged.json").string() + ": object " + std::to_string(i) +
+                                 " is not rank " + std::to_string(r) + "'s");
+                 reports[i] = object_report_from_json(j.at("report"));
+               }
+             });
     if (blocks.rank != 0) {
       out.merge_seconds = seconds_since(tm);
       result.wall_seconds = seconds_since(t0);
       return out;
-    }
-    for (std::size_t r = 1; r < blocks.ranks; ++r) {
-      index_files.paths.push_back(spool_path(r, "merged.json"));
-      for (const auto& j : read_json_file(spool_path(r, "merged.json"))) {
-        const std::size_t i = j.at("object");
-        if (i >= names.size() || i % blocks.ranks != r)
-          throw IoError(spool_path(r, "merged.json").string() + ": object " + std::to_string(i) + " is not rank " +
-                        std::to_string(r) + "'s");
-        reports[i] = object_report_from_json(j.at("report"));
-      }
     }
   }
   // Blocks' separation figures, summed (halos included: a slab near a boundary counts twice).
