@@ -9,6 +9,7 @@ add_library(um_core STATIC
   model/series.cpp
   model/object.cpp
   model/surface_mesh.cpp
+  model/mesh_pieces.cpp
   model/document.cpp
 )
 find_package(Threads REQUIRED)

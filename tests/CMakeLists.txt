@@ -14,6 +14,7 @@ add_executable(um_tests
   unit/test_mesh_io.cpp
   unit/test_mdl.cpp
   unit/test_verify.cpp
+  unit/test_pieces.cpp
   unit/test_contour_validity.cpp
   unit/test_tiler.cpp
   unit/test_curation.cpp

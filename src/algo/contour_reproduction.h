@@ -17,6 +17,7 @@
 #include <vector>
 
 #include "core/progress.h"
+#include "model/mesh_pieces.h"
 #include "model/series.h"
 #include "model/surface_mesh.h"
 
@@ -46,6 +47,12 @@ ContourReproduction check_contour_reproduction(const SurfaceMesh& mesh, const Se
 /// The same against outlines already cleaned (clean_outlines of the object, as the tiler used).
 struct SectionOutlines;
 ContourReproduction check_contour_reproduction(const SurfaceMesh& mesh, const Series& series,
+                                               const SectionOutlines& outlines,
+                                               const ReproductionOptions& options, Progress& progress);
+
+/// The same for the welded surface of `pieces`, without it in memory: each section is sliced
+/// from the pieces whose z range holds its plane (each piece read about twice).
+ContourReproduction check_contour_reproduction(const WeldedPieces& pieces, const Series& series,
                                                const SectionOutlines& outlines,
                                                const ReproductionOptions& options, Progress& progress);
 

@@ -7,6 +7,7 @@
 #include <array>
 #include <cstddef>
 
+#include "model/mesh_pieces.h"
 #include "model/surface_mesh.h"
 
 namespace um {
@@ -25,5 +26,8 @@ struct MeshQuality {
 };
 
 MeshQuality measure_quality(const SurfaceMesh& mesh);
+/// The same figures of the welded surface of `pieces`, two passes over them (the second finds
+/// the median ratio exactly among the few triangles of its bin), without the surface in memory.
+MeshQuality measure_quality(const WeldedPieces& pieces);
 
 }  // namespace um

@@ -9,7 +9,9 @@
 
 #include <algorithm>
 #include <cmath>
+#include <map>
 #include <numeric>
+#include <set>
 #include <sstream>
 
 #include "core/errors.h"
@@ -73,133 +75,387 @@ bool triangles_intersect(const SurfaceMesh::Triangle& s, const SurfaceMesh::Tria
 
 }  // namespace
 
-MeshCertificate certify_mesh(const SurfaceMesh& mesh, Progress& progress) {
-  MeshCertificate c;
-  const auto& P = mesh.positions();
-  const auto& T = mesh.triangles();
-  const std::size_t nf = T.size();
-  c.triangles = nf;
-  c.vertices = mesh.num_vertices();
-  progress.set_total_weight(4.0);
+namespace {
 
-  // ---- edges
-  progress.begin_stage("verify: edges", 1.0);
+/// A piece's half-edges keyed by global vertex numbers, sorted.
+std::vector<HalfEdge> sorted_half_edges(const WeldedPiece& p) {
+  const auto& T = p.triangles();
   std::vector<HalfEdge> he;
-  he.reserve(3 * nf);
-  for (std::uint32_t f = 0; f < nf; ++f)
+  he.reserve(3 * T.size());
+  for (std::uint32_t f = 0; f < T.size(); ++f)
     for (std::uint8_t k = 0; k < 3; ++k) {
-      const std::uint32_t a = T[f][k], b = T[f][(k + 1) % 3];
+      const std::uint32_t a = p.global(T[f][k]), b = p.global(T[f][(k + 1) % 3]);
       const std::uint64_t lo = std::min(a, b), hi = std::max(a, b);
       he.push_back({(lo << 32) | hi, f, k, a < b});
     }
   std::sort(he.begin(), he.end());
-  progress.throw_if_cancelled();
+  return he;
+}
 
-  UnionFind faces(nf), corners(3 * nf);
-  std::size_t edges = 0;
-  std::uint64_t first_boundary = 0, first_nm = 0, first_incons = 0;
-  std::size_t first_nm_count = 0;
+/// The piece's triangles' components within the piece (edges within it), numbered in the order
+/// of their first triangle.
+std::vector<std::uint32_t> piece_components(const WeldedPiece& p, const std::vector<HalfEdge>& he, UnionFind& faces,
+                                            std::size_t& count) {
   for (std::size_t i = 0; i < he.size();) {
     std::size_t j = i;
     while (j < he.size() && he[j].key == he[i].key) ++j;
-    const std::size_t n = j - i;
-    ++edges;
-    if (n == 1) {
-      if (c.boundary_edges++ == 0) first_boundary = he[i].key;
-    } else if (n > 2) {
-      if (c.non_manifold_edges++ == 0) {
-        first_nm = he[i].key;
-        first_nm_count = n;
-      }
-    } else if (he[i].forward == he[i + 1].forward) {
-      if (c.inconsistent_edges++ == 0) first_incons = he[i].key;
-    }
-    for (std::size_t k = i + 1; k < j; ++k) {
-      faces.unite(he[i].face, he[k].face);
-      // Join the corners at each end of the edge: the umbrella of a vertex is connected
-      // through the edges around it.
-      const std::uint32_t lo = static_cast<std::uint32_t>(he[i].key >> 32);
-      auto corner_of = [&](const HalfEdge& h, bool want_lo) {
-        const std::uint32_t a = T[h.face][h.slot];
-        const bool a_is_lo = a == lo;
-        const std::uint8_t slot = (a_is_lo == want_lo) ? h.slot : static_cast<std::uint8_t>((h.slot + 1) % 3);
-        return 3 * static_cast<std::size_t>(h.face) + slot;
-      };
-      corners.unite(corner_of(he[i], true), corner_of(he[k], true));
-      corners.unite(corner_of(he[i], false), corner_of(he[k], false));
-    }
+    for (std::size_t k = i + 1; k < j; ++k) faces.unite(he[i].face, he[k].face);
     i = j;
   }
-  he.clear();
-  he.shrink_to_fit();
-  progress.advance(1.0);
+  const std::size_t nf = p.triangles().size();
+  std::vector<std::uint32_t> comp(nf), id(nf, UINT32_MAX);
+  count = 0;
+  for (std::size_t f = 0; f < nf; ++f) {
+    const std::size_t r = faces.find(f);
+    if (id[r] == UINT32_MAX) id[r] = static_cast<std::uint32_t>(count++);
+    comp[f] = id[r];
+  }
+  return comp;
+}
 
-  // ---- vertices and components
-  progress.begin_stage("verify: vertices", 1.0);
-  std::vector<std::size_t> fan_root(P.size(), SIZE_MAX);
-  std::vector<bool> vertex_nm(P.size(), false);
-  std::size_t first_nm_vertex = 0;
-  for (std::size_t f = 0; f < nf; ++f)
-    for (int k = 0; k < 3; ++k) {
-      const std::uint32_t v = T[f][k];
-      const std::size_t r = corners.find(3 * f + k);
-      if (fan_root[v] == SIZE_MAX) fan_root[v] = r;
-      else if (fan_root[v] != r && !vertex_nm[v]) {
-        vertex_nm[v] = true;
-        if (c.non_manifold_vertices++ == 0) first_nm_vertex = v;
+/// The smallest listed intersecting pairs, whatever order they are found in (so the list does
+/// not depend on how the mesh is cut into pieces).
+void list_pair(MeshCertificate& c, std::uint32_t f, std::uint32_t g) {
+  if (f > g) std::swap(f, g);
+  ++c.self_intersecting_pairs;
+  auto& l = c.intersecting_pairs;
+  const std::pair<std::uint32_t, std::uint32_t> p{f, g};
+  if (l.size() == MeshCertificate::kMaxListedPairs && !(p < l.back())) return;
+  l.insert(std::upper_bound(l.begin(), l.end(), p), p);
+  if (l.size() > MeshCertificate::kMaxListedPairs) l.pop_back();
+}
+
+Box3 box_of(const WeldedPiece& p) {
+  Box3 b;
+  for (const Vec3& q : p.positions()) b.extend(q);
+  return b;
+}
+
+bool boxes_meet(const Box3& a, const Box3& b) {
+  return !(a.hi.x < b.lo.x || b.hi.x < a.lo.x || a.hi.y < b.lo.y || b.hi.y < a.lo.y || a.hi.z < b.lo.z ||
+           b.hi.z < a.lo.z);
+}
+
+bool degenerate_triangle(const std::vector<Vec3>& P, const SurfaceMesh::Triangle& t) {
+  return CGAL::collinear(pt(P[t[0]]), pt(P[t[1]]), pt(P[t[2]]));
+}
+
+}  // namespace
+
+MeshCertificate certify_mesh(const SurfaceMesh& mesh, Progress& progress) {
+  return certify_mesh(WeldedPieces(MeshPieces::of(mesh)), progress);
+}
+
+MeshCertificate certify_mesh(const WeldedPieces& pieces, Progress& progress) {
+  MeshCertificate c;
+  const std::size_t nf = pieces.triangles();
+  const std::size_t np = pieces.count();
+  c.triangles = nf;
+  c.vertices = pieces.vertices();
+  progress.set_total_weight(4.0);
+  progress.begin_stage("verify: edges, vertices, triangles", 2.0);
+
+  // What crosses from piece to piece: edges whose two ends are on a shared plane (their
+  // half-edges so far) and the vertices there (the fans around them so far, as labels).
+  struct SharedEdge {
+    std::size_t count = 0;
+    bool forward[2] = {false, false};
+    std::size_t comp = 0, lo_fan = 0, hi_fan = 0;
+  };
+  struct SharedVertex {
+    std::vector<std::size_t> fans;
+    bool used = false;
+  };
+  std::map<std::uint64_t, SharedEdge> shared_edges, next_shared_edges;
+  std::map<std::uint32_t, SharedVertex> shared_vertices;
+  UnionFind comps, fans;  // grow as pieces bring components and fans
+  // Per piece component (label): its first triangle, box, signed volume and triangles.
+  std::vector<std::uint32_t> comp_first_face;
+  std::vector<Box3> comp_box;
+  std::vector<double> comp_volume;
+  std::vector<std::size_t> comp_size;
+  std::vector<std::uint32_t> only_piece_comp;  // one piece: its triangles' components, kept for the passes below
+  std::vector<std::size_t> comp_label_base(np, 0);
+  std::vector<Box3> piece_box(np);
+
+  std::size_t edges = 0, used_vertices = 0;
+  std::uint64_t first_boundary = UINT64_MAX, first_nm = UINT64_MAX, first_incons = UINT64_MAX;
+  std::size_t first_nm_count = 0;
+  std::uint32_t first_nm_vertex = UINT32_MAX;
+  std::uint32_t first_degenerate = UINT32_MAX;
+  SurfaceMesh::Triangle first_degenerate_vertices{};
+  double min_a = 180, max_a = 0, area = 0, volume6 = 0;
+  bool have_origin = false;
+  Vec3 o{};
+
+  auto classify_edge = [&](std::uint64_t key, std::size_t n, bool f0, bool f1) {
+    ++edges;
+    if (n == 1) {
+      ++c.boundary_edges;
+      first_boundary = std::min(first_boundary, key);
+    } else if (n > 2) {
+      ++c.non_manifold_edges;
+      if (key < first_nm) {
+        first_nm = key;
+        first_nm_count = n;
+      }
+    } else if (f0 == f1) {
+      ++c.inconsistent_edges;
+      first_incons = std::min(first_incons, key);
+    }
+  };
+  auto finish_vertex = [&](std::uint32_t g, const SharedVertex& sv) {
+    if (!sv.used) {
+      ++c.isolated_vertices;
+      return;
+    }
+    ++used_vertices;
+    std::set<std::size_t> roots;
+    for (std::size_t l : sv.fans) roots.insert(fans.find(l));
+    if (roots.size() > 1) {
+      ++c.non_manifold_vertices;
+      first_nm_vertex = std::min(first_nm_vertex, g);
+    }
+  };
+
+  for (std::size_t k = 0; k < np; ++k) {
+    progress.throw_if_cancelled();
+    const WeldedPiece p = pieces.piece(k);
+    const auto& P = p.positions();
+    const auto& T = p.triangles();
+    const std::size_t pf = T.size(), pv = p.num_vertices();
+    piece_box[k] = box_of(p);
+    if (!have_origin && pv > 0) {
+      o = P[0];  // global vertex 0: no earlier piece has vertices
+      have_origin = true;
+    }
+
+    // ---- edges within the piece; those on a shared plane wait for the other piece
+    std::vector<HalfEdge> he = sorted_half_edges(p);
+    progress.throw_if_cancelled();
+    UnionFind faces(pf), corners(3 * pf);
+    struct Group {
+      std::uint64_t key;
+      std::size_t first, n;
+      bool both_imported, both_exported;
+    };
+    std::vector<Group> groups_on_planes;
+    auto local_end = [&](const HalfEdge& h, std::uint32_t g) {
+      const std::uint32_t a = T[h.face][h.slot];
+      return p.global(a) == g ? a : T[h.face][(h.slot + 1) % 3];
+    };
+    auto corner_of = [&](const HalfEdge& h, bool want_lo) {
+      const std::uint32_t lo = static_cast<std::uint32_t>(h.key >> 32);
+      const bool a_is_lo = p.global(T[h.face][h.slot]) == lo;
+      const std::uint8_t slot = (a_is_lo == want_lo) ? h.slot : static_cast<std::uint8_t>((h.slot + 1) % 3);
+      return 3 * static_cast<std::size_t>(h.face) + slot;
+    };
+    for (std::size_t i = 0; i < he.size();) {
+      std::size_t j = i;
+      while (j < he.size() && he[j].key == he[i].key) ++j;
+      const std::size_t n = j - i;
+      for (std::size_t m = i + 1; m < j; ++m) {
+        faces.unite(he[i].face, he[m].face);
+        // The umbrella of a vertex is connected through the edges around it.
+        corners.unite(corner_of(he[i], true), corner_of(he[m], true));
+        corners.unite(corner_of(he[i], false), corner_of(he[m], false));
+      }
+      const std::uint32_t lo = local_end(he[i], static_cast<std::uint32_t>(he[i].key >> 32));
+      const std::uint32_t hi = local_end(he[i], static_cast<std::uint32_t>(he[i].key & 0xffffffffu));
+      const bool bi = p.imported(lo) && p.imported(hi), be = p.exported(lo) && p.exported(hi);
+      if (bi || be) groups_on_planes.push_back({he[i].key, i, n, bi, be});
+      else classify_edge(he[i].key, n, he[i].forward, n > 1 && he[i + 1].forward);
+      i = j;
+    }
+
+    // ---- components within the piece, labelled for the whole surface
+    std::vector<std::uint32_t> comp(pf), id(pf, UINT32_MAX);
+    std::size_t piece_comps = 0;
+    for (std::size_t f = 0; f < pf; ++f) {
+      const std::size_t r = faces.find(f);
+      if (id[r] == UINT32_MAX) id[r] = static_cast<std::uint32_t>(piece_comps++);
+      comp[f] = id[r];
+    }
+    comp_label_base[k] = comp_first_face.size();
+    for (std::size_t q = 0; q < piece_comps; ++q) {
+      comps.add();
+      comp_first_face.push_back(UINT32_MAX);
+      comp_box.emplace_back();
+      comp_volume.push_back(0.0);
+      comp_size.push_back(0);
+    }
+
+    // ---- vertices: fans within the piece; a shared vertex's fans are labelled
+    std::vector<std::size_t> fan_root(pv, SIZE_MAX);
+    std::vector<char> vertex_nm(pv, 0);
+    std::map<std::size_t, std::size_t> fan_label;  // corner root -> label, at shared vertices
+    auto shared_vertex = [&](std::uint32_t v) { return p.imported(v) || p.exported(v); };
+    for (std::size_t f = 0; f < pf; ++f)
+      for (int q = 0; q < 3; ++q) {
+        const std::uint32_t v = T[f][q];
+        const std::size_t r = corners.find(3 * f + q);
+        if (shared_vertex(v)) {
+          SharedVertex& sv = shared_vertices[p.global(v)];
+          sv.used = true;
+          const auto [it, fresh] = fan_label.emplace(r, 0);
+          if (fresh) {
+            it->second = fans.add();
+            sv.fans.push_back(it->second);
+          }
+          continue;
+        }
+        if (fan_root[v] == SIZE_MAX) fan_root[v] = r;
+        else if (fan_root[v] != r && !vertex_nm[v]) {
+          vertex_nm[v] = 1;
+          ++c.non_manifold_vertices;
+          first_nm_vertex = std::min(first_nm_vertex, p.global(v));
+        }
+      }
+    for (std::uint32_t v = 0; v < pv; ++v) {
+      if (shared_vertex(v)) {
+        shared_vertices[p.global(v)];  // known, even if no triangle of this piece uses it
+        continue;
+      }
+      (fan_root[v] == SIZE_MAX ? c.isolated_vertices : used_vertices)++;
+    }
+
+    // ---- edges on the shared planes: joined with the previous piece's, or handed to the next
+    for (const Group& g : groups_on_planes) {
+      const HalfEdge& h = he[g.first];
+      SharedEdge e;
+      e.count = g.n;
+      e.forward[0] = h.forward;
+      e.forward[1] = g.n > 1 && he[g.first + 1].forward;
+      e.comp = comp_label_base[k] + comp[h.face];
+      e.lo_fan = fan_label.at(corners.find(corner_of(h, true)));
+      e.hi_fan = fan_label.at(corners.find(corner_of(h, false)));
+      if (g.both_imported) {
+        const auto it = shared_edges.find(g.key);
+        if (it != shared_edges.end()) {
+          const SharedEdge& before = it->second;
+          comps.unite(before.comp, e.comp);
+          fans.unite(before.lo_fan, e.lo_fan);
+          fans.unite(before.hi_fan, e.hi_fan);
+          const bool f[2] = {e.forward[0], e.forward[1]};
+          e.forward[0] = before.forward[0];
+          e.forward[1] = before.count > 1 ? before.forward[1] : f[0];
+          e.count += before.count;
+          e.comp = before.comp;
+          e.lo_fan = before.lo_fan;
+          e.hi_fan = before.hi_fan;
+          shared_edges.erase(it);
+        }
+      }
+      if (g.both_exported) next_shared_edges[g.key] = e;
+      else classify_edge(g.key, e.count, e.forward[0], e.forward[1]);
+    }
+    // The previous piece's edges this piece does not have, and the vertices it shared with
+    // this piece that go no further, are complete.
+    for (const auto& [key, e] : shared_edges) classify_edge(key, e.count, e.forward[0], e.forward[1]);
+    shared_edges = std::move(next_shared_edges);
+    next_shared_edges.clear();
+    for (std::uint32_t v = 0; v < pv; ++v)
+      if (p.imported(v) && !p.exported(v)) {
+        const auto it = shared_vertices.find(p.global(v));
+        if (it == shared_vertices.end()) continue;
+        finish_vertex(it->first, it->second);
+        shared_vertices.erase(it);
+      }
+    progress.throw_if_cancelled();
+
+    // ---- geometry per triangle
+    std::vector<char> degenerate(pf, 0);
+    for (std::size_t f = 0; f < pf; ++f) {
+      const Vec3 a = P[T[f][0]], b = P[T[f][1]], d = P[T[f][2]];
+      const std::size_t label = comp_label_base[k] + comp[f];
+      const std::uint32_t gf = p.first_triangle + static_cast<std::uint32_t>(f);
+      comp_first_face[label] = std::min(comp_first_face[label], gf);
+      ++comp_size[label];
+      const double v6 = dot(a - o, cross(b - o, d - o));
+      comp_volume[label] += v6 / 6.0;
+      volume6 += v6;
+      area += 0.5 * norm(cross(b - a, d - a));
+      comp_box[label].extend(a);
+      comp_box[label].extend(b);
+      comp_box[label].extend(d);
+      if (degenerate_triangle(P, T[f])) {
+        degenerate[f] = 1;
+        if (c.degenerate_triangles++ == 0 || gf < first_degenerate) {
+          first_degenerate = gf;
+          first_degenerate_vertices = {p.global(T[f][0]), p.global(T[f][1]), p.global(T[f][2])};
+        }
+        continue;
+      }
+      const Vec3 q[3] = {a, b, d};
+      for (int m = 0; m < 3; ++m) {
+        const Vec3 u = q[(m + 1) % 3] - q[m], w = q[(m + 2) % 3] - q[m];
+        const double ang = std::atan2(norm(cross(u, w)), dot(u, w)) * 180.0 / kPi;
+        min_a = std::min(min_a, ang);
+        max_a = std::max(max_a, ang);
       }
     }
-  std::size_t used_vertices = 0;
-  for (std::size_t v = 0; v < P.size(); ++v) (fan_root[v] == SIZE_MAX ? c.isolated_vertices : used_vertices)++;
 
-  std::vector<std::size_t> comp_of(nf);
-  std::vector<std::size_t> comp_first;  // first triangle of each component
-  {
-    std::vector<std::size_t> id(nf, SIZE_MAX);
-    for (std::size_t f = 0; f < nf; ++f) {
-      const std::size_t r = faces.find(f);
-      if (id[r] == SIZE_MAX) {
-        id[r] = comp_first.size();
-        comp_first.push_back(f);
+    // ---- self-intersections within the piece
+    {
+      std::vector<Box> boxes;
+      boxes.reserve(pf);
+      for (std::uint32_t f = 0; f < pf; ++f) {
+        if (degenerate[f]) continue;
+        const P3 a = pt(P[T[f][0]]), b = pt(P[T[f][1]]), d = pt(P[T[f][2]]);
+        boxes.emplace_back(a.bbox() + b.bbox() + d.bbox(), f);
       }
-      comp_of[f] = id[r];
+      std::size_t calls = 0;
+      auto callback = [&](const Box& x, const Box& y) {
+        if ((++calls & 0xfff) == 0) progress.throw_if_cancelled();
+        if (triangles_intersect(T[x.info()], T[y.info()], P))
+          list_pair(c, p.first_triangle + x.info(), p.first_triangle + y.info());
+      };
+      CGAL::box_self_intersection_d(boxes.begin(), boxes.end(), callback);
+    }
+    if (np == 1) only_piece_comp = std::move(comp);
+    progress.advance(double(k + 1) / double(np));
+  }
+  for (const auto& [key, e] : shared_edges) classify_edge(key, e.count, e.forward[0], e.forward[1]);
+  for (const auto& [g, sv] : shared_vertices) finish_vertex(g, sv);
+  shared_edges.clear();
+  shared_vertices.clear();
+
+  // ---- components of the whole surface, numbered by their first triangle
+  std::vector<std::size_t> comp_of_label(comp_first_face.size());
+  std::vector<double> volume_of;
+  std::vector<Box3> box_of_comp;
+  std::vector<std::uint32_t> comp_first;
+  {
+    std::map<std::size_t, std::uint32_t> first_of_root;
+    for (std::size_t l = 0; l < comp_first_face.size(); ++l) {
+      auto [it, fresh] = first_of_root.emplace(comps.find(l), comp_first_face[l]);
+      if (!fresh) it->second = std::min(it->second, comp_first_face[l]);
+    }
+    std::vector<std::pair<std::uint32_t, std::size_t>> order;  // (first triangle, root)
+    for (const auto& [root, first] : first_of_root) order.push_back({first, root});
+    std::sort(order.begin(), order.end());
+    std::map<std::size_t, std::size_t> index_of_root;
+    for (const auto& [first, root] : order) {
+      index_of_root[root] = comp_first.size();
+      comp_first.push_back(first);
+    }
+    volume_of.assign(comp_first.size(), 0.0);
+    box_of_comp.assign(comp_first.size(), Box3{});
+    for (std::size_t l = 0; l < comp_first_face.size(); ++l) {
+      const std::size_t i = index_of_root.at(comps.find(l));
+      comp_of_label[l] = i;
+      volume_of[i] += comp_volume[l];
+      box_of_comp[i].extend(comp_box[l].lo);
+      box_of_comp[i].extend(comp_box[l].hi);
     }
   }
   c.components = comp_first.size();
-  progress.throw_if_cancelled();
-
-  // ---- geometry per triangle
-  std::vector<double> comp_volume(c.components, 0.0);
-  std::vector<Box3> comp_box(c.components);
-  std::vector<bool> degenerate(nf, false);
-  std::size_t first_degenerate = 0;
-  double min_a = 180, max_a = 0;
-  const Vec3 o = P.empty() ? Vec3{} : P[0];
-  for (std::size_t f = 0; f < nf; ++f) {
-    const Vec3 a = P[T[f][0]], b = P[T[f][1]], d = P[T[f][2]];
-    comp_volume[comp_of[f]] += dot(a - o, cross(b - o, d - o)) / 6.0;
-    comp_box[comp_of[f]].extend(a);
-    comp_box[comp_of[f]].extend(b);
-    comp_box[comp_of[f]].extend(d);
-    if (CGAL::collinear(pt(a), pt(b), pt(d))) {
-      degenerate[f] = true;
-      if (c.degenerate_triangles++ == 0) first_degenerate = f;
-      continue;
-    }
-    const Vec3 q[3] = {a, b, d};
-    for (int k = 0; k < 3; ++k) {
-      const Vec3 u = q[(k + 1) % 3] - q[k], w = q[(k + 2) % 3] - q[k];
-      const double ang = std::atan2(norm(cross(u, w)), dot(u, w)) * 180.0 / kPi;
-      min_a = std::min(min_a, ang);
-      max_a = std::max(max_a, ang);
-    }
-  }
   if (nf > c.degenerate_triangles) {
     c.min_angle_deg = min_a;
     c.max_angle_deg = max_a;
   }
-  c.area = mesh.area();
-  c.volume = mesh.signed_volume();
+  c.area = area;
+  c.volume = have_origin ? volume6 / 6.0 : 0.0;
   progress.advance(1.0);
 
   // ---- verdicts on topology
@@ -209,84 +465,151 @@ MeshCertificate certify_mesh(const SurfaceMesh& mesh, Progress& progress) {
                         static_cast<long long>(nf);
   c.genus = static_cast<int>((2 * static_cast<long long>(c.components) - chi) / 2);
 
+  // The pieces again, with each triangle's component of the whole surface.
+  auto for_each_triangle = [&](auto&& visit) {
+    for (std::size_t k = 0; k < np; ++k) {
+      progress.throw_if_cancelled();
+      const WeldedPiece p = pieces.piece(k);
+      std::vector<std::uint32_t> recomputed;
+      if (np != 1) {
+        UnionFind faces(p.triangles().size());
+        std::size_t count = 0;
+        recomputed = piece_components(p, sorted_half_edges(p), faces, count);
+      }
+      const std::vector<std::uint32_t>& comp = np == 1 ? only_piece_comp : recomputed;
+      for (std::size_t f = 0; f < p.triangles().size(); ++f)
+        visit(p, f, comp_of_label[comp_label_base[k] + comp[f]]);
+    }
+  };
+
   std::vector<std::string> orientation_problems;
   if (c.closed && c.manifold && c.inconsistent_edges == 0) {
     // Nesting depth of each component among the others (see verify.h).
     c.oriented_outward = true;
-    std::vector<std::vector<std::uint32_t>> comp_faces(c.components > 1 ? c.components : 0);
-    if (c.components > 1)
-      for (std::uint32_t f = 0; f < nf; ++f) comp_faces[comp_of[f]].push_back(f);
-    for (std::size_t i = 0; i < c.components; ++i) {
-      progress.throw_if_cancelled();
+    std::vector<int> depth(c.components, 0);
+    if (c.components > 1) {
       // Component i is inside j when its box is inside j's box and every sampled vertex of
       // it (up to 8, spread over its triangles) has |winding number| > 1/2 with respect to j.
       // Components that cross each other (some samples in, some out) are not nested; their
       // crossing is reported as self-intersections.
-      int depth = 0;
-      if (c.components > 1) {
-        const auto& fi = comp_faces[i];
-        std::vector<Vec3> samples;
-        for (std::size_t k = 0; k < 8 && k < fi.size(); ++k)
-          samples.push_back(P[T[fi[k * fi.size() / std::min<std::size_t>(8, fi.size())]][k % 3]]);
-        const Box3& bi = comp_box[i];
+      std::vector<std::size_t> size(c.components, 0);
+      for (std::size_t l = 0; l < comp_first_face.size(); ++l) size[comp_of_label[l]] += comp_size[l];
+      struct Candidate {
+        std::size_t i, j;
+        bool inside = true;
+      };
+      std::vector<Candidate> list;
+      for (std::size_t i = 0; i < c.components; ++i) {
+        const Box3& bi = box_of_comp[i];
         for (std::size_t j = 0; j < c.components; ++j) {
-          const Box3& b = comp_box[j];
-          if (j == i || bi.lo.x < b.lo.x || bi.hi.x > b.hi.x || bi.lo.y < b.lo.y ||
-              bi.hi.y > b.hi.y || bi.lo.z < b.lo.z || bi.hi.z > b.hi.z)
+          const Box3& b = box_of_comp[j];
+          if (j == i || bi.lo.x < b.lo.x || bi.hi.x > b.hi.x || bi.lo.y < b.lo.y || bi.hi.y > b.hi.y ||
+              bi.lo.z < b.lo.z || bi.hi.z > b.hi.z)
             continue;
-          bool inside = true;
-          for (const Vec3& p : samples) {
-            double w = 0;
-            for (std::uint32_t f : comp_faces[j]) w += solid_angle(p, P[T[f][0]], P[T[f][1]], P[T[f][2]]);
-            if (!(std::abs(w) > 2 * kPi)) {  // |winding number| <= 1/2: outside
-              inside = false;
-              break;
-            }
-          }
-          if (inside) ++depth;
+          list.push_back({i, j});
         }
       }
-      const bool want_positive = depth % 2 == 0;
-      const double v = comp_volume[i];
+      if (!list.empty()) {
+        // The samples: triangle k * size / min(8, size) of the component, corner k % 3.
+        std::vector<std::vector<Vec3>> samples(c.components);
+        std::vector<std::size_t> seen(c.components, 0);
+        std::vector<char> wanted(c.components, 0);
+        for (const Candidate& cd : list) wanted[cd.i] = 1;
+        for_each_triangle([&](const WeldedPiece& p, std::size_t f, std::size_t i) {
+          const std::size_t rank = seen[i]++;
+          if (!wanted[i]) return;
+          const std::size_t m = std::min<std::size_t>(8, size[i]);
+          const std::size_t s = samples[i].size();
+          if (s < m && rank == s * size[i] / m) samples[i].push_back(p.positions()[p.triangles()[f][s % 3]]);
+        });
+        // One sample at a time for every candidate still inside, as the winding numbers are
+        // sums over j's triangles in order.
+        for (std::size_t s = 0; s < 8; ++s) {
+          std::vector<std::vector<std::size_t>> by_j(c.components);
+          bool any = false;
+          for (std::size_t q = 0; q < list.size(); ++q)
+            if (list[q].inside && s < samples[list[q].i].size()) {
+              by_j[list[q].j].push_back(q);
+              any = true;
+            }
+          if (!any) break;
+          std::vector<double> w(list.size(), 0.0);
+          for_each_triangle([&](const WeldedPiece& p, std::size_t f, std::size_t j) {
+            if (by_j[j].empty()) return;
+            const auto& P = p.positions();
+            const auto& t = p.triangles()[f];
+            for (std::size_t q : by_j[j]) w[q] += solid_angle(samples[list[q].i][s], P[t[0]], P[t[1]], P[t[2]]);
+          });
+          for (std::size_t q = 0; q < list.size(); ++q)
+            if (list[q].inside && s < samples[list[q].i].size() && !(std::abs(w[q]) > 2 * kPi))
+              list[q].inside = false;  // |winding number| <= 1/2: outside
+        }
+        for (const Candidate& cd : list)
+          if (cd.inside) ++depth[cd.i];
+      }
+    }
+    for (std::size_t i = 0; i < c.components; ++i) {
+      const bool want_positive = depth[i] % 2 == 0;
+      const double v = volume_of[i];
       if (want_positive ? !(v > 0) : !(v < 0)) {
         c.oriented_outward = false;
         if (orientation_problems.size() < 5)
           orientation_problems.push_back(
               "component " + std::to_string(i) + " (first triangle " + std::to_string(comp_first[i]) +
               ") has signed volume " + num(v) +
-              (depth == 0 ? ": it faces inward (triangles should be counter-clockwise seen from outside)"
-                          : " but lies inside " + std::to_string(depth) +
-                                " other component(s), so it should be " +
-                                (want_positive ? "positive" : "negative (a cavity facing inward)")));
+              (depth[i] == 0 ? ": it faces inward (triangles should be counter-clockwise seen from outside)"
+                             : " but lies inside " + std::to_string(depth[i]) +
+                                   " other component(s), so it should be " +
+                                   (want_positive ? "positive" : "negative (a cavity facing inward)")));
       }
     }
   }
   progress.throw_if_cancelled();
 
-  // ---- self-intersections
+  // ---- self-intersections between pieces whose boxes meet (within each piece: above)
   progress.begin_stage("verify: self-intersections", 2.0);
-  {
-    std::vector<Box> boxes;
-    boxes.reserve(nf);
-    for (std::uint32_t f = 0; f < nf; ++f) {
-      if (degenerate[f]) continue;
-      const P3 a = pt(P[T[f][0]]), b = pt(P[T[f][1]]), d = pt(P[T[f][2]]);
-      boxes.emplace_back(a.bbox() + b.bbox() + d.bbox(), f);
-    }
-    std::size_t calls = 0;
-    auto callback = [&](const Box& x, const Box& y) {
-      if ((++calls & 0xfff) == 0) progress.throw_if_cancelled();
-      std::uint32_t f = x.info(), g = y.info();
-      if (triangles_intersect(T[f], T[g], P)) {
-        if (f > g) std::swap(f, g);
-        if (c.intersecting_pairs.size() < MeshCertificate::kMaxListedPairs)
-          c.intersecting_pairs.push_back({f, g});
-        ++c.self_intersecting_pairs;
+  for (std::size_t a = 0; a < np; ++a)
+    for (std::size_t b = a + 1; b < np; ++b) {
+      if (!boxes_meet(piece_box[a], piece_box[b])) continue;
+      progress.throw_if_cancelled();
+      const WeldedPiece pa = pieces.piece(a), pb = pieces.piece(b);
+      // Both pieces in one numbering: a's vertices, then b's that are not a's.
+      std::vector<Vec3> P(pa.positions());
+      std::map<std::uint32_t, std::uint32_t> local_in_a;
+      for (std::uint32_t v = 0; v < pa.num_vertices(); ++v)
+        if (pa.exported(v) || pa.imported(v)) local_in_a.emplace(pa.global(v), v);
+      std::vector<std::uint32_t> map_b(pb.num_vertices());
+      for (std::uint32_t v = 0; v < pb.num_vertices(); ++v) {
+        const auto it = pb.imported(v) ? local_in_a.find(pb.global(v)) : local_in_a.end();
+        if (it != local_in_a.end()) map_b[v] = it->second;
+        else {
+          map_b[v] = static_cast<std::uint32_t>(P.size());
+          P.push_back(pb.positions()[v]);
+        }
       }
-    };
-    CGAL::box_self_intersection_d(boxes.begin(), boxes.end(), callback);
-    std::sort(c.intersecting_pairs.begin(), c.intersecting_pairs.end());
-  }
+      std::vector<SurfaceMesh::Triangle> T(pa.triangles());
+      const std::size_t a_triangles = T.size();
+      for (const auto& t : pb.triangles()) T.push_back({map_b[t[0]], map_b[t[1]], map_b[t[2]]});
+      std::vector<Box> boxes_a, boxes_b;
+      for (std::uint32_t f = 0; f < T.size(); ++f) {
+        const bool in_a = f < a_triangles;
+        Box3 tb;
+        for (int m = 0; m < 3; ++m) tb.extend(P[T[f][m]]);
+        if (!boxes_meet(tb, in_a ? piece_box[b] : piece_box[a]) || degenerate_triangle(P, T[f])) continue;
+        const P3 x = pt(P[T[f][0]]), y = pt(P[T[f][1]]), z = pt(P[T[f][2]]);
+        (in_a ? boxes_a : boxes_b).emplace_back(x.bbox() + y.bbox() + z.bbox(), f);
+      }
+      std::size_t calls = 0;
+      auto callback = [&](const Box& x, const Box& y) {
+        if ((++calls & 0xfff) == 0) progress.throw_if_cancelled();
+        if (!triangles_intersect(T[x.info()], T[y.info()], P)) return;
+        auto global = [&](std::uint32_t f) {
+          return f < a_triangles ? pa.first_triangle + f : pb.first_triangle + (f - static_cast<std::uint32_t>(a_triangles));
+        };
+        list_pair(c, global(x.info()), global(y.info()));
+      };
+      CGAL::box_intersection_d(boxes_a.begin(), boxes_a.end(), boxes_b.begin(), boxes_b.end(), callback);
+    }
   c.self_intersection_free = c.self_intersecting_pairs == 0;
   progress.advance(1.0);
 
@@ -313,7 +636,7 @@ MeshCertificate certify_mesh(const SurfaceMesh& mesh, Progress& progress) {
     pr.push_back("outward orientation not certified: it needs a closed, manifold, consistently "
                  "oriented mesh");
   if (c.degenerate_triangles) {
-    const auto& t = T[first_degenerate];
+    const auto& t = first_degenerate_vertices;
     pr.push_back(std::to_string(c.degenerate_triangles) +
                  " degenerate (zero-area) triangles, first triangle " + std::to_string(first_degenerate) +
                  " (vertices " + std::to_string(t[0]) + " " + std::to_string(t[1]) + " " +

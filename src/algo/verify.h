@@ -27,6 +27,7 @@
 #include <vector>
 
 #include "core/progress.h"
+#include "model/mesh_pieces.h"
 #include "model/surface_mesh.h"
 
 namespace um {
@@ -54,6 +55,17 @@ struct MeshCertificate {
 };
 
 /// Certifies one mesh. Calls progress.throw_if_cancelled() between stages and in its loops.
+/// Where a problem names its first element (edge, vertex, triangle, listed pairs) it is the
+/// one with the smallest number.
 MeshCertificate certify_mesh(const SurfaceMesh& mesh, Progress& progress);
+
+/// Certifies the welded surface of `pieces` (weld_pieces) without holding it: the same
+/// certificate as certify_mesh(weld_pieces(pieces)) but for the components' signed volumes,
+/// summed piece by piece (rounding), which only decide signs. Memory: about two pieces, plus
+/// what crosses the planes between pieces (their shared edges and vertices) and a few numbers
+/// per component. Each piece is read once for the edges, vertices and triangles, again for
+/// each pair of pieces whose boxes meet (intersections between pieces) and, when components
+/// may be nested, up to nine times more for the winding numbers.
+MeshCertificate certify_mesh(const WeldedPieces& pieces, Progress& progress);
 
 }  // namespace um

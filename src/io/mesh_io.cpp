@@ -829,6 +829,52 @@ void write_obj(const std::vector<const NamedMesh*>& meshes, const fs::path& path
   io::write_file(path, out);
 }
 
+void write_obj(const std::string& name, const WeldedPieces& pieces, const fs::path& path) {
+  fs::path tmp = path, faces_tmp = path;
+  tmp += ".partial";
+  faces_tmp += ".faces.partial";
+  auto fail = [&](const std::string& what) {
+    std::error_code ignored;
+    fs::remove(tmp, ignored);
+    fs::remove(faces_tmp, ignored);
+    throw IoError(path.string() + ": " + what);
+  };
+  {
+    std::ofstream out(tmp, std::ios::binary | std::ios::trunc), faces(faces_tmp, std::ios::binary | std::ios::trunc);
+    if (!out || !faces) fail(std::string("cannot create the file (") + std::strerror(errno) + ")");
+    std::size_t face_bytes = 0;
+    std::string v = "# written by ultramesh\no " + (name.empty() ? std::string("object") : one_line(name)) + "\n", f;
+    for (std::size_t k = 0; k < pieces.count(); ++k) {
+      const WeldedPiece p = pieces.piece(k);
+      for (std::uint32_t i = 0; i < p.num_vertices(); ++i) {
+        if (p.imported(i)) continue;
+        const Vec3& q = p.positions()[i];
+        v += "v ";
+        append_xyz(v, q.x, q.y, q.z);
+        v += '\n';
+      }
+      for (const auto& t : p.triangles())
+        f += "f " + std::to_string(p.global(t[0]) + 1) + " " + std::to_string(p.global(t[1]) + 1) + " " +
+             std::to_string(p.global(t[2]) + 1) + "\n";
+      out.write(v.data(), static_cast<std::streamsize>(v.size()));
+      faces.write(f.data(), static_cast<std::streamsize>(f.size()));
+      face_bytes += f.size();
+      v.clear();
+      f.clear();
+    }
+    faces.close();
+    if (!faces) fail("write failed (disk full?)");
+    std::ifstream in(faces_tmp, std::ios::binary);
+    if (face_bytes > 0) out << in.rdbuf();  // (inserting nothing would set failbit)
+    out.close();
+    if (!out) fail("write failed (disk full?)");
+  }
+  std::error_code ec;
+  fs::remove(faces_tmp, ec);
+  fs::rename(tmp, path, ec);
+  if (ec) fail("cannot rename " + tmp.string() + " (" + ec.message() + ")");
+}
+
 void write_off(const NamedMesh& nm, const fs::path& path) {
   const SurfaceMesh& m = nm.mesh;
   std::string out = "OFF\n" + std::to_string(m.num_vertices()) + " " +

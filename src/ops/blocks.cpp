@@ -1371,40 +1371,34 @@ BlockedReconstruction reconstruct_in_blocks(const SectionReader& read, const Rec
       }
     }
     if (r.tiled.failed) return;
-    SurfaceMesh& m = r.tiled.mesh;
-    std::size_t previous_block = SIZE_MAX;
-    std::map<std::tuple<double, double, double>, std::uint32_t> previous_plane;  // vertices on the shared plane
-    for (const auto& [k, ob] : pieces[i]) {
-      const SurfaceMesh p = read_piece(block_path(blocks.directory, k), ob->owned_offset);
-      const double plane = out.plan[k].first_slab >= 0 ? planes[static_cast<std::size_t>(out.plan[k].first_slab)]
-                                                       : -HUGE_VAL;
-      const bool joins = previous_block != SIZE_MAX && previous_block + 1 == k;
-      std::vector<std::uint32_t> map(p.num_vertices());
-      for (std::size_t v = 0; v < p.num_vertices(); ++v) {
-        const Vec3& q = p.positions()[v];
-        const auto it = joins && q.z == plane ? previous_plane.find({q.x, q.y, q.z}) : previous_plane.end();
-        map[v] = it != previous_plane.end() ? it->second : m.add_vertex(q);
-      }
-      for (const auto& t : p.triangles()) m.add_triangle(map[t[0]], map[t[1]], map[t[2]]);
-      // The plane this piece shares with the next block: its top.
-      previous_plane.clear();
-      const long end = out.plan[k].end_slab;
-      if (end < static_cast<long>(planes.size())) {
-        const double top = planes[static_cast<std::size_t>(end)];
-        for (std::size_t v = 0; v < p.num_vertices(); ++v)
-          if (p.positions()[v].z == top) previous_plane.emplace(std::make_tuple(p.positions()[v].x, p.positions()[v].y, top), map[v]);
-      }
-      previous_block = k;
+    // The object's pieces, one per block it is in, welded where consecutive blocks meet: read
+    // from the block files as each pass needs them, never all at once.
+    const auto& list = pieces[i];
+    MeshPieces mp;
+    mp.count = list.size();
+    mp.weld_z.assign(list.size(), std::nan(""));
+    for (std::size_t q = 1; q < list.size(); ++q) {
+      const std::size_t k = list[q].first;
+      if (list[q - 1].first + 1 == k && out.plan[k].first_slab >= 0)
+        mp.weld_z[q] = planes[static_cast<std::size_t>(out.plan[k].first_slab)];
     }
+    mp.read = [&, list](std::size_t q) {
+      return std::make_shared<const SurfaceMesh>(
+          read_piece(block_path(blocks.directory, list[q].first), list[q].second->owned_offset));
+    };
+    const WeldedPieces welded(std::move(mp));
     if (options.certify) {
       const Series obj = object_series(i);
-      certify_object(r, obj, clean_outlines(obj, r.name), progress);
+      certify_object(r, obj, clean_outlines(obj, r.name), welded, progress);
     }
     if (blocks.write_object) {
-      // Written now and released: the merge holds only the objects in hand.
-      blocks.write_object(names, i, r);
-      r.released = r.figures();
-      r.tiled.mesh = SurfaceMesh();
+      // Written piece by piece: the merge holds only the pieces in hand.
+      blocks.write_object(names, i, r, welded);
+      const auto [area, volume] = options.certify ? std::make_pair(r.certificate.area, r.certificate.volume)
+                                                  : area_and_volume(welded);
+      r.released = MeshFigures{welded.triangles(), welded.vertices(), area, volume};
+    } else {
+      r.tiled.mesh = weld_pieces(welded);
     }
   };
   parallel_for(names.size(), threads, merge_one, progress);

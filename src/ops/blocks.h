@@ -56,10 +56,13 @@ struct BlockOptions {
   std::function<void()> synchronize;
   /// When set, each merged and certified object that was reconstructed is handed here (object:
   /// its position in `names`, every object of the tiled series in order of first appearance;
-  /// called from worker threads, once per object, in no fixed order) and then released: the
-  /// result keeps its figures (ObjectReport::released), so the merge holds only the objects
-  /// being merged.
-  std::function<void(const std::vector<std::string>& names, std::size_t object, const ObjectReport& report)>
+  /// called from worker threads, once per object, in no fixed order) as its pieces (one per
+  /// block, welded: `surface`; report.tiled.mesh is empty), to be written from them: the result
+  /// keeps its figures (ObjectReport::released), so the merge holds only the pieces in hand, and
+  /// memory does not grow with the length of an object. Without it, each object's surface is
+  /// welded into report.tiled.mesh.
+  std::function<void(const std::vector<std::string>& names, std::size_t object, const ObjectReport& report,
+                     const WeldedPieces& surface)>
       write_object;
 };
 

@@ -102,6 +102,17 @@ void certify_object(ObjectReport& r, const Series& series, const SectionOutlines
   r.certify_seconds = seconds_since(t0);
 }
 
+void certify_object(ObjectReport& r, const Series& series, const SectionOutlines& outlines, const WeldedPieces& pieces,
+                    Progress& progress) {
+  Progress inner;
+  inner.follow_cancellation_of(&progress);
+  const auto t0 = std::chrono::steady_clock::now();
+  r.certificate = certify_mesh(pieces, inner);
+  r.reproduction = check_contour_reproduction(pieces, series, outlines, {}, inner);
+  r.quality = measure_quality(pieces);
+  r.certify_seconds = seconds_since(t0);
+}
+
 std::vector<std::string> object_names(const Series& series) {
   std::vector<std::string> names;
   std::set<std::string> seen;

@@ -105,6 +105,10 @@ Series select_and_curate(const Series& series, const ReconstructOptions& options
 /// Certifies r's mesh (certify_mesh), checks that it reproduces `outlines` (clean_outlines of
 /// `series`, the contours it was tiled from) and measures its quality, with the time taken.
 void certify_object(ObjectReport& r, const Series& series, const SectionOutlines& outlines, Progress& progress);
+/// The same for r's surface held as pieces (an object reconstructed in blocks), which is not
+/// loaded whole: r.tiled.mesh is left as it is.
+void certify_object(ObjectReport& r, const Series& series, const SectionOutlines& outlines, const WeldedPieces& pieces,
+                    Progress& progress);
 /// The names of the objects with contours, in order of first appearance (section by section).
 std::vector<std::string> object_names(const Series& series);
 

@@ -400,6 +400,10 @@ add_test(NAME cli.blocks_resume_mpi
          COMMAND ${SYSTEM_SH} ${CMAKE_CURRENT_SOURCE_DIR}/blocks.sh ${CLI}
                  ${PROJECT_SOURCE_DIR}/sample_data/phantom/phantom.ser ${CMAKE_CURRENT_BINARY_DIR}/blocks)
 set_tests_properties(cli.blocks_resume_mpi PROPERTIES LABELS cli TIMEOUT 600 PASS_REGULAR_EXPRESSION "blocks agree")
+# Peak memory in blocks does not grow with the length of the objects (phantom 50 vs 400 sections).
+add_test(NAME cli.blocks_memory_flat
+         COMMAND ${SYSTEM_SH} ${CMAKE_CURRENT_SOURCE_DIR}/blocks_memory.sh ${CLI} ${CMAKE_CURRENT_BINARY_DIR}/blocks_memory)
+set_tests_properties(cli.blocks_memory_flat PROPERTIES LABELS cli TIMEOUT 600 PASS_REGULAR_EXPRESSION "memory flat in blocks")
 # The same on the whole excel series: certified, the whole run's triangles, under half its peak
 # memory, and two MPI ranks byte for byte the single process.
 set(excel_series ${DATA}/reconstruct/pyrecon_test_series/excelTool/excel.ser)

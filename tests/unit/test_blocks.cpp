@@ -115,6 +115,15 @@ TEST(Blocks, MergedSurfacesAreTheWholeSeriesRunsForEveryBlockSize) {
       EXPECT_TRUE(o.certified()) << o.name << ": " << o.first_problem();
       EXPECT_EQ(o.tiled.mesh.num_vertices(), w.tiled.mesh.num_vertices()) << o.name;
       EXPECT_TRUE(triangle_set(o.tiled.mesh) == triangle_set(w.tiled.mesh)) << o.name;
+      // Certified piece by piece, block by block: the certificate of the welded surface.
+      const MeshCertificate again = certify_mesh(o.tiled.mesh, p);
+      EXPECT_EQ(o.certificate.components, again.components) << o.name;
+      EXPECT_EQ(o.certificate.genus, again.genus) << o.name;
+      EXPECT_EQ(o.certificate.area, again.area) << o.name;
+      EXPECT_EQ(o.certificate.volume, again.volume) << o.name;
+      EXPECT_EQ(o.certificate.min_angle_deg, again.min_angle_deg) << o.name;
+      EXPECT_EQ(o.certificate.problems, again.problems) << o.name;
+      EXPECT_EQ(o.quality.ratio_median, measure_quality(o.tiled.mesh).ratio_median) << o.name;
     }
     ASSERT_TRUE(b.forest);
     const ForestCertificate& fc = b.forest->certificate;

@@ -11,7 +11,12 @@ namespace um::detail {
 
 class UnionFind {
  public:
-  explicit UnionFind(std::size_t n) : p_(n) { std::iota(p_.begin(), p_.end(), std::size_t{0}); }
+  explicit UnionFind(std::size_t n = 0) : p_(n) { std::iota(p_.begin(), p_.end(), std::size_t{0}); }
+  /// A new singleton set; its label is returned (one more than the last).
+  std::size_t add() {
+    p_.push_back(p_.size());
+    return p_.size() - 1;
+  }
   std::size_t find(std::size_t x) {
     while (p_[x] != x) x = p_[x] = p_[p_[x]];
     return x;
