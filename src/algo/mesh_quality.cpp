@@ -2,6 +2,7 @@
 
 #include <algorithm>
 #include <cstring>
+#include <stdexcept>
 #include <unordered_map>
 #include <cmath>
 #include <limits>
@@ -100,6 +101,8 @@ MeshQuality measure(ForEachTriangle&& for_each_triangle) {
     const TriangleQuality t = triangle_quality(a, b, c);
     if (!t.degenerate && ratio_bin(t.ratio) == bin) in_bin.push_back(t.ratio);
   });
+  if (in_bin.size() <= rank - below)  // the passes disagree: not possible with the same bits
+    throw std::logic_error("measure_quality: the median's bin changed between passes");
   std::nth_element(in_bin.begin(), in_bin.begin() + static_cast<std::ptrdiff_t>(rank - below), in_bin.end());
   q.ratio_median = in_bin[rank - below];
   return q;

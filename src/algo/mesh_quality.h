@@ -27,7 +27,8 @@ struct MeshQuality {
 
 MeshQuality measure_quality(const SurfaceMesh& mesh);
 /// The same figures of the welded surface of `pieces`, two passes over them (the second finds
-/// the median ratio exactly among the few triangles of its bin), without the surface in memory.
+/// the median ratio exactly among the triangles of its bin, 2^-12 wide relative to the ratio),
+/// without the surface in memory.
 MeshQuality measure_quality(const WeldedPieces& pieces);
 
 }  // namespace um

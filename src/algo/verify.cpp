@@ -235,8 +235,9 @@ MeshCertificate certify_mesh(const WeldedPieces& pieces, Progress& progress) {
     progress.throw_if_cancelled();
     UnionFind faces(pf), corners(3 * pf);
     struct Group {
-      std::uint64_t key;
-      std::size_t first, n;
+      HalfEdge first;       // the edge's first half-edge in the piece
+      bool second_forward;  // its second's direction, if any
+      std::size_t n;
       bool both_imported, both_exported;
     };
     std::vector<Group> groups_on_planes;
@@ -263,10 +264,12 @@ MeshCertificate certify_mesh(const WeldedPieces& pieces, Progress& progress) {
       const std::uint32_t lo = local_end(he[i], static_cast<std::uint32_t>(he[i].key >> 32));
       const std::uint32_t hi = local_end(he[i], static_cast<std::uint32_t>(he[i].key & 0xffffffffu));
       const bool bi = p.imported(lo) && p.imported(hi), be = p.exported(lo) && p.exported(hi);
-      if (bi || be) groups_on_planes.push_back({he[i].key, i, n, bi, be});
+      if (bi || be) groups_on_planes.push_back({he[i], n > 1 && he[i + 1].forward, n, bi, be});
       else classify_edge(he[i].key, n, he[i].forward, n > 1 && he[i + 1].forward);
       i = j;
     }
+    he.clear();
+    he.shrink_to_fit();  // before the self-intersection test, the peak
 
     // ---- components within the piece, labelled for the whole surface
     std::vector<std::uint32_t> comp(pf), id(pf, UINT32_MAX);
@@ -321,16 +324,16 @@ MeshCertificate certify_mesh(const WeldedPieces& pieces, Progress& progress) {
 
     // ---- edges on the shared planes: joined with the previous piece's, or handed to the next
     for (const Group& g : groups_on_planes) {
-      const HalfEdge& h = he[g.first];
+      const HalfEdge& h = g.first;
       SharedEdge e;
       e.count = g.n;
       e.forward[0] = h.forward;
-      e.forward[1] = g.n > 1 && he[g.first + 1].forward;
+      e.forward[1] = g.second_forward;
       e.comp = comp_label_base[k] + comp[h.face];
       e.lo_fan = fan_label.at(corners.find(corner_of(h, true)));
       e.hi_fan = fan_label.at(corners.find(corner_of(h, false)));
       if (g.both_imported) {
-        const auto it = shared_edges.find(g.key);
+        const auto it = shared_edges.find(h.key);
         if (it != shared_edges.end()) {
           const SharedEdge& before = it->second;
           comps.unite(before.comp, e.comp);
@@ -346,12 +349,21 @@ MeshCertificate certify_mesh(const WeldedPieces& pieces, Progress& progress) {
           shared_edges.erase(it);
         }
       }
-      if (g.both_exported) next_shared_edges[g.key] = e;
-      else classify_edge(g.key, e.count, e.forward[0], e.forward[1]);
+      if (g.both_exported) next_shared_edges[h.key] = e;
+      else classify_edge(h.key, e.count, e.forward[0], e.forward[1]);
     }
-    // The previous piece's edges this piece does not have, and the vertices it shared with
-    // this piece that go no further, are complete.
-    for (const auto& [key, e] : shared_edges) classify_edge(key, e.count, e.forward[0], e.forward[1]);
+    // The previous piece's edges this piece does not have are complete, unless both their ends
+    // go on to the next piece too (a piece flat in the shared plane: the edge may come back).
+    std::map<std::uint32_t, std::uint32_t> passed_on;  // global -> local, imported and exported
+    for (std::uint32_t v = 0; v < pv; ++v)
+      if (p.imported(v) && p.exported(v)) passed_on.emplace(p.global(v), v);
+    for (auto& [key, e] : shared_edges) {
+      if (passed_on.count(static_cast<std::uint32_t>(key >> 32)) &&
+          passed_on.count(static_cast<std::uint32_t>(key & 0xffffffffu)))
+        next_shared_edges.emplace(key, e);
+      else
+        classify_edge(key, e.count, e.forward[0], e.forward[1]);
+    }
     shared_edges = std::move(next_shared_edges);
     next_shared_edges.clear();
     for (std::uint32_t v = 0; v < pv; ++v)

@@ -865,8 +865,8 @@ int main(int argc, char** argv) {
           }
           const LabelVolumeOptions label_options = common.label_options();
           blocked = ops::reconstruct_in_blocks(
-              [&](const SectionVisitor& visit, Progress& p) {
-                return stream_any(rec_in, visit, p, label_options, ro.threads);
+              [&](const SectionVisitor& visit, Progress& p, const SharedReading* shared) {
+                return stream_any(rec_in, visit, p, label_options, ro.threads, shared);
               },
               ro, rec_delta, bo, progress);
           s = std::move(blocked->series);

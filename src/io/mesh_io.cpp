@@ -844,6 +844,9 @@ void write_obj(const std::string& name, const WeldedPieces& pieces, const fs::pa
     if (!out || !faces) fail(std::string("cannot create the file (") + std::strerror(errno) + ")");
     std::size_t face_bytes = 0;
     std::string v = "# written by ultramesh\no " + (name.empty() ? std::string("object") : one_line(name)) + "\n", f;
+    out.write(v.data(), static_cast<std::streamsize>(v.size()));
+    v.clear();
+    try {
     for (std::size_t k = 0; k < pieces.count(); ++k) {
       const WeldedPiece p = pieces.piece(k);
       for (std::uint32_t i = 0; i < p.num_vertices(); ++i) {
@@ -861,6 +864,14 @@ void write_obj(const std::string& name, const WeldedPieces& pieces, const fs::pa
       face_bytes += f.size();
       v.clear();
       f.clear();
+    }
+    } catch (...) {  // a piece that cannot be read: nothing is left behind
+      out.close();
+      faces.close();
+      std::error_code ignored;
+      fs::remove(tmp, ignored);
+      fs::remove(faces_tmp, ignored);
+      throw;
     }
     faces.close();
     if (!faces) fail("write failed (disk full?)");

@@ -87,11 +87,13 @@ Series detail::assemble(StreamedSeries&& streamed, std::vector<std::vector<Conto
 namespace {
 // Hands the sections of a series in memory to `visit`: copies, or (owned) moved out and released.
 template <class SeriesRef>
-StreamedSeries hand_out(SeriesRef& series, const SectionVisitor& visit, std::size_t threads, Progress& progress) {
+StreamedSeries hand_out(SeriesRef& series, const SectionVisitor& visit, std::size_t threads, Progress& progress,
+                        const SharedReading* shared) {
   StreamedSeries out = metadata_of(series);
   progress.begin_stage("Reading sections");
   parallel_for(series.sections.size(), threads, [&](std::size_t k) {
     progress.throw_if_cancelled();
+    if (shared && shared->parses && !shared->parses(k)) return;
     if constexpr (std::is_const_v<SeriesRef>) {
       visit(k, Section(series.sections[k]));
     } else {
@@ -105,21 +107,22 @@ StreamedSeries hand_out(SeriesRef& series, const SectionVisitor& visit, std::siz
 }  // namespace
 
 StreamedSeries stream_series(const Series& series, const SectionVisitor& visit, std::size_t threads,
-                             Progress& progress) {
-  return hand_out(series, visit, threads, progress);
+                             Progress& progress, const SharedReading* shared) {
+  return hand_out(series, visit, threads, progress, shared);
 }
 
 StreamedSeries stream_any(const std::filesystem::path& path, const SectionVisitor& visit, Progress& progress,
-                          const LabelVolumeOptions& label_options, std::size_t threads) {
+                          const LabelVolumeOptions& label_options, std::size_t threads, const SharedReading* shared) {
   std::error_code ec;
   if (!std::filesystem::exists(path, ec)) throw IoError(path.string() + ": no such file or folder");
   const std::string name = lower(path.filename().string());
   if (std::filesystem::is_directory(path, ec) || ends_with(name, ".ser"))
-    return detail::stream_reconstruct(path, visit, progress, threads);
-  if (is_label_volume_name(name)) return detail::stream_label_volume(path, label_options, visit, progress, threads);
+    return detail::stream_reconstruct(path, visit, progress, threads, shared);
+  if (is_label_volume_name(name))
+    return detail::stream_label_volume(path, label_options, visit, progress, threads, shared);
   // One file holding every section: read whole, then handed out and released section by section.
   Series whole = read_any(path, progress, label_options);
-  return hand_out(whole, visit, threads, progress);
+  return hand_out(whole, visit, threads, progress, shared);
 }
 
 }  // namespace um

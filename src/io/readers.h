@@ -73,17 +73,41 @@ struct StreamedSeries {
 /// again once the read ends (a RECONSTRUCT read finishes the files in hand first).
 using SectionVisitor = std::function<void(std::size_t item, Section&& section)>;
 
+/// What a reader knows of one item once it has parsed it: the section (metadata only: no
+/// contours, no images) unless the item held none, and what the reader skipped or warned of there.
+struct SectionMetadata {
+  std::size_t item = 0;
+  bool is_section = false;
+  Section section;
+  std::vector<SkippedItem> skipped;
+  std::vector<std::string> warnings;
+};
+/// A series read by several processes together (MPI ranks), each parsing and visiting only
+/// some of the items. `parses(item)`: whether this process parses it. Where the sections'
+/// metadata is only known by parsing them (RECONSTRUCT section files), `exchange` is called
+/// once, from the reading thread, with the metadata of the items this process parsed, and
+/// must return every item's (its own and the others'), in any order; the reader then orders the
+/// sections as if it had read them all. Readers that know every section from a header (label
+/// volumes) or a single file (read whole) do not call it.
+struct SharedReading {
+  std::function<bool(std::size_t item)> parses;
+  std::function<std::vector<SectionMetadata>(std::vector<SectionMetadata>&& own)> exchange;
+};
+
 /// Reads the series at `path` (anything read_any reads) section by section: RECONSTRUCT section
 /// files and label volume slices are read, handed to `visit` and released, so that no more than
 /// a few sections are held at once; the other formats are single files, read whole and then
 /// handed out section by section. Every section read_any would return is visited once, with the
 /// contours read_any would give it. `threads`: sections read (and visited) at once, 0 for one
 /// per core. Throws what the readers throw, and Cancelled.
+/// With `shared`, only the items shared->parses() are parsed and visited (the header is still
+/// the whole series').
 StreamedSeries stream_any(const std::filesystem::path& path, const SectionVisitor& visit, Progress& progress,
-                          const LabelVolumeOptions& label_options = {}, std::size_t threads = 0);
+                          const LabelVolumeOptions& label_options = {}, std::size_t threads = 0,
+                          const SharedReading* shared = nullptr);
 /// The same over a series already in memory (each section copied to `visit`).
 StreamedSeries stream_series(const Series& series, const SectionVisitor& visit, std::size_t threads,
-                             Progress& progress);
+                             Progress& progress, const SharedReading* shared = nullptr);
 
 /// Chooses the reader from the path: a `.ser` file or a folder holding one, `.jser`, `.xml` or
 /// `.xml.gz` (TrakEM2), `.nrrd`/`.nhdr`/`.h5`/`.hdf5`/`.tif`/`.tiff` (label volume).

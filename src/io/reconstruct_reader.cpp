@@ -241,7 +241,7 @@ void read_series_file(const fs::path& ser, Series& series) {
 }  // namespace
 
 StreamedSeries detail::stream_reconstruct(const fs::path& ser_in, const SectionVisitor& visit, Progress& progress,
-                                          std::size_t threads) {
+                                          std::size_t threads, const SharedReading* shared) {
   fs::path ser = ser_in;
   std::error_code ec;
   if (fs::is_directory(ser, ec)) {
@@ -295,6 +295,7 @@ StreamedSeries detail::stream_reconstruct(const fs::path& ser_in, const SectionV
     for (;;) {
       const std::size_t i = next.fetch_add(1);
       if (i >= files.size() || progress.cancelled()) return;
+      if (shared && shared->parses && !shared->parses(i)) continue;  // another process parses it
       try {
         results[i] = read_section_file(files[i].second, files[i].first);
         if (results[i].is_section) {
@@ -319,6 +320,36 @@ StreamedSeries detail::stream_reconstruct(const fs::path& ser_in, const SectionV
   progress.throw_if_cancelled();
   for (auto& e : errors)
     if (e) std::rethrow_exception(e);
+  if (shared && shared->parses && shared->exchange) {
+    // The others' sections' metadata from them, this process's to them.
+    std::vector<SectionMetadata> own;
+    for (std::size_t i = 0; i < files.size(); ++i) {
+      if (!shared->parses(i)) continue;
+      SectionMetadata m;
+      m.item = i;
+      m.is_section = results[i].is_section;
+      m.section = results[i].section;
+      m.section.images.clear();
+      m.skipped = results[i].skipped;
+      m.warnings = results[i].warnings;
+      own.push_back(std::move(m));
+    }
+    std::vector<char> known(files.size(), 0);
+    for (SectionMetadata& m : shared->exchange(std::move(own))) {
+      if (m.item >= files.size())
+        throw IoError(ser.string() + ": another process read section file " + std::to_string(m.item) + " of only " +
+                      std::to_string(files.size()) + " (do all processes see the same folder?)");
+      known[m.item] = 1;
+      if (shared->parses(m.item)) continue;
+      results[m.item].is_section = m.is_section;
+      results[m.item].section = std::move(m.section);
+      results[m.item].skipped = std::move(m.skipped);
+      results[m.item].warnings = std::move(m.warnings);
+    }
+    for (std::size_t i = 0; i < files.size(); ++i)
+      if (!known[i])
+        throw IoError(files[i].second.string() + ": no process read this section file (do all processes see the same folder?)");
+  }
 
   std::vector<std::size_t> items;
   for (std::size_t i = 0; i < results.size(); ++i) {

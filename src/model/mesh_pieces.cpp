@@ -3,6 +3,7 @@
 #include <algorithm>
 #include <map>
 #include <stdexcept>
+#include <string>
 #include <tuple>
 
 namespace um {
@@ -29,6 +30,8 @@ WeldedPieces::WeldedPieces(MeshPieces pieces) : pieces_(std::move(pieces)), numb
     Numbering& n = numbering_[k];
     n.first_vertex = static_cast<std::uint32_t>(vertices_);
     n.first_triangle = static_cast<std::uint32_t>(triangles_);
+    n.read_vertices = p->num_vertices();
+    n.read_triangles = p->num_triangles();
     const double plane = weld_plane(pieces_, k);
     const double next_plane = weld_plane(pieces_, k + 1);
     std::vector<std::uint32_t> global(p->num_vertices());
@@ -64,6 +67,10 @@ WeldedPiece WeldedPieces::piece(std::size_t k) const {
   const Numbering& n = numbering_.at(k);
   WeldedPiece w;
   w.source = pieces_.read(k);
+  if (w.source->num_vertices() != n.read_vertices || w.source->num_triangles() != n.read_triangles)
+    throw std::runtime_error("piece " + std::to_string(k) + " changed since it was first read (" +
+                             std::to_string(n.read_triangles) + " triangles then, " +
+                             std::to_string(w.source->num_triangles()) + " now): was its file replaced?");
   w.first_triangle = n.first_triangle;
   w.first_new_vertex = n.first_vertex;
   const std::size_t nv = w.source->num_vertices();

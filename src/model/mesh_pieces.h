@@ -78,6 +78,7 @@ class WeldedPieces {
  private:
   struct Numbering {
     std::uint32_t first_vertex = 0, first_triangle = 0;
+    std::size_t read_vertices = 0, read_triangles = 0;  // as first read: a later read must agree
     /// Vertices of the piece welded to the previous piece: (local index in the piece as read,
     /// global number), in the piece's order.
     std::vector<std::pair<std::uint32_t, std::uint32_t>> welded;

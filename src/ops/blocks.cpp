@@ -637,6 +637,34 @@ double number_of(const nlohmann::json& j) {
   return t == "inf" ? HUGE_VAL : t == "-inf" ? -HUGE_VAL : NAN;
 }
 
+// A section file's metadata, as a rank that parsed it hands it to the others.
+nlohmann::json section_metadata_json(const SectionMetadata& m) {
+  nlohmann::json skipped = nlohmann::json::array();
+  for (const SkippedItem& k : m.skipped) skipped.push_back({k.file, k.line, k.item, k.reason});
+  return {{"item", m.item},
+          {"is_section", m.is_section},
+          {"index", m.section.index},
+          {"z", json_number(m.section.z)},
+          {"thickness", json_number(m.section.thickness)},
+          {"align_locked", m.section.align_locked},
+          {"source_file", m.section.source_file},
+          {"skipped", std::move(skipped)},
+          {"warnings", m.warnings}};
+}
+SectionMetadata section_metadata_from_json(const nlohmann::json& j) {
+  SectionMetadata m;
+  m.item = j.at("item");
+  m.is_section = j.at("is_section");
+  m.section.index = j.at("index");
+  m.section.z = number_of(j.at("z"));
+  m.section.thickness = number_of(j.at("thickness"));
+  m.section.align_locked = j.at("align_locked");
+  m.section.source_file = j.at("source_file");
+  for (const auto& k : j.at("skipped")) m.skipped.push_back({k.at(0), k.at(1), k.at(2), k.at(3)});
+  m.warnings = j.at("warnings").get<std::vector<std::string>>();
+  return m;
+}
+
 nlohmann::json curation_part_json(const CurationResult& c) {
   nlohmann::json j;
   j["counts"] = {c.close_pairs, c.overlapping_pairs, c.nested_pairs, c.clusters, c.sections_changed};
@@ -863,7 +891,9 @@ std::vector<BlockSpan> plan_blocks(const std::vector<double>& section_z, std::si
 BlockedReconstruction reconstruct_in_blocks(const Series& series, const ReconstructOptions& options,
                                             double forest_delta, const BlockOptions& blocks, Progress& progress) {
   return reconstruct_in_blocks(
-      [&](const SectionVisitor& visit, Progress& p) { return stream_series(series, visit, options.threads, p); },
+      [&](const SectionVisitor& visit, Progress& p, const SharedReading* shared) {
+        return stream_series(series, visit, options.threads, p, shared);
+      },
       options, forest_delta, blocks, progress);
 }
 
@@ -901,7 +931,7 @@ BlockedReconstruction reconstruct_in_blocks(const SectionReader& read, const Rec
         if (c.closed && wanted(c.name) && ring_meets_box(c.points, *options.window)) here.insert(c.name);
       std::lock_guard<std::mutex> lock(mutex);
       by_item[item] = std::move(here);
-    }, reading);
+    }, reading, nullptr);
     meeting_window.emplace();
     for (std::size_t item : first.item_of)
       if (const auto it = by_item.find(item); it != by_item.end())
@@ -956,6 +986,21 @@ BlockedReconstruction reconstruct_in_blocks(const SectionReader& read, const Rec
   const auto tr = std::chrono::steady_clock::now();
   progress.begin_stage(options.curation ? "Reading and curating sections" : "Reading sections", 1.0);
   StageProgress reading(progress);
+  // Ranks parse only their own section files and tell each other what the files held (index,
+  // thickness, skipped items), so that every rank orders the sections and sets z as one would.
+  SharedReading sharing;
+  if (shared) {
+    sharing.parses = [&](std::size_t item) { return item % blocks.ranks == blocks.rank; };
+    sharing.exchange = [&](std::vector<SectionMetadata>&& own) {
+      nlohmann::json list = nlohmann::json::array();
+      for (const SectionMetadata& m : own) list.push_back(section_metadata_json(m));
+      std::vector<SectionMetadata> all = std::move(own);
+      exchange("sections", nullptr, std::move(list), false, [&](std::size_t, const nlohmann::json& items, const fs::path&) {
+        for (const auto& j : items) all.push_back(section_metadata_from_json(j));
+      });
+      return all;
+    };
+  }
   StreamedSeries streamed = read([&](std::size_t item, Section&& sec) {
     progress.throw_if_cancelled();
     if (!in_range(sec.index) || (shared && item % blocks.ranks != blocks.rank)) return;
@@ -1016,7 +1061,7 @@ BlockedReconstruction reconstruct_in_blocks(const SectionReader& read, const Rec
     e.hash = f.h;
     std::lock_guard<std::mutex> lock(entries_mutex);
     entries[item] = std::move(e);
-  }, reading);
+  }, reading, shared ? &sharing : nullptr);
   progress.throw_if_cancelled();
   if (shared) {
     nlohmann::json list = nlohmann::json::array();

@@ -105,17 +105,20 @@ struct BlockedReconstruction {
 };
 
 /// Where the sections come from: a call that reads them and hands each to the visitor
-/// (stream_any, stream_series). Called once; twice with ReconstructOptions::window (the objects
-/// that meet the window are found first).
-using SectionReader = std::function<StreamedSeries(const SectionVisitor& visit, Progress& progress)>;
+/// (stream_any, stream_series), passing `shared` on (MPI ranks read a share of the section
+/// files each; null otherwise). Called once; twice with ReconstructOptions::window (the objects
+/// that meet the window are found first, every rank reading every section).
+using SectionReader =
+    std::function<StreamedSeries(const SectionVisitor& visit, Progress& progress, const SharedReading* shared)>;
 
 /// Reconstructs the series as `reconstruct` does (selection, curation, tiling, separation with
 /// options.separation_delta, per-object certificates), block by block, with the same triangles.
 /// The sections are read one at a time, selected, curated (curation is per section) and their
 /// contours spooled to a file in `blocks.directory`; each object's outlines are then settled
-/// (settle_outlines) one object at a time, and each block reads its window of them back. So the
-/// memory is bounded by a block, a few sections and the largest object, not by the series (the
-/// merge still holds each object whole while it certifies it). With forest_delta >= 0 the
+/// (settle_outlines) one object at a time, and each block reads its window of them back; the
+/// merge certifies and (write_object) writes each object piece by piece. So the memory is
+/// bounded by a block, a few sections and the largest object's settled outlines, not by the
+/// series or the length of an object. With forest_delta >= 0 the
 /// forest certificate for that gap is made too. Throws what `read` throws, Cancelled,
 /// InvalidInput (bad options), IoError (block and spool files).
 BlockedReconstruction reconstruct_in_blocks(const SectionReader& read, const ReconstructOptions& options,

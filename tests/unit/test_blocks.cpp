@@ -3,6 +3,11 @@
 // resumed; the forest certificate made per block agrees with the whole one; a block's work does
 // not grow with the series.
 #include <algorithm>
+#include <optional>
+#include <chrono>
+#include <thread>
+#include <condition_variable>
+#include <atomic>
 #include <array>
 #include <fstream>
 #include <map>
@@ -354,7 +359,7 @@ TEST(Blocks, StreamedFromSectionFilesIsTheWholeSeriesRun) {
     b.directory = um::test::temp_dir("stream_run_" + std::to_string(c.first.value_or(0)) + c.objects.substr(0, 2) +
                                      (c.window ? "w" : ""));
     const auto got = ops::reconstruct_in_blocks(
-        [&](const SectionVisitor& v, Progress& q) { return stream_any(ser, v, q); }, o, kDelta, b, p);
+        [&](const SectionVisitor& v, Progress& q, const SharedReading* sh) { return stream_any(ser, v, q, {}, 0, sh); }, o, kDelta, b, p);
     ASSERT_TRUE(got.complete());
     EXPECT_TRUE(got.boundary_mismatches.empty());
     EXPECT_GT(got.spooled_bytes, 0u);
@@ -392,6 +397,153 @@ TEST(Blocks, StreamedFromSectionFilesIsTheWholeSeriesRun) {
   }
 }
 
+// Ranks of one run sharing a folder, here threads of one process with a barrier between them
+// (what MPI gives the CLI): each parses only its share of the section files (the others' index
+// and thickness come through the folder), curates and settles its share, and merges and writes
+// its share of the objects. Rank 0's result is the single process's, for the series as files
+// (with a duplicate section) and for a label volume, whose slices each rank reads a share of.
+class ThreadBarrier {
+ public:
+  explicit ThreadBarrier(std::size_t n) : n_(n) {}
+  void wait() {
+    std::unique_lock<std::mutex> lock(m_);
+    const std::size_t generation = generation_;
+    if (++count_ == n_) {
+      count_ = 0;
+      ++generation_;
+      cv_.notify_all();
+      return;
+    }
+    if (!cv_.wait_for(lock, std::chrono::seconds(120), [&] { return generation_ != generation; }))
+      throw std::runtime_error("a rank did not reach the barrier");
+  }
+
+ private:
+  std::mutex m_;
+  std::condition_variable cv_;
+  std::size_t n_, count_ = 0, generation_ = 0;
+};
+
+TEST(Blocks, RanksSharingTheReadingGiveTheSingleProcessResult) {
+  namespace fs = std::filesystem;
+  const auto ser = phantom_files(phantom(16), "ranks_series");
+  // A small label volume (NRRD, read slice by slice): three cells that touch, over 9 slices.
+  const fs::path nrrd = um::test::temp_dir("ranks_volume") / "labels.nrrd";
+  {
+    const int nx = 28, ny = 24, nz = 9;
+    std::string bytes = "NRRD0004\ntype: uint16\ndimension: 3\nsizes: " + std::to_string(nx) + " " + std::to_string(ny) +
+                        " " + std::to_string(nz) + "\nspacings: 0.032 0.032 0.04\nencoding: raw\nendian: little\n\n";
+    for (int z = 0; z < nz; ++z)
+      for (int y = 0; y < ny; ++y)
+        for (int x = 0; x < nx; ++x) {
+          const double r = 5.0 + (z % 3);
+          std::uint16_t label = 0;
+          if ((x - 8) * (x - 8) + (y - 8) * (y - 8) < r * r) label = 1;
+          else if ((x - 19) * (x - 19) + (y - 9) * (y - 9) < 30) label = 2;
+          else if (y >= 15 && y < 21 && x >= 4 && x < 24 && z >= 2) label = 3;
+          bytes.push_back(static_cast<char>(label & 0xff));
+          bytes.push_back(static_cast<char>(label >> 8));
+        }
+    std::ofstream(nrrd, std::ios::binary) << bytes;
+  }
+  for (const fs::path& input : {ser, nrrd}) {
+    SCOPED_TRACE(input.filename().string());
+    const ops::ReconstructOptions o = ops::forest_options(kDelta);
+    Progress p;
+    ops::BlockOptions single;
+    single.slabs_per_block = 3;
+    single.directory = um::test::temp_dir("ranks_single");
+    std::atomic<int> parsed_single{0};
+    const auto one = ops::reconstruct_in_blocks(
+        [&](const SectionVisitor& v, Progress& q, const SharedReading* sh) {
+          return stream_any(input, [&](std::size_t i, Section&& sec) { ++parsed_single; v(i, std::move(sec)); }, q, {}, 0, sh);
+        },
+        o, kDelta, single, p);
+    ASSERT_TRUE(one.complete());
+
+    constexpr std::size_t kRanks = 3;
+    const fs::path shared_dir = um::test::temp_dir("ranks_shared");
+    ThreadBarrier barrier(kRanks);
+    std::vector<std::optional<ops::BlockedReconstruction>> got(kRanks);
+    std::vector<std::string> failures(kRanks);
+    std::vector<std::atomic<int>> parsed(kRanks);
+    std::mutex written_mutex;
+    std::map<std::size_t, std::size_t> written;  // object -> rank
+    std::vector<std::thread> ranks;
+    for (std::size_t r = 0; r < kRanks; ++r)
+      ranks.emplace_back([&, r] {
+        try {
+          ops::BlockOptions b;
+          b.slabs_per_block = 3;
+          b.directory = shared_dir;
+          b.rank = r;
+          b.ranks = kRanks;
+          b.synchronize = [&] { barrier.wait(); };
+          b.write_object = [&](const std::vector<std::string>&, std::size_t i, const ops::ObjectReport&,
+                               const WeldedPieces& surface) {
+            EXPECT_GT(surface.triangles(), 0u);
+            std::lock_guard<std::mutex> lock(written_mutex);
+            EXPECT_TRUE(written.emplace(i, r).second) << "object " << i << " written twice";
+          };
+          ops::ReconstructOptions ro = o;
+          ro.threads = 1;
+          Progress q;
+          got[r] = ops::reconstruct_in_blocks(
+              [&](const SectionVisitor& v, Progress& pq, const SharedReading* sh) {
+                EXPECT_NE(sh, nullptr);
+                return stream_any(input, [&](std::size_t i, Section&& sec) { ++parsed[r]; v(i, std::move(sec)); }, pq, {},
+                                  1, sh);
+              },
+              ro, kDelta, b, q);
+        } catch (const std::exception& e) {
+          failures[r] = e.what();
+        }
+      });
+    for (auto& t : ranks) t.join();
+    for (std::size_t r = 0; r < kRanks; ++r) ASSERT_EQ(failures[r], "") << "rank " << r;
+    // Each item was parsed by one rank only.
+    int total = 0;
+    for (std::size_t r = 0; r < kRanks; ++r) {
+      EXPECT_GT(parsed[r].load(), 0) << "rank " << r;
+      EXPECT_LT(parsed[r].load(), parsed_single.load()) << "rank " << r << " parsed every section";
+      total += parsed[r];
+    }
+    EXPECT_EQ(total, parsed_single.load());
+    // Every object merged and written once, by the rank that owns it.
+    EXPECT_EQ(written.size(), one.result.objects.size());
+    for (const auto& [i, r] : written) EXPECT_EQ(i % kRanks, r);
+    const ops::BlockedReconstruction& zero = *got[0];
+    ASSERT_TRUE(zero.merged);
+    EXPECT_EQ(zero.series.sections.size(), one.series.sections.size());
+    for (std::size_t k = 0; k < one.series.sections.size() && k < zero.series.sections.size(); ++k) {
+      EXPECT_EQ(zero.series.sections[k].index, one.series.sections[k].index);
+      EXPECT_EQ(zero.series.sections[k].z, one.series.sections[k].z);
+      EXPECT_EQ(zero.series.sections[k].thickness, one.series.sections[k].thickness);
+      EXPECT_EQ(zero.series.sections[k].source_file, one.series.sections[k].source_file);
+    }
+    ASSERT_EQ(zero.series.skipped.size(), one.series.skipped.size());
+    for (std::size_t k = 0; k < one.series.skipped.size(); ++k) {
+      EXPECT_EQ(zero.series.skipped[k].file, one.series.skipped[k].file);
+      EXPECT_EQ(zero.series.skipped[k].reason, one.series.skipped[k].reason);
+    }
+    EXPECT_EQ(zero.series.warnings, one.series.warnings);
+    ASSERT_EQ(zero.result.objects.size(), one.result.objects.size());
+    for (std::size_t i = 0; i < one.result.objects.size(); ++i) {
+      EXPECT_EQ(zero.result.objects[i].name, one.result.objects[i].name);
+      EXPECT_EQ(zero.result.objects[i].certificate.problems, one.result.objects[i].certificate.problems);
+      EXPECT_EQ(zero.result.objects[i].figures().area, one.result.objects[i].figures().area);
+      EXPECT_EQ(zero.result.objects[i].figures().volume, one.result.objects[i].figures().volume);
+      EXPECT_EQ(zero.result.objects[i].figures().triangles, one.result.objects[i].figures().triangles);
+      EXPECT_EQ(zero.result.objects[i].quality.ratio_median, one.result.objects[i].quality.ratio_median);
+    }
+    ASSERT_TRUE(zero.forest && one.forest);
+    EXPECT_EQ(zero.forest->certificate.ok(), one.forest->certificate.ok());
+    EXPECT_EQ(zero.forest->certificate.objects, one.forest->certificate.objects);
+    for (const auto& e : fs::directory_iterator(shared_dir))
+      EXPECT_EQ(e.path().string().find("spool"), std::string::npos) << "left behind: " << e.path();
+  }
+}
+
 // A damaged section file met while streaming: the run stops with the reader's error, naming the
 // file and line, and leaves no spool behind (nor any block).
 TEST(Blocks, DamagedSectionFileWhileStreamingIsNamedAndLeavesNoSpool) {
@@ -407,7 +559,7 @@ TEST(Blocks, DamagedSectionFileWhileStreamingIsNamedAndLeavesNoSpool) {
   b.directory = um::test::temp_dir("stream_damaged_out");
   Progress p;
   try {
-    ops::reconstruct_in_blocks([&](const SectionVisitor& v, Progress& q) { return stream_any(ser, v, q); },
+    ops::reconstruct_in_blocks([&](const SectionVisitor& v, Progress& q, const SharedReading* sh) { return stream_any(ser, v, q, {}, 0, sh); },
                                ops::forest_options(kDelta), kDelta, b, p);
     ADD_FAILURE() << "a damaged section file was accepted";
   } catch (const InvalidInput& e) {

@@ -130,6 +130,32 @@ MeshCertificate check_pieces(const CutMesh& c, const std::string& what) {
   return pieces;
 }
 
+/// The mesh as pieces chosen per triangle (piece_of[f]), welded on the given planes.
+CutMesh pieces_by(const SurfaceMesh& m, const std::vector<std::size_t>& piece_of, std::vector<double> weld_z) {
+  CutMesh out;
+  const std::size_t n = weld_z.size();
+  for (std::size_t k = 0; k < n; ++k) {
+    auto part = std::make_shared<SurfaceMesh>();
+    std::vector<std::uint32_t> local(m.num_vertices(), UINT32_MAX);
+    for (std::uint32_t f = 0; f < m.num_triangles(); ++f)
+      if (piece_of[f] == k)
+        for (std::uint32_t v : m.triangles()[f]) local[v] = 0;
+    for (std::uint32_t v = 0; v < m.num_vertices(); ++v)
+      if (local[v] == 0) local[v] = part->add_vertex(m.positions()[v]);
+    for (std::uint32_t f = 0; f < m.num_triangles(); ++f)
+      if (piece_of[f] == k) {
+        const auto& t = m.triangles()[f];
+        part->add_triangle(local[t[0]], local[t[1]], local[t[2]]);
+      }
+    out.parts.push_back(part);
+  }
+  out.pieces.count = n;
+  out.pieces.weld_z = std::move(weld_z);
+  auto parts = out.parts;
+  out.pieces.read = [parts](std::size_t k) { return parts.at(k); };
+  return out;
+}
+
 SurfaceMesh tube() {
   SurfaceMesh m;
   add_tube(m, 0, 0, 1, 0, 6, 12);
@@ -241,6 +267,25 @@ TEST(MeshPieces, DefectsOnAndAcrossThePlanesAreFoundAsInTheWeldedSurface) {
     (void)c;
     const MeshCertificate cert = check_pieces(cut(m, {2, 2.2, 4}), "degenerate, isolated, empty piece");
     EXPECT_EQ(cert.degenerate_triangles, 1u);
+  }
+  {  // a piece flat in the plane between two others (two sections at one z): the ring's edges are
+     // in the pieces below and above it but not in it, and pass through it
+    SurfaceMesh m = tube();
+    const std::size_t tube_triangles = m.num_triangles();
+    for (int i = 0; i < 12; ++i) {  // a flat spike at each ring vertex of level 2, in the plane
+      const Vec3 q = m.positions()[2 * 12 + i];
+      const std::uint32_t a = m.add_vertex({0.5 * q.x, 0.5 * q.y, 2}), b = m.add_vertex({0.45 * q.x, 0.55 * q.y, 2});
+      m.add_triangle(2 * 12 + i, a, b);
+    }
+    std::vector<std::size_t> piece_of(m.num_triangles());
+    for (std::uint32_t f = 0; f < m.num_triangles(); ++f) {
+      const auto& t = m.triangles()[f];
+      const double z = (m.positions()[t[0]].z + m.positions()[t[1]].z + m.positions()[t[2]].z) / 3;
+      piece_of[f] = f >= tube_triangles ? 1 : z < 2 ? 0 : 2;
+    }
+    const MeshCertificate c = check_pieces(pieces_by(m, piece_of, {std::nan(""), 2.0, 2.0}), "flat middle piece");
+    EXPECT_EQ(c.components, 1u + 12);      // the spikes meet the tube at a vertex only
+    EXPECT_EQ(c.boundary_edges, 3u * 12);  // the spikes' own edges only: the ring's are whole
   }
   {  // a sphere cut anywhere: its vertices are not on the planes, so the welded surface is open
     const SurfaceMesh s = test::icosphere(3, 1.0);
