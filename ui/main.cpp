@@ -33,6 +33,8 @@ int main(int argc, char** argv) {
   parser.addOption(curate_opt);
   QCommandLineOption forest_opt("forest", "Reconstruct all objects together as a forest with gap D after opening (curate, tile, separate, certify), instead of --reconstruct.", "D");
   parser.addOption(forest_opt);
+  QCommandLineOption forest_blocks_opt("forest-blocks", "With --forest: reconstruct in blocks of N slabs (as Surfaces > Reconstruct as a forest in blocks).", "N");
+  parser.addOption(forest_blocks_opt);
   QCommandLineOption select("select", "Select this object after opening (and reconstructing).", "name");
   parser.addOption(select);
   QCommandLineOption csv("measurements-csv", "With --screenshot: also write the Measurements panel as CSV.", "csv");
@@ -159,12 +161,14 @@ int main(int argc, char** argv) {
       double gvd_explode = 0;
       bool rec = false;
       double curate_delta = 0, forest_delta = 0, contact_distance = 0, radius_edge = 2;
+      int forest_blocks = 0;
     } script;
     script.first = first;
     script.shot = shot;
     script.rec = parser.isSet(reconstruct);
     script.curate_delta = parser.isSet(curate_opt) ? parser.value(curate_opt).toDouble() : 0.0;
     script.forest_delta = parser.isSet(forest_opt) ? parser.value(forest_opt).toDouble() : 0.0;
+    script.forest_blocks = parser.isSet(forest_blocks_opt) ? parser.value(forest_blocks_opt).toInt() : 0;
     script.chosen = parser.value(select);
     script.csv_path = parser.value(csv);
     script.quality_path = parser.value(quality_csv);
@@ -387,7 +391,7 @@ int main(int argc, char** argv) {
         else after_improvement();
       };
       auto after_section_gvd = [&window, finish, after_reconstruction, script] {
-        if (script.forest_delta > 0) window.reconstruct_forest(script.forest_delta, after_reconstruction);
+        if (script.forest_delta > 0) window.reconstruct_forest(script.forest_delta, after_reconstruction, script.forest_blocks);
         else if (script.rec) window.reconstruct_surfaces(after_reconstruction);
         else after_reconstruction();  // surfaces opened from a mesh file, or none (each step then says so)
       };

@@ -39,6 +39,7 @@
 #include <QCloseEvent>
 #include <QDateTime>
 #include <QDir>
+#include <QTemporaryDir>
 #include <QJsonDocument>
 #include <QJsonObject>
 #include <QSaveFile>
@@ -71,6 +72,8 @@
 #include "ops/curate.h"
 #include "ops/export.h"
 #include "ops/info.h"
+#include "core/errors.h"
+#include "ops/blocks.h"
 #include "ops/reconstruct.h"
 #include "section_view.h"
 #include "task_runner.h"
@@ -551,6 +554,16 @@ void MainWindow::build_menus() {
                                       "them\ntogether: no intersections, and at least this gap between objects (series units):"));
     if (delta > 0) reconstruct_forest(delta);
   });
+  surfaces->addAction(tr("Reconstruct as a forest in &blocks (bounded memory)..."), this, [this, ask_delta] {
+    const double delta = ask_delta(tr("Reconstruct as a forest in blocks"),
+                                   tr("As Reconstruct as a forest, a block of sections at a time (the same surfaces,\n"
+                                      "in memory that does not grow with the series). Gap between objects (series units):"));
+    if (!(delta > 0)) return;
+    bool ok = false;
+    const int slabs = QInputDialog::getInt(this, tr("Reconstruct as a forest in blocks"),
+                                           tr("Slabs (gaps between sections) per block:"), 16, 1, 100000, 1, &ok);
+    if (ok) reconstruct_forest(delta, {}, slabs);
+  });
 
   surfaces->addSeparator();
   surfaces->addAction(tr("R&epair surfaces"), this, [this] { repair_surfaces(); });
@@ -910,21 +923,62 @@ DocumentState MainWindow::state_after_curation(const CurationResult& result) con
   return next;
 }
 
-void MainWindow::reconstruct_forest(double delta, std::function<void()> then) {
+void MainWindow::reconstruct_forest(double delta, std::function<void()> then, int block_slabs) {
   auto snapshot = doc_.snapshot();
   struct Outcome {
     ops::ReconstructResult result;
     ops::ReconstructedForest forest;
+    std::string blocks;  // what the blocks did, when in blocks
   };
   auto out = std::make_shared<Outcome>();
-  tasks_->run(tr("Reconstructing the forest"),
-              [snapshot, out, delta](Progress& progress) {
-                out->result = ops::reconstruct(*snapshot->series, ops::forest_options(delta), progress);
-                out->forest = ops::certify_reconstructed_forest(out->result, delta, progress);
+  // In blocks the separation and certificate hold a block of slabs at a time, their files in a
+  // temporary folder removed afterwards: the same surfaces and verdict in less memory.
+  std::shared_ptr<QTemporaryDir> folder;
+  if (block_slabs > 0) {
+    folder = std::make_shared<QTemporaryDir>(QDir::tempPath() + "/ultramesh-blocks-XXXXXX");
+    if (!folder->isValid()) {
+      stop_with(tr("Reconstruction failed"), tr("cannot create a temporary folder for the blocks in %1").arg(QDir::tempPath()));
+      return;
+    }
+  }
+  tasks_->run(block_slabs > 0 ? tr("Reconstructing the forest in blocks of %1 slabs").arg(block_slabs)
+                              : tr("Reconstructing the forest"),
+              [snapshot, out, delta, block_slabs, folder](Progress& progress) {
+                if (block_slabs <= 0) {
+                  out->result = ops::reconstruct(*snapshot->series, ops::forest_options(delta), progress);
+                  out->forest = ops::certify_reconstructed_forest(out->result, delta, progress);
+                  return;
+                }
+                // Curated here, whole (the document takes the curated contours with all their
+                // attributes; the blocks' spool keeps only the rings), then tiled, separated and
+                // certified in blocks from the curated series.
+                const ops::ReconstructOptions forest = ops::forest_options(delta);
+                ops::ReconstructResult curated;
+                const Series chosen = ops::select_and_curate(*snapshot->series, forest, curated, progress);
+                ops::ReconstructOptions rest = forest;
+                rest.curation.reset();
+                ops::BlockOptions b;
+                b.slabs_per_block = static_cast<std::size_t>(block_slabs);
+                b.directory = folder->path().toStdString();
+                ops::BlockedReconstruction blocked = ops::reconstruct_in_blocks(chosen, rest, delta, b, progress);
+                if (!blocked.boundary_mismatches.empty())
+                  throw InvalidInput("", 0, "blocks disagree at a boundary: " + blocked.boundary_mismatches.front(),
+                                     "reconstruct with larger blocks, or whole");
+                if (!blocked.complete() || !blocked.forest) throw IoError("the blocks were not all computed");
+                out->result = std::move(blocked.result);
+                out->result.curation = std::move(curated.curation);
+                out->result.curate_seconds = curated.curate_seconds;
+                out->forest = std::move(*blocked.forest);
+                out->blocks = std::to_string(blocked.plan.size()) + " blocks of " + std::to_string(block_slabs) +
+                              " slab(s), largest " + std::to_string(blocked.largest_block_triangles) + " triangles";
               },
-              [this, out, delta, then](const QString& error) {
+              [this, out, delta, then, folder](const QString& error) {
                 if (ended_without_result(error, tr("Reconstruction cancelled; nothing changed"), tr("Reconstruction failed")))
                   return;
+                if (!out->blocks.empty()) {
+                  log(tr("Forest reconstructed in %1").arg(QString::fromStdString(out->blocks)));
+                  std::fprintf(stderr, "forest reconstructed in %s\n", out->blocks.c_str());
+                }
                 const auto& objects = out->result.objects;
                 // Each object's failing neighbours, by name.
                 std::map<std::string, std::vector<std::pair<std::string, double>>> failing;
@@ -958,7 +1012,8 @@ void MainWindow::reconstruct_forest(double delta, std::function<void()> then) {
                   obj = copy;
                 }
                 doc_.commit(std::move(next), kChangeAll, "reconstruct forest");
-                const std::string summary = ops::forest_summary(out->forest.certificate);
+                const std::string summary =
+                    ops::forest_summary(out->forest.certificate) + (out->blocks.empty() ? "" : " (from the blocks)");
                 std::fprintf(stderr, "%s\n", ops::curation_summary(*out->result.curation, out->result.curation->delta).c_str());
                 std::fprintf(stderr, "%s\n", summary.c_str());
                 say(QString::fromStdString(summary) + tr(" (Edit > Undo restores the contours)"));

@@ -93,7 +93,8 @@ class MainWindow : public QMainWindow {
   /// Reconstructs all objects together as a forest with a gap delta, in the background, as one
   /// undoable step: contours curated, every object tiled, objects moved apart along z, each
   /// object certified and the forest certified; each object's state shows both verdicts.
-  void reconstruct_forest(double delta, std::function<void()> then = {});
+  /// block_slabs > 0: in blocks of that many slabs (ops::reconstruct_in_blocks), in a temporary folder.
+  void reconstruct_forest(double delta, std::function<void()> then = {}, int block_slabs = 0);
   /// Writes every object that has a surface into `dir` (ops::export_meshes: obj, off, ply,
   /// stl, or an MCell model with contact regions) in the background; `then` runs after success.
   void export_surfaces(const QString& dir, const QString& format, double contact_distance,
