@@ -295,7 +295,10 @@ StreamedSeries detail::stream_reconstruct(const fs::path& ser_in, const SectionV
     for (;;) {
       const std::size_t i = next.fetch_add(1);
       if (i >= files.size() || progress.cancelled()) return;
-      if (shared && shared->parses && !shared->parses(i)) continue;  // another process parses it
+      if (shared && shared->parses && !shared->parses(i)) {  // another process parses it
+        progress.advance(static_cast<double>(++done) / static_cast<double>(files.size()));
+        continue;
+      }
       try {
         results[i] = read_section_file(files[i].second, files[i].first);
         if (results[i].is_section) {

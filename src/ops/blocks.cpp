@@ -1333,10 +1333,24 @@ BlockedReconstruction reconstruct_in_blocks(const SectionReader& read, const Rec
   if (blocks.synchronize) blocks.synchronize();
   for (std::size_t k = 0; k < out.plan.size(); ++k)
     if (!block_is_current(block_path(blocks.directory, k), fingerprint, k)) out.missing.push_back(k);
+  if (shared) {
+    // Rank 0's view of the folder decides for all: ranks whose views differed (file system
+    // caches) would otherwise part ways, some merging and some not, and wait for each other for
+    // ever. A rank that then cannot read a block says so (IoError) and the run ends.
+    nlohmann::json list(out.missing);
+    std::optional<std::vector<std::size_t>> rank0;
+    exchange("missing", nullptr, std::move(list), false, [&](std::size_t r, const nlohmann::json& missing, const fs::path&) {
+      if (r == 0) rank0 = missing.get<std::vector<std::size_t>>();
+    });
+    if (blocks.rank != 0 && rank0) out.missing = std::move(*rank0);
+  }
   out.blocks_seconds = seconds_since(tb);
   // Under MPI with one file per object, the ranks merge a share of the objects each (those i
   // with i % ranks == rank), write their files and hand rank 0 their reports; else rank 0 merges.
   const bool share_merge = shared && static_cast<bool>(blocks.write_object);
+  // (All ranks agree on complete(): rank 0's verdict. Rank 0 removes the hand-over files when it
+  // returns, so when none merges they all wait until each has read them.)
+  if (shared && !out.complete()) blocks.synchronize();
   if (!out.complete() || (blocks.rank != 0 && !share_merge)) {
     result.wall_seconds = seconds_since(t0);
     return out;

@@ -3,6 +3,7 @@
 // resumed; the forest certificate made per block agrees with the whole one; a block's work does
 // not grow with the series.
 #include <algorithm>
+#include <functional>
 #include <optional>
 #include <chrono>
 #include <thread>
@@ -424,6 +425,41 @@ class ThreadBarrier {
   std::size_t n_, count_ = 0, generation_ = 0;
 };
 
+// reconstruct_in_blocks as `ranks` threads sharing `dir` with a barrier between them (the
+// forest options on one thread each); `setup` completes each rank's options, `read` reads for a
+// rank. Returns each rank's result, or its error in `failures`.
+std::vector<std::optional<ops::BlockedReconstruction>> run_thread_ranks(
+    std::size_t ranks, const std::filesystem::path& dir, const std::function<void(ops::BlockOptions&)>& setup,
+    const std::function<StreamedSeries(std::size_t rank, const SectionVisitor&, Progress&, const SharedReading*)>& read,
+    std::vector<std::string>& failures) {
+  ThreadBarrier barrier(ranks);
+  std::vector<std::optional<ops::BlockedReconstruction>> got(ranks);
+  failures.assign(ranks, "");
+  std::vector<std::thread> threads;
+  for (std::size_t r = 0; r < ranks; ++r)
+    threads.emplace_back([&, r] {
+      try {
+        ops::BlockOptions b;
+        b.slabs_per_block = 3;
+        b.directory = dir;
+        b.rank = r;
+        b.ranks = ranks;
+        b.synchronize = [&] { barrier.wait(); };
+        setup(b);
+        ops::ReconstructOptions o = ops::forest_options(kDelta);
+        o.threads = 1;
+        Progress q;
+        got[r] = ops::reconstruct_in_blocks(
+            [&, r](const SectionVisitor& v, Progress& pq, const SharedReading* sh) { return read(r, v, pq, sh); }, o,
+            kDelta, b, q);
+      } catch (const std::exception& e) {
+        failures[r] = e.what();
+      }
+    });
+  for (auto& t : threads) t.join();
+  return got;
+}
+
 TEST(Blocks, RanksSharingTheReadingGiveTheSingleProcessResult) {
   namespace fs = std::filesystem;
   const auto ser = phantom_files(phantom(16), "ranks_series");
@@ -463,43 +499,25 @@ TEST(Blocks, RanksSharingTheReadingGiveTheSingleProcessResult) {
 
     constexpr std::size_t kRanks = 3;
     const fs::path shared_dir = um::test::temp_dir("ranks_shared");
-    ThreadBarrier barrier(kRanks);
-    std::vector<std::optional<ops::BlockedReconstruction>> got(kRanks);
-    std::vector<std::string> failures(kRanks);
+    std::vector<std::string> failures;
     std::vector<std::atomic<int>> parsed(kRanks);
     std::mutex written_mutex;
     std::map<std::size_t, std::size_t> written;  // object -> rank
-    std::vector<std::thread> ranks;
-    for (std::size_t r = 0; r < kRanks; ++r)
-      ranks.emplace_back([&, r] {
-        try {
-          ops::BlockOptions b;
-          b.slabs_per_block = 3;
-          b.directory = shared_dir;
-          b.rank = r;
-          b.ranks = kRanks;
-          b.synchronize = [&] { barrier.wait(); };
-          b.write_object = [&](const std::vector<std::string>&, std::size_t i, const ops::ObjectReport&,
-                               const WeldedPieces& surface) {
+    const auto got = run_thread_ranks(
+        kRanks, shared_dir,
+        [&](ops::BlockOptions& b) {
+          b.write_object = [&, r = b.rank](const std::vector<std::string>&, std::size_t i, const ops::ObjectReport&,
+                                           const WeldedPieces& surface) {
             EXPECT_GT(surface.triangles(), 0u);
             std::lock_guard<std::mutex> lock(written_mutex);
             EXPECT_TRUE(written.emplace(i, r).second) << "object " << i << " written twice";
           };
-          ops::ReconstructOptions ro = o;
-          ro.threads = 1;
-          Progress q;
-          got[r] = ops::reconstruct_in_blocks(
-              [&](const SectionVisitor& v, Progress& pq, const SharedReading* sh) {
-                EXPECT_NE(sh, nullptr);
-                return stream_any(input, [&](std::size_t i, Section&& sec) { ++parsed[r]; v(i, std::move(sec)); }, pq, {},
-                                  1, sh);
-              },
-              ro, kDelta, b, q);
-        } catch (const std::exception& e) {
-          failures[r] = e.what();
-        }
-      });
-    for (auto& t : ranks) t.join();
+        },
+        [&](std::size_t r, const SectionVisitor& v, Progress& pq, const SharedReading* sh) {
+          EXPECT_NE(sh, nullptr);
+          return stream_any(input, [&](std::size_t i, Section&& sec) { ++parsed[r]; v(i, std::move(sec)); }, pq, {}, 1, sh);
+        },
+        failures);
     for (std::size_t r = 0; r < kRanks; ++r) ASSERT_EQ(failures[r], "") << "rank " << r;
     // Each item was parsed by one rank only.
     int total = 0;
@@ -542,6 +560,40 @@ TEST(Blocks, RanksSharingTheReadingGiveTheSingleProcessResult) {
     for (const auto& e : fs::directory_iterator(shared_dir))
       EXPECT_EQ(e.path().string().find("spool"), std::string::npos) << "left behind: " << e.path();
   }
+}
+
+// Ranks computing only some blocks (--blocks A:B with --mpi): all agree the run is incomplete
+// (rank 0's view decides), none merges, all return, and no hand-over file is left; the next run
+// of all blocks reuses them and merges.
+TEST(Blocks, RanksOnPartOfThePlanAllStopAndLeaveNoHandOverFiles) {
+  namespace fs = std::filesystem;
+  const auto ser = phantom_files(phantom(16), "ranks_part_series");
+  const fs::path dir = um::test::temp_dir("ranks_part");
+  auto run = [&](std::optional<std::pair<std::size_t, std::size_t>> only) {
+    std::vector<std::string> failures;
+    const auto got = run_thread_ranks(
+        2, dir, [&](ops::BlockOptions& b) { b.only = only; },
+        [&](std::size_t, const SectionVisitor& v, Progress& pq, const SharedReading* sh) {
+          return stream_any(ser, v, pq, {}, 1, sh);
+        },
+        failures);
+    for (std::size_t r = 0; r < failures.size(); ++r) EXPECT_EQ(failures[r], "") << "rank " << r;
+    return got;
+  };
+  const auto part = run(std::make_pair(std::size_t{0}, std::size_t{1}));
+  ASSERT_TRUE(part[0] && part[1]);
+  EXPECT_FALSE(part[0]->complete());
+  EXPECT_EQ(part[0]->missing, part[1]->missing);
+  EXPECT_EQ(part[0]->computed + part[1]->computed, 2u);
+  for (const auto& e : fs::directory_iterator(dir))
+    EXPECT_EQ(e.path().string().find("spool"), std::string::npos) << "left behind: " << e.path();
+  const auto all = run(std::nullopt);
+  ASSERT_TRUE(all[0] && all[1]);
+  EXPECT_TRUE(all[0]->complete());
+  EXPECT_TRUE(all[0]->merged);
+  EXPECT_EQ(all[0]->reused + all[1]->reused, 2u);
+  for (const auto& e : fs::directory_iterator(dir))
+    EXPECT_EQ(e.path().string().find("spool"), std::string::npos) << "left behind: " << e.path();
 }
 
 // A damaged section file met while streaming: the run stops with the reader's error, naming the
