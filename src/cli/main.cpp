@@ -854,9 +854,8 @@ int main(int argc, char** argv) {
             bo.write_object = [&](const std::vector<std::string>& names, std::size_t i, const ops::ObjectReport& r,
                                   const WeldedPieces& surface) {
               std::call_once(stems_once, [&] { stems = ops::unique_file_stems(names); });
-              // OBJ is written piece by piece; the other formats need the surface whole.
-              if (rec_format == "obj") write_obj(r.name, surface, fs::path(rec_out) / (stems[i] + ".obj"));
-              else ops::write_one_mesh({r.name, weld_pieces(surface)}, rec_out, stems[i], rec_format);
+              // Written piece by piece, never whole.
+              write_mesh_pieces(r.name, surface, fs::path(rec_out) / (stems[i] + "." + rec_format), rec_format);
               if (stems[i] != r.name) {
                 std::lock_guard<std::mutex> lock(written_mutex);
                 renamed.push_back(r.name + " -> " + stems[i] + "." + rec_format);

@@ -829,48 +829,101 @@ void write_obj(const std::vector<const NamedMesh*>& meshes, const fs::path& path
   io::write_file(path, out);
 }
 
-void write_obj(const std::string& name, const WeldedPieces& pieces, const fs::path& path) {
+// One binary STL facet: unit normal, corners as floats, no attribute.
+static void append_stl_facet(std::string& out, const std::vector<Vec3>& P, const SurfaceMesh::Triangle& t) {
+  Vec3 n = cross(P[t[1]] - P[t[0]], P[t[2]] - P[t[0]]);
+  const double l = norm(n);
+  n = l > 0 ? (1.0 / l) * n : Vec3{0, 0, 0};
+  for (double c : {n.x, n.y, n.z}) append_le(out, static_cast<float>(c));
+  for (std::uint32_t i : t)
+    for (double c : {P[i].x, P[i].y, P[i].z}) append_le(out, static_cast<float>(c));
+  append_le(out, static_cast<std::uint16_t>(0));
+}
+
+void write_mesh_pieces(const std::string& name, const WeldedPieces& pieces, const fs::path& path,
+                       const std::string& format) {
+  if (format != "obj" && format != "off" && format != "ply" && format != "stl")
+    throw InvalidInput("", 0, "'" + format + "' is not a format of one mesh per file", "obj, off, ply or stl");
+  if (format == "ply" && pieces.vertices() > static_cast<std::size_t>(INT32_MAX))
+    throw IoError(path.string() + ": too many vertices for PLY int indices");
+  // The header: what the whole-mesh writers put before the vertices.
+  std::string head;
+  if (format == "obj") {
+    head = "# written by ultramesh\no " + (name.empty() ? std::string("object") : one_line(name)) + "\n";
+  } else if (format == "off") {
+    head = "OFF\n" + std::to_string(pieces.vertices()) + " " + std::to_string(pieces.triangles()) + " 0\n";
+  } else if (format == "ply") {
+    head = "ply\nformat binary_little_endian 1.0\ncomment written by ultramesh";
+    if (!name.empty()) head += ", object " + one_line(name);
+    head += "\nelement vertex " + std::to_string(pieces.vertices()) +
+            "\nproperty double x\nproperty double y\nproperty double z\nelement face " +
+            std::to_string(pieces.triangles()) + "\nproperty list uchar int vertex_indices\nend_header\n";
+  } else {
+    head = "binary STL written by ultramesh";
+    if (!name.empty()) head += ": " + one_line(name);
+    head.resize(80, '\0');
+    append_le(head, static_cast<std::uint32_t>(pieces.triangles()));
+  }
+  // Vertices go to the file, faces to a second one appended after them (STL has faces only).
+  auto add_vertex = [&](std::string& v, const Vec3& q) {
+    if (format == "obj") v += "v ";
+    if (format == "ply") {
+      append_le(v, q.x);
+      append_le(v, q.y);
+      append_le(v, q.z);
+      return;
+    }
+    if (format == "stl") return;
+    append_xyz(v, q.x, q.y, q.z);
+    v += '\n';
+  };
+  auto add_face = [&](std::string& f, const WeldedPiece& p, const SurfaceMesh::Triangle& t) {
+    const std::uint32_t a = p.global(t[0]), b = p.global(t[1]), c = p.global(t[2]);
+    if (format == "obj") {
+      f += "f " + std::to_string(a + 1) + " " + std::to_string(b + 1) + " " + std::to_string(c + 1) + "\n";
+    } else if (format == "off") {
+      f += "3 " + std::to_string(a) + " " + std::to_string(b) + " " + std::to_string(c) + "\n";
+    } else if (format == "ply") {
+      f += static_cast<char>(3);
+      for (std::uint32_t i : {a, b, c}) append_le(f, static_cast<std::int32_t>(i));
+    } else {
+      append_stl_facet(f, p.positions(), t);
+    }
+  };
   fs::path tmp = path, faces_tmp = path;
   tmp += ".partial";
   faces_tmp += ".faces.partial";
-  auto fail = [&](const std::string& what) {
+  auto remove_both = [&] {
     std::error_code ignored;
     fs::remove(tmp, ignored);
     fs::remove(faces_tmp, ignored);
+  };
+  auto fail = [&](const std::string& what) {
+    remove_both();
     throw IoError(path.string() + ": " + what);
   };
   {
     std::ofstream out(tmp, std::ios::binary | std::ios::trunc), faces(faces_tmp, std::ios::binary | std::ios::trunc);
     if (!out || !faces) fail(std::string("cannot create the file (") + std::strerror(errno) + ")");
+    out.write(head.data(), static_cast<std::streamsize>(head.size()));
     std::size_t face_bytes = 0;
-    std::string v = "# written by ultramesh\no " + (name.empty() ? std::string("object") : one_line(name)) + "\n", f;
-    out.write(v.data(), static_cast<std::streamsize>(v.size()));
-    v.clear();
     try {
-    for (std::size_t k = 0; k < pieces.count(); ++k) {
-      const WeldedPiece p = pieces.piece(k);
-      for (std::uint32_t i = 0; i < p.num_vertices(); ++i) {
-        if (p.imported(i)) continue;
-        const Vec3& q = p.positions()[i];
-        v += "v ";
-        append_xyz(v, q.x, q.y, q.z);
-        v += '\n';
+      std::string v, f;
+      for (std::size_t k = 0; k < pieces.count(); ++k) {
+        const WeldedPiece p = pieces.piece(k);
+        for (std::uint32_t i = 0; i < p.num_vertices(); ++i)
+          if (!p.imported(i)) add_vertex(v, p.positions()[i]);
+        for (const auto& t : p.triangles()) add_face(f, p, t);
+        out.write(v.data(), static_cast<std::streamsize>(v.size()));
+        faces.write(f.data(), static_cast<std::streamsize>(f.size()));
+        face_bytes += f.size();
+        v.clear();
+        f.clear();
       }
-      for (const auto& t : p.triangles())
-        f += "f " + std::to_string(p.global(t[0]) + 1) + " " + std::to_string(p.global(t[1]) + 1) + " " +
-             std::to_string(p.global(t[2]) + 1) + "\n";
-      out.write(v.data(), static_cast<std::streamsize>(v.size()));
-      faces.write(f.data(), static_cast<std::streamsize>(f.size()));
-      face_bytes += f.size();
-      v.clear();
-      f.clear();
-    }
     } catch (...) {  // a piece that cannot be read: nothing is left behind
       out.close();
       faces.close();
-      std::error_code ignored;
-      fs::remove(tmp, ignored);
-      fs::remove(faces_tmp, ignored);
+      remove_both();
       throw;
     }
     faces.close();
@@ -936,16 +989,7 @@ void write_stl(const NamedMesh& nm, const fs::path& path) {
   std::string out = header;
   out.reserve(84 + 50 * m.num_triangles());
   append_le(out, static_cast<std::uint32_t>(m.num_triangles()));
-  const auto& P = m.positions();
-  for (const auto& t : m.triangles()) {
-    Vec3 n = cross(P[t[1]] - P[t[0]], P[t[2]] - P[t[0]]);
-    const double l = norm(n);
-    n = l > 0 ? (1.0 / l) * n : Vec3{0, 0, 0};
-    for (double c : {n.x, n.y, n.z}) append_le(out, static_cast<float>(c));
-    for (std::uint32_t i : t)
-      for (double c : {P[i].x, P[i].y, P[i].z}) append_le(out, static_cast<float>(c));
-    append_le(out, static_cast<std::uint16_t>(0));
-  }
+  for (const auto& t : m.triangles()) append_stl_facet(out, m.positions(), t);
   io::write_file(path, out);
 }
 

@@ -47,10 +47,12 @@ std::vector<NamedMesh> read_meshes(const std::filesystem::path& path);
 
 /// One `o NAME` group per object, 1-based indices, shortest round-trip numbers.
 void write_obj(const std::vector<const NamedMesh*>& meshes, const std::filesystem::path& path);
-/// The welded surface of `pieces` as one OBJ object, written piece by piece (the faces go to a
-/// second file beside it and are appended): the same bytes as write_obj of weld_pieces(pieces),
-/// without the surface in memory. Written to PATH.partial and renamed, as write_file does.
-void write_obj(const std::string& name, const WeldedPieces& pieces, const std::filesystem::path& path);
+/// The welded surface of `pieces` as one mesh file of `format` (obj, off, ply, stl), written
+/// piece by piece (the faces go to a second file beside it and are appended): the same bytes as
+/// write_obj / write_off / write_ply / write_stl of weld_pieces(pieces), without the surface in
+/// memory. Written to PATH.partial and renamed, as write_file does; nothing is left on error.
+void write_mesh_pieces(const std::string& name, const WeldedPieces& pieces, const std::filesystem::path& path,
+                       const std::string& format);
 /// OFF without comments: `OFF`, `NV NF 0`, vertices, `3 a b c` faces.
 void write_off(const NamedMesh& mesh, const std::filesystem::path& path);
 /// An int per triangle written as a PLY face property (e.g. `section`: the cable section a

@@ -13,6 +13,11 @@
 #include "algo/phantom.h"
 #include "algo/tiler.h"
 #include "algo/verify.h"
+#include "io/mesh_io.h"
+#include "io/text_scan.h"
+#include "core/errors.h"
+#include "ops/export.h"
+#include "test_support.h"
 #include "implicit_mesh.h"
 #include "model/mesh_pieces.h"
 
@@ -374,6 +379,36 @@ TEST(MeshQuality, MedianFoundInItsBinIsTheSortedMedian) {
   std::sort(ratios.begin(), ratios.end());
   EXPECT_EQ(q.ratio_median, ratios[ratios.size() / 2]);
   EXPECT_EQ(q.triangles, 301u);
+}
+
+// Written piece by piece, each per-object format has the bytes of the welded mesh written whole,
+// also where the upper piece's duplicated plane vertex is renumbered compactly.
+TEST(MeshPieces, WrittenPieceByPieceAreTheWholeMeshesBytes) {
+  namespace fs = std::filesystem;
+  const fs::path dir = um::test::temp_dir("pieces_write");
+  SurfaceMesh m = tube();
+  const std::uint32_t v = 2 * 12 + 5, copy = m.add_vertex(m.positions()[v]);
+  SurfaceMesh d;
+  for (auto q : m.positions()) d.add_vertex(q);
+  for (auto q : m.triangles()) {
+    const double zc = (m.positions()[q[0]].z + m.positions()[q[1]].z + m.positions()[q[2]].z) / 3;
+    for (auto& x : q)
+      if (x == v && zc > 2) x = copy;
+    d.add_triangle(q[0], q[1], q[2]);
+  }
+  for (const CutMesh& c : {cut(tube(), {2, 4}), cut(d, {2, 4}), cut(tube(), {2, 4}, 1)}) {
+    const WeldedPieces welded(c.pieces);
+    const SurfaceMesh whole = weld_pieces(welded);
+    for (const std::string format : {"obj", "off", "ply", "stl"}) {
+      SCOPED_TRACE(format);
+      const fs::path streamed = dir / ("streamed." + format);
+      write_mesh_pieces("tube 1", welded, streamed, format);
+      const fs::path at_once = ops::write_one_mesh({"tube 1", whole}, dir, "whole", format);
+      EXPECT_EQ(io::read_file(streamed), io::read_file(at_once));
+      EXPECT_FALSE(fs::exists(dir / ("streamed." + format + ".faces.partial")));
+    }
+  }
+  EXPECT_THROW(write_mesh_pieces("x", WeldedPieces(cut(tube(), {}).pieces), dir / "x.mdl", "mdl"), InvalidInput);
 }
 
 }  // namespace
