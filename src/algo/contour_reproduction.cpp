@@ -74,25 +74,15 @@ ContourReproduction check_contour_reproduction(const WeldedPieces& pieces, const
       }
   out.tolerance = options.relative_tolerance * (1 + scale);
 
-  // The pieces' z ranges; each section is sliced from the pieces whose range holds its plane,
-  // and the sections with the same pieces are sliced together (one pass over those pieces).
-  std::vector<std::pair<double, double>> range(pieces.count(), {HUGE_VAL, -HUGE_VAL});
-  if (pieces.count() > 1)
-    for (std::size_t k = 0; k < pieces.count(); ++k) {
-      progress.throw_if_cancelled();
-      const WeldedPiece p = pieces.piece(k);
-      for (const auto& t : p.triangles())
-        for (std::uint32_t v : t) {
-          range[k].first = std::min(range[k].first, p.positions()[v].z);
-          range[k].second = std::max(range[k].second, p.positions()[v].z);
-        }
-    }
+  // Each section is sliced from the pieces whose z range (their boxes, from the numbering)
+  // holds its plane, and the sections with the same pieces are sliced together (one pass over
+  // those pieces).
   std::map<std::vector<std::size_t>, std::vector<std::size_t>> sections_of_pieces;
   for (std::size_t s = 0; s < n; ++s) {
     std::vector<std::size_t> covering;
+    const double z = series.sections[s].z;
     for (std::size_t k = 0; k < pieces.count(); ++k)
-      if (pieces.count() == 1 || (range[k].first <= series.sections[s].z && series.sections[s].z <= range[k].second))
-        covering.push_back(k);
+      if (pieces.count() == 1 || (pieces.box(k).lo.z <= z && z <= pieces.box(k).hi.z)) covering.push_back(k);
     sections_of_pieces[covering].push_back(s);
   }
 

@@ -51,7 +51,7 @@ ContourReproduction check_contour_reproduction(const SurfaceMesh& mesh, const Se
                                                const ReproductionOptions& options, Progress& progress);
 
 /// The same for the welded surface of `pieces`, without it in memory: each section is sliced
-/// from the pieces whose z range holds its plane (each piece read about twice).
+/// from the pieces whose z range holds its plane (each piece read about once).
 ContourReproduction check_contour_reproduction(const WeldedPieces& pieces, const Series& series,
                                                const SectionOutlines& outlines,
                                                const ReproductionOptions& options, Progress& progress);

@@ -92,25 +92,31 @@ std::vector<HalfEdge> sorted_half_edges(const WeldedPiece& p) {
   return he;
 }
 
-/// The piece's triangles' components within the piece (edges within it), numbered in the order
-/// of their first triangle.
-std::vector<std::uint32_t> piece_components(const WeldedPiece& p, const std::vector<HalfEdge>& he, UnionFind& faces,
-                                            std::size_t& count) {
+/// Triangles 0..n-1 by component (faces united through their shared edges), the components
+/// numbered in the order of their first triangle; `count` gets their number.
+std::vector<std::uint32_t> number_components(UnionFind& faces, std::size_t n, std::size_t& count) {
+  std::vector<std::uint32_t> comp(n), id(n, UINT32_MAX);
+  count = 0;
+  for (std::size_t f = 0; f < n; ++f) {
+    const std::size_t r = faces.find(f);
+    if (id[r] == UINT32_MAX) id[r] = static_cast<std::uint32_t>(count++);
+    comp[f] = id[r];
+  }
+  return comp;
+}
+
+/// The piece's components within the piece (edges within it), as number_components numbers them.
+std::vector<std::uint32_t> piece_components(const WeldedPiece& p) {
+  const std::vector<HalfEdge> he = sorted_half_edges(p);
+  UnionFind faces(p.triangles().size());
   for (std::size_t i = 0; i < he.size();) {
     std::size_t j = i;
     while (j < he.size() && he[j].key == he[i].key) ++j;
     for (std::size_t k = i + 1; k < j; ++k) faces.unite(he[i].face, he[k].face);
     i = j;
   }
-  const std::size_t nf = p.triangles().size();
-  std::vector<std::uint32_t> comp(nf), id(nf, UINT32_MAX);
-  count = 0;
-  for (std::size_t f = 0; f < nf; ++f) {
-    const std::size_t r = faces.find(f);
-    if (id[r] == UINT32_MAX) id[r] = static_cast<std::uint32_t>(count++);
-    comp[f] = id[r];
-  }
-  return comp;
+  std::size_t count = 0;
+  return number_components(faces, p.triangles().size(), count);
 }
 
 /// The smallest listed intersecting pairs, whatever order they are found in (so the list does
@@ -123,12 +129,6 @@ void list_pair(MeshCertificate& c, std::uint32_t f, std::uint32_t g) {
   if (l.size() == MeshCertificate::kMaxListedPairs && !(p < l.back())) return;
   l.insert(std::upper_bound(l.begin(), l.end(), p), p);
   if (l.size() > MeshCertificate::kMaxListedPairs) l.pop_back();
-}
-
-Box3 box_of(const WeldedPiece& p) {
-  Box3 b;
-  for (const Vec3& q : p.positions()) b.extend(q);
-  return b;
 }
 
 bool boxes_meet(const Box3& a, const Box3& b) {
@@ -176,7 +176,6 @@ MeshCertificate certify_mesh(const WeldedPieces& pieces, Progress& progress) {
   std::vector<std::size_t> comp_size;
   std::vector<std::uint32_t> only_piece_comp;  // one piece: its triangles' components, kept for the passes below
   std::vector<std::size_t> comp_label_base(np, 0);
-  std::vector<Box3> piece_box(np);
 
   std::size_t edges = 0, used_vertices = 0;
   std::uint64_t first_boundary = UINT64_MAX, first_nm = UINT64_MAX, first_incons = UINT64_MAX;
@@ -224,7 +223,6 @@ MeshCertificate certify_mesh(const WeldedPieces& pieces, Progress& progress) {
     const auto& P = p.positions();
     const auto& T = p.triangles();
     const std::size_t pf = T.size(), pv = p.num_vertices();
-    piece_box[k] = box_of(p);
     if (!have_origin && pv > 0) {
       o = P[0];  // global vertex 0: no earlier piece has vertices
       have_origin = true;
@@ -272,13 +270,8 @@ MeshCertificate certify_mesh(const WeldedPieces& pieces, Progress& progress) {
     he.shrink_to_fit();  // before the self-intersection test, the peak
 
     // ---- components within the piece, labelled for the whole surface
-    std::vector<std::uint32_t> comp(pf), id(pf, UINT32_MAX);
     std::size_t piece_comps = 0;
-    for (std::size_t f = 0; f < pf; ++f) {
-      const std::size_t r = faces.find(f);
-      if (id[r] == UINT32_MAX) id[r] = static_cast<std::uint32_t>(piece_comps++);
-      comp[f] = id[r];
-    }
+    std::vector<std::uint32_t> comp = number_components(faces, pf, piece_comps);
     comp_label_base[k] = comp_first_face.size();
     for (std::size_t q = 0; q < piece_comps; ++q) {
       comps.add();
@@ -482,12 +475,7 @@ MeshCertificate certify_mesh(const WeldedPieces& pieces, Progress& progress) {
     for (std::size_t k = 0; k < np; ++k) {
       progress.throw_if_cancelled();
       const WeldedPiece p = pieces.piece(k);
-      std::vector<std::uint32_t> recomputed;
-      if (np != 1) {
-        UnionFind faces(p.triangles().size());
-        std::size_t count = 0;
-        recomputed = piece_components(p, sorted_half_edges(p), faces, count);
-      }
+      const std::vector<std::uint32_t> recomputed = np == 1 ? std::vector<std::uint32_t>() : piece_components(p);
       const std::vector<std::uint32_t>& comp = np == 1 ? only_piece_comp : recomputed;
       for (std::size_t f = 0; f < p.triangles().size(); ++f)
         visit(p, f, comp_of_label[comp_label_base[k] + comp[f]]);
@@ -582,7 +570,7 @@ MeshCertificate certify_mesh(const WeldedPieces& pieces, Progress& progress) {
   progress.begin_stage("verify: self-intersections", 2.0);
   for (std::size_t a = 0; a < np; ++a)
     for (std::size_t b = a + 1; b < np; ++b) {
-      if (!boxes_meet(piece_box[a], piece_box[b])) continue;
+      if (!boxes_meet(pieces.box(a), pieces.box(b))) continue;
       progress.throw_if_cancelled();
       const WeldedPiece pa = pieces.piece(a), pb = pieces.piece(b);
       // Both pieces in one numbering: a's vertices, then b's that are not a's.
@@ -607,7 +595,7 @@ MeshCertificate certify_mesh(const WeldedPieces& pieces, Progress& progress) {
         const bool in_a = f < a_triangles;
         Box3 tb;
         for (int m = 0; m < 3; ++m) tb.extend(P[T[f][m]]);
-        if (!boxes_meet(tb, in_a ? piece_box[b] : piece_box[a]) || degenerate_triangle(P, T[f])) continue;
+        if (!boxes_meet(tb, pieces.box(in_a ? b : a)) || degenerate_triangle(P, T[f])) continue;
         const P3 x = pt(P[T[f][0]]), y = pt(P[T[f][1]]), z = pt(P[T[f][2]]);
         (in_a ? boxes_a : boxes_b).emplace_back(x.bbox() + y.bbox() + z.bbox(), f);
       }

@@ -1023,8 +1023,6 @@ ScalarVolume read_sample_volume(const std::filesystem::path& path, const LabelVo
 StreamedSeries detail::stream_label_volume(const std::filesystem::path& path, const LabelVolumeOptions& options,
                                            const SectionVisitor& visit, Progress& progress, std::size_t threads_wanted,
                                            const SharedReading* shared) {
-  // Shared: this process traces only its slices (the header has every slice's metadata).
-  auto parses = [&](int k) { return !shared || !shared->parses || shared->parses(static_cast<std::size_t>(k)); };
   const std::string file = path.string();
   Hdf5Quiet quiet;
   const std::unique_ptr<SliceSource> src = open_slice_source(path, options);
@@ -1076,7 +1074,8 @@ StreamedSeries detail::stream_label_volume(const std::filesystem::path& path, co
     auto work = [&](int t) {
       for (int k = k0 + t; k < kn; k += threads) {
         if (progress.cancelled()) return;
-        if (!parses(k)) continue;
+        // Shared: this process traces only its slices (the header has every slice's metadata).
+        if (SharedReading::leaves(shared, static_cast<std::size_t>(k))) continue;
         Section section = series.sections[static_cast<std::size_t>(k)];
         trace_into_section(slices[static_cast<std::size_t>(k - k0)], nx, ny, options.ignore_zero,
                            info.sx, info.sy, section, rings[static_cast<std::size_t>(t)]);

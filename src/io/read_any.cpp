@@ -93,7 +93,7 @@ StreamedSeries hand_out(SeriesRef& series, const SectionVisitor& visit, std::siz
   progress.begin_stage("Reading sections");
   parallel_for(series.sections.size(), threads, [&](std::size_t k) {
     progress.throw_if_cancelled();
-    if (shared && shared->parses && !shared->parses(k)) return;
+    if (SharedReading::leaves(shared, k)) return;
     if constexpr (std::is_const_v<SeriesRef>) {
       visit(k, Section(series.sections[k]));
     } else {

@@ -92,6 +92,10 @@ struct SectionMetadata {
 struct SharedReading {
   std::function<bool(std::size_t item)> parses;
   std::function<std::vector<SectionMetadata>(std::vector<SectionMetadata>&& own)> exchange;
+  /// Another process parses `item` (never when there is no SharedReading or no `parses`).
+  static bool leaves(const SharedReading* shared, std::size_t item) {
+    return shared && shared->parses && !shared->parses(item);
+  }
 };
 
 /// Reads the series at `path` (anything read_any reads) section by section: RECONSTRUCT section

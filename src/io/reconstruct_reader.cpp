@@ -295,7 +295,7 @@ StreamedSeries detail::stream_reconstruct(const fs::path& ser_in, const SectionV
     for (;;) {
       const std::size_t i = next.fetch_add(1);
       if (i >= files.size() || progress.cancelled()) return;
-      if (shared && shared->parses && !shared->parses(i)) {  // another process parses it
+      if (SharedReading::leaves(shared, i)) {
         progress.advance(static_cast<double>(++done) / static_cast<double>(files.size()));
         continue;
       }
@@ -327,7 +327,7 @@ StreamedSeries detail::stream_reconstruct(const fs::path& ser_in, const SectionV
     // The others' sections' metadata from them, this process's to them.
     std::vector<SectionMetadata> own;
     for (std::size_t i = 0; i < files.size(); ++i) {
-      if (!shared->parses(i)) continue;
+      if (SharedReading::leaves(shared, i)) continue;
       SectionMetadata m;
       m.item = i;
       m.is_section = results[i].is_section;
@@ -343,7 +343,7 @@ StreamedSeries detail::stream_reconstruct(const fs::path& ser_in, const SectionV
         throw IoError(ser.string() + ": another process read section file " + std::to_string(m.item) + " of only " +
                       std::to_string(files.size()) + " (do all processes see the same folder?)");
       known[m.item] = 1;
-      if (shared->parses(m.item)) continue;
+      if (!SharedReading::leaves(shared, m.item)) continue;  // its own
       results[m.item].is_section = m.is_section;
       results[m.item].section = std::move(m.section);
       results[m.item].skipped = std::move(m.skipped);

@@ -37,6 +37,7 @@ WeldedPieces::WeldedPieces(MeshPieces pieces) : pieces_(std::move(pieces)), numb
     std::vector<std::uint32_t> global(p->num_vertices());
     for (std::uint32_t v = 0; v < p->num_vertices(); ++v) {
       const Vec3& q = p->positions()[v];
+      n.box.extend(q);
       const auto it = q.z == plane ? previous_plane.find({q.x, q.y, q.z}) : previous_plane.end();
       if (it != previous_plane.end()) {
         global[v] = it->second;

@@ -74,11 +74,14 @@ class WeldedPieces {
   std::size_t triangles() const { return triangles_; }
   /// Piece k with its global numbers (reads it again unless there is only one piece).
   WeldedPiece piece(std::size_t k) const;
+  /// The box of piece k's vertices (found while numbering: no read).
+  const Box3& box(std::size_t k) const { return numbering_.at(k).box; }
 
  private:
   struct Numbering {
     std::uint32_t first_vertex = 0, first_triangle = 0;
     std::size_t read_vertices = 0, read_triangles = 0;  // as first read: a later read must agree
+    Box3 box;
     /// Vertices of the piece welded to the previous piece: (local index in the piece as read,
     /// global number), in the piece's order.
     std::vector<std::pair<std::uint32_t, std::uint32_t>> welded;

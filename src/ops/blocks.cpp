@@ -1003,7 +1003,7 @@ BlockedReconstruction reconstruct_in_blocks(const SectionReader& read, const Rec
   }
   StreamedSeries streamed = read([&](std::size_t item, Section&& sec) {
     progress.throw_if_cancelled();
-    if (!in_range(sec.index) || (shared && item % blocks.ranks != blocks.rank)) return;
+    if (!in_range(sec.index) || SharedReading::leaves(shared ? &sharing : nullptr, item)) return;
     SectionEntry e;
     e.spool = blocks.rank;
     auto add_once = [](std::vector<std::string>& list, const Contour& c) {  // objects of 3+ point contours
